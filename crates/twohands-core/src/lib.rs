@@ -1,0 +1,11 @@
+//! twohands-core: planning object handovers between the two arms of a fixed
+//! dual-arm robot (Huamán Quispe et al., "It takes two hands to grasp").
+//!
+//! Pure Rust; the Python package binds it through `twohands-py`.
+
+pub mod error;
+pub mod kinematics;
+pub mod math;
+pub mod model;
+
+pub use error::{Error, Result};

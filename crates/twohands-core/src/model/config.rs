@@ -1,0 +1,83 @@
+//! The robot config: which links of the URDF make up the two arms and their grippers.
+//! The format is documented in docs/robot-config.md.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, Result};
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    #[serde(default)]
+    pub name: Option<String>,
+    /// URDF path relative to the config file, used when no URDF is given explicitly.
+    #[serde(default)]
+    pub urdf: Option<String>,
+    pub arms: BTreeMap<String, ArmConfig>,
+    /// Positions of joints that belong to neither arm (a torso lift, a head), default 0.
+    #[serde(default)]
+    pub fixed_joints: BTreeMap<String, f64>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ArmConfig {
+    pub base_link: String,
+    /// The TCP as a link of the URDF...
+    #[serde(default)]
+    pub tcp_link: Option<String>,
+    /// ...or the last link of the arm, with `tcp_offset` from it to the TCP.
+    #[serde(default)]
+    pub tip_link: Option<String>,
+    #[serde(default)]
+    pub tcp_offset: Option<PoseConfig>,
+    #[serde(default)]
+    pub gripper: Option<GripperConfig>,
+    #[serde(default)]
+    pub home: Option<Vec<f64>>,
+    #[serde(default)]
+    pub acceleration_limits: Option<Vec<f64>>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PoseConfig {
+    #[serde(default)]
+    pub xyz: [f64; 3],
+    #[serde(default)]
+    pub rpy: [f64; 3],
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct GripperConfig {
+    #[serde(default)]
+    pub links: Vec<String>,
+    #[serde(default)]
+    pub finger_joints: Vec<String>,
+}
+
+impl RobotConfig {
+    pub fn from_yaml(text: &str, origin: &str) -> Result<RobotConfig> {
+        serde_yaml::from_str(text).map_err(|e| {
+            let location = e.location().map(|l| format!(" (line {}, column {})", l.line(), l.column())).unwrap_or_default();
+            // serde_yaml prefixes the path of the offending key ("arms.left: unknown field ...").
+            let message = e.to_string();
+            let (field, message) = match message.split_once(": ") {
+                Some((path, rest)) if !path.contains(' ') => (path.to_string(), rest.to_string()),
+                _ => ("<document>".to_string(), message),
+            };
+            Error::Config {
+                origin: origin.to_string(),
+                field,
+                message: format!("{message}{location}"),
+            }
+        })
+    }
+
+    pub fn to_yaml(&self) -> String {
+        serde_yaml::to_string(self).expect("a RobotConfig always serializes")
+    }
+}

@@ -1,0 +1,17 @@
+//! Thin PyO3 bindings of twohands-core, imported as `twohands._core`.
+//! Validation of shapes happens here; every algorithm lives in the core.
+
+mod arrays;
+mod errors;
+mod robot;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    m.add_class::<robot::PyRobot>()?;
+    m.add_class::<robot::PyArm>()?;
+    Ok(())
+}

@@ -1,0 +1,288 @@
+//! `Robot` and `Arm` handles over the core's immutable robot model.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use twohands_core::kinematics::{self, ArmChain, ChainData, Threads};
+use twohands_core::math::Frame;
+use twohands_core::model::{Robot, RobotConfig};
+
+use crate::arrays::{matrix, vector};
+use crate::errors::{detached, guarded};
+
+fn frame_to_array(frame: &Frame) -> Array2<f64> {
+    let mut out = Array2::zeros((4, 4));
+    frame.to_matrix_row_major(out.as_slice_mut().expect("fresh arrays are contiguous"));
+    out
+}
+
+#[pyclass(name = "Robot", module = "twohands._core", frozen)]
+pub struct PyRobot {
+    pub inner: Arc<Robot>,
+}
+
+#[pymethods]
+impl PyRobot {
+    /// Loads `urdf_path` with a config given as YAML text; `config_origin` names it in errors.
+    #[staticmethod]
+    #[pyo3(signature = (urdf_path, config_yaml, config_origin, package_dirs = Vec::new()))]
+    fn load(py: Python<'_>, urdf_path: PathBuf, config_yaml: String, config_origin: String, package_dirs: Vec<PathBuf>) -> PyResult<Self> {
+        let robot = detached(py, move || {
+            let config = RobotConfig::from_yaml(&config_yaml, &config_origin)?;
+            Robot::from_urdf_file_and_config(&urdf_path, config, &config_origin, &package_dirs)
+        })?;
+        Ok(Self { inner: Arc::new(robot) })
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.model.name.clone()
+    }
+
+    #[getter]
+    fn hash(&self) -> String {
+        self.inner.hash.clone()
+    }
+
+    #[getter]
+    fn urdf_path(&self) -> Option<PathBuf> {
+        self.inner.model.urdf_path.clone()
+    }
+
+    #[getter]
+    fn config_yaml(&self) -> String {
+        self.inner.config.to_yaml()
+    }
+
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.inner.model.links.iter().map(|l| l.name.clone()).collect()
+    }
+
+    /// Movable joints, in the order of the full configuration vector.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        let model = &self.inner.model;
+        model.movable_joints.iter().map(|&j| model.joints[j].name.clone()).collect()
+    }
+
+    #[getter]
+    fn fixed_configuration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.fixed_configuration.clone().into_pyarray(py)
+    }
+
+    fn arm(&self, name: &str) -> PyResult<PyArm> {
+        let index = guarded(|| self.inner.arm(name).map(|_| ()))
+            .map(|_| self.inner.arms.iter().position(|a| a.name == name).expect("found above"))?;
+        Ok(PyArm {
+            robot: self.inner.clone(),
+            index,
+        })
+    }
+
+    /// World pose of every link (L, 4, 4), in `link_names` order, for a full configuration.
+    fn link_poses<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let model = &self.inner.model;
+        let q = vector(&q, "q", model.nq())?;
+        let mut frames = Vec::new();
+        guarded(|| model.link_poses(q, &mut frames))?;
+        let mut out = Array3::zeros((frames.len(), 4, 4));
+        let flat = out.as_slice_mut().expect("contiguous");
+        for (i, f) in frames.iter().enumerate() {
+            f.to_matrix_row_major(&mut flat[i * 16..(i + 1) * 16]);
+        }
+        Ok(out.into_pyarray(py))
+    }
+
+    /// Link collision and visual geometry, as plain dicts for the Python side (viewer, export).
+    fn link_geometry<'py>(&self, py: Python<'py>, link: &str, kind: &str) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        use twohands_core::model::Shape;
+        let model = &self.inner.model;
+        let id = model
+            .link_id(link)
+            .ok_or_else(|| pyo3::exceptions::PyValueError::new_err(format!("link: unknown link '{link}'")))?;
+        let geometries = match kind {
+            "collision" => &model.links[id].collision,
+            "visual" => &model.links[id].visual,
+            other => return Err(pyo3::exceptions::PyValueError::new_err(format!("kind: expected 'collision' or 'visual', got '{other}'"))),
+        };
+        geometries
+            .iter()
+            .map(|g| {
+                let d = PyDict::new(py);
+                d.set_item("origin", frame_to_array(&g.origin).into_pyarray(py))?;
+                match &g.shape {
+                    Shape::Box { size } => {
+                        d.set_item("type", "box")?;
+                        d.set_item("size", size.to_vec())?;
+                    }
+                    Shape::Cylinder { radius, length } => {
+                        d.set_item("type", "cylinder")?;
+                        d.set_item("radius", radius)?;
+                        d.set_item("length", length)?;
+                    }
+                    Shape::Capsule { radius, length } => {
+                        d.set_item("type", "capsule")?;
+                        d.set_item("radius", radius)?;
+                        d.set_item("length", length)?;
+                    }
+                    Shape::Sphere { radius } => {
+                        d.set_item("type", "sphere")?;
+                        d.set_item("radius", radius)?;
+                    }
+                    Shape::Mesh { path, scale } => {
+                        d.set_item("type", "mesh")?;
+                        d.set_item("path", path.clone())?;
+                        d.set_item("scale", scale.to_vec())?;
+                    }
+                }
+                Ok(d)
+            })
+            .collect()
+    }
+}
+
+/// One arm of a robot: kinematics on its own joint vector.
+#[pyclass(name = "Arm", module = "twohands._core", frozen)]
+pub struct PyArm {
+    robot: Arc<Robot>,
+    index: usize,
+}
+
+impl PyArm {
+    fn chain(&self) -> &ArmChain {
+        &self.robot.arms[self.index].chain
+    }
+}
+
+#[pymethods]
+impl PyArm {
+    #[getter]
+    fn name(&self) -> String {
+        self.robot.arms[self.index].name.clone()
+    }
+
+    #[getter]
+    fn dof(&self) -> usize {
+        self.chain().dof()
+    }
+
+    /// Static facts about the arm, as a dict the Python wrapper turns into attributes.
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let arm = &self.robot.arms[self.index];
+        let chain = &arm.chain;
+        let model = &self.robot.model;
+        let d = PyDict::new(py);
+        d.set_item("joint_names", chain.joint_names.clone())?;
+        d.set_item("lower", chain.lower.clone().into_pyarray(py))?;
+        d.set_item("upper", chain.upper.clone().into_pyarray(py))?;
+        d.set_item("velocity_limits", chain.velocity.clone().into_pyarray(py))?;
+        d.set_item("effort_limits", chain.effort.clone().into_pyarray(py))?;
+        d.set_item("acceleration_limits", arm.acceleration_limits.clone().map(|a| a.into_pyarray(py)))?;
+        d.set_item("home", arm.home.clone().into_pyarray(py))?;
+        d.set_item("base_link", arm.base_link.clone())?;
+        d.set_item("tcp_link", arm.tcp_link.clone())?;
+        d.set_item("base_pose", frame_to_array(&chain.base_pose).into_pyarray(py))?;
+        d.set_item("link_names", chain.links.iter().map(|l| l.name.clone()).collect::<Vec<_>>())?;
+        d.set_item("gripper_links", arm.gripper_links.iter().map(|&l| model.links[l].name.clone()).collect::<Vec<_>>())?;
+        d.set_item("finger_joints", arm.finger_joints.iter().map(|&j| model.joints[j].name.clone()).collect::<Vec<_>>())?;
+        d.set_item("model_q_indices", chain.model_q_indices.clone())?;
+        Ok(d)
+    }
+
+    fn fk<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let chain = self.chain();
+        let q = vector(&q, "q", chain.dof())?;
+        let tcp = guarded(|| {
+            chain.check_configuration(q)?;
+            let mut data = ChainData::new(chain);
+            kinematics::forward_kinematics(chain, &mut data, q);
+            Ok(data.tcp)
+        })?;
+        Ok(frame_to_array(&tcp).into_pyarray(py))
+    }
+
+    fn jacobian<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let chain = self.chain();
+        let q = vector(&q, "q", chain.dof())?;
+        let columns = guarded(|| {
+            chain.check_configuration(q)?;
+            let mut data = ChainData::new(chain);
+            kinematics::forward_kinematics(chain, &mut data, q);
+            kinematics::jacobian(chain, &mut data);
+            Ok(data.jacobian)
+        })?;
+        Ok(Array2::from_shape_fn((6, chain.dof()), |(r, c)| columns[c][r]).into_pyarray(py))
+    }
+
+    fn manipulability(&self, q: PyReadonlyArray1<'_, f64>) -> PyResult<f64> {
+        let chain = self.chain();
+        let q = vector(&q, "q", chain.dof())?;
+        guarded(|| {
+            chain.check_configuration(q)?;
+            let mut data = ChainData::new(chain);
+            Ok(kinematics::manipulability(chain, &mut data, q))
+        })
+    }
+
+    /// World poses (L, 4, 4) of the links this arm carries, base first.
+    fn link_poses<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let chain = self.chain();
+        let q = vector(&q, "q", chain.dof())?;
+        let frames = guarded(|| {
+            chain.check_configuration(q)?;
+            let mut data = ChainData::new(chain);
+            kinematics::forward_kinematics(chain, &mut data, q);
+            Ok(chain.links.iter().map(|l| chain.link_pose(&data, l)).collect::<Vec<_>>())
+        })?;
+        let mut out = Array3::zeros((frames.len(), 4, 4));
+        let flat = out.as_slice_mut().expect("contiguous");
+        for (i, f) in frames.iter().enumerate() {
+            f.to_matrix_row_major(&mut flat[i * 16..(i + 1) * 16]);
+        }
+        Ok(out.into_pyarray(py))
+    }
+
+    #[pyo3(signature = (configurations, threads = 0))]
+    fn fk_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, threads: usize) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let chain = self.chain();
+        let (q, rows) = matrix(&configurations, "configurations", chain.dof())?;
+        let out = PyArray3::<f64>::zeros(py, [rows, 4, 4], false);
+        {
+            let mut write = out.readwrite();
+            let poses = write.as_slice_mut().expect("fresh arrays are contiguous");
+            detached(py, || kinematics::fk_batch(chain, q, poses, Threads::from_count(threads)))?;
+        }
+        Ok(out)
+    }
+
+    #[pyo3(signature = (configurations, threads = 0))]
+    fn jacobian_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, threads: usize) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let chain = self.chain();
+        let (q, rows) = matrix(&configurations, "configurations", chain.dof())?;
+        let out = PyArray3::<f64>::zeros(py, [rows, 6, chain.dof()], false);
+        {
+            let mut write = out.readwrite();
+            let jacobians = write.as_slice_mut().expect("fresh arrays are contiguous");
+            detached(py, || kinematics::jacobian_batch(chain, q, jacobians, Threads::from_count(threads)))?;
+        }
+        Ok(out)
+    }
+
+    #[pyo3(signature = (configurations, threads = 0))]
+    fn manipulability_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, threads: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let chain = self.chain();
+        let (q, rows) = matrix(&configurations, "configurations", chain.dof())?;
+        let out = PyArray1::<f64>::zeros(py, [rows], false);
+        {
+            let mut write = out.readwrite();
+            let values = write.as_slice_mut().expect("fresh arrays are contiguous");
+            detached(py, || kinematics::manipulability_batch(chain, q, values, Threads::from_count(threads)))?;
+        }
+        Ok(out)
+    }
+}

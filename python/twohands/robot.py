@@ -1,0 +1,193 @@
+"""Robots and arms: the kinematics of a fixed dual-arm robot."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import yaml
+from numpy.typing import ArrayLike, NDArray
+
+from . import _arrays, _core
+
+DEFAULT_ROBOT = "dual_lwa4d"
+
+
+def shipped_robot_dir(name: str = DEFAULT_ROBOT) -> Path:
+    """Folder of a robot shipped with the package (URDF and robot.yaml)."""
+    folder = Path(str(resources.files("twohands") / "robots" / name))
+    if not (folder / "robot.yaml").is_file():
+        available = sorted(p.name for p in folder.parent.iterdir() if (p / "robot.yaml").is_file())
+        raise ValueError(f"robot: no shipped robot named {name!r} (shipped: {', '.join(available)})")
+    return folder
+
+
+class Arm:
+    """One arm: a serial chain from its base link to its TCP.
+
+    Joint vectors have one entry per arm joint, in ``joint_names`` order.
+    """
+
+    def __init__(self, core_arm: _core.Arm) -> None:
+        self._core = core_arm
+        info = core_arm.info()
+        self.name: str = core_arm.name
+        self.dof: int = core_arm.dof
+        self.joint_names: list[str] = info["joint_names"]
+        self.lower: NDArray[np.float64] = info["lower"]
+        self.upper: NDArray[np.float64] = info["upper"]
+        self.velocity_limits: NDArray[np.float64] = info["velocity_limits"]
+        self.effort_limits: NDArray[np.float64] = info["effort_limits"]
+        self.acceleration_limits: NDArray[np.float64] | None = info["acceleration_limits"]
+        self.home: NDArray[np.float64] = info["home"]
+        self.base_link: str = info["base_link"]
+        self.tcp_link: str = info["tcp_link"]
+        self.base_pose: NDArray[np.float64] = info["base_pose"]
+        self.link_names: list[str] = info["link_names"]
+        self.gripper_links: list[str] = info["gripper_links"]
+        self.finger_joints: list[str] = info["finger_joints"]
+        self.model_q_indices: list[int] = info["model_q_indices"]
+        for array in (self.lower, self.upper, self.home, self.base_pose):
+            array.setflags(write=False)
+
+    def __repr__(self) -> str:
+        return f"Arm({self.name!r}, dof={self.dof}, {self.base_link} -> {self.tcp_link})"
+
+    def _q(self, q: ArrayLike) -> NDArray[np.float64]:
+        return _arrays.vector(q, "q", self.dof)
+
+    def _batch(self, configurations: ArrayLike) -> NDArray[np.float64]:
+        return _arrays.rows(configurations, "configurations", self.dof)
+
+    def fk(self, q: ArrayLike) -> NDArray[np.float64]:
+        """TCP pose in the world (URDF root) frame, a 4x4 homogeneous matrix."""
+        return self._core.fk(self._q(q))
+
+    def jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Geometric Jacobian (6, dof): linear rows first, at the TCP origin, in world axes."""
+        return self._core.jacobian(self._q(q))
+
+    def manipulability(self, q: ArrayLike) -> float:
+        """Yoshikawa manipulability sqrt(det(J Jᵀ))."""
+        return self._core.manipulability(self._q(q))
+
+    def link_poses(self, q: ArrayLike) -> dict[str, NDArray[np.float64]]:
+        """World pose of every link the arm carries, base link first."""
+        poses = self._core.link_poses(self._q(q))
+        return dict(zip(self.link_names, poses))
+
+    def fk_batch(self, configurations: ArrayLike, threads: int = 0) -> NDArray[np.float64]:
+        """TCP poses (N, 4, 4) for configurations (N, dof). ``threads=0`` uses all cores."""
+        return self._core.fk_batch(self._batch(configurations), threads)
+
+    def jacobian_batch(self, configurations: ArrayLike, threads: int = 0) -> NDArray[np.float64]:
+        """Jacobians (N, 6, dof) for configurations (N, dof)."""
+        return self._core.jacobian_batch(self._batch(configurations), threads)
+
+    def manipulability_batch(self, configurations: ArrayLike, threads: int = 0) -> NDArray[np.float64]:
+        """Manipulability (N,) for configurations (N, dof)."""
+        return self._core.manipulability_batch(self._batch(configurations), threads)
+
+    def random_configurations(self, count: int, seed: int) -> NDArray[np.float64]:
+        """Uniform samples within the joint limits (continuous joints in [-π, π])."""
+        rng = np.random.default_rng(seed)
+        lower = np.where(np.isfinite(self.lower), self.lower, -np.pi)
+        upper = np.where(np.isfinite(self.upper), self.upper, np.pi)
+        return rng.uniform(lower, upper, size=(count, self.dof))
+
+
+class Robot:
+    """A fixed dual-arm robot: a URDF plus a config naming its two arms."""
+
+    def __init__(self, core_robot: _core.Robot, config_path: Path | None = None) -> None:
+        self._core = core_robot
+        self.config_path = config_path
+        self.arms: dict[str, Arm] = {name: Arm(core_robot.arm(name)) for name in ("left", "right")}
+
+    @classmethod
+    def default(cls) -> "Robot":
+        """The shipped robot: a torso with two 7-DOF Schunk LWA 4D arms and parallel grippers."""
+        return cls.shipped(DEFAULT_ROBOT)
+
+    @classmethod
+    def shipped(cls, name: str) -> "Robot":
+        folder = shipped_robot_dir(name)
+        return cls.from_config(folder / "robot.yaml")
+
+    @classmethod
+    def from_config(cls, config: str | os.PathLike[str], package_dirs: Sequence[str | os.PathLike[str]] = ()) -> "Robot":
+        """Loads a robot config whose ``urdf`` key points at the URDF (relative to the config)."""
+        config_path = Path(config)
+        text = config_path.read_text()
+        data = yaml.safe_load(text)
+        urdf = data.get("urdf") if isinstance(data, dict) else None
+        if not urdf:
+            raise _core.RobotConfigError(f"invalid robot config {config_path}: urdf: missing; give the URDF path or use Robot.from_urdf")
+        return cls.from_urdf(config_path.parent / urdf, config_path, package_dirs)
+
+    @classmethod
+    def from_urdf(
+        cls,
+        urdf: str | os.PathLike[str],
+        config: str | os.PathLike[str] | Mapping[str, Any],
+        package_dirs: Sequence[str | os.PathLike[str]] = (),
+    ) -> "Robot":
+        """Loads a URDF with a robot config, given as a YAML file or as a dict."""
+        if isinstance(config, Mapping):
+            text, origin, config_path = yaml.safe_dump(dict(config), sort_keys=False), "<dict>", None
+        else:
+            config_path = Path(config)
+            text, origin = config_path.read_text(), str(config_path)
+        core = _core.Robot.load(str(urdf), text, origin, [str(p) for p in package_dirs])
+        return cls(core, config_path)
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, arms={list(self.arms)}, urdf={str(self.urdf_path)!r})"
+
+    @property
+    def name(self) -> str:
+        return self._core.name
+
+    @property
+    def urdf_path(self) -> Path:
+        return Path(self._core.urdf_path)
+
+    @property
+    def hash(self) -> str:
+        """SHA-256 of the URDF and the config: the key of every cache built for this robot."""
+        return self._core.hash
+
+    @property
+    def link_names(self) -> list[str]:
+        return self._core.link_names
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Movable joints of the whole robot, in full-configuration order."""
+        return self._core.joint_names
+
+    @property
+    def fixed_configuration(self) -> NDArray[np.float64]:
+        """Full configuration with every arm joint at 0 and other joints at their config values."""
+        return self._core.fixed_configuration
+
+    def full_configuration(self, left: ArrayLike | None = None, right: ArrayLike | None = None) -> NDArray[np.float64]:
+        """Full configuration vector with each arm at the given joints, or at home when omitted."""
+        q = self.fixed_configuration.copy()
+        for name, values in (("left", left), ("right", right)):
+            arm = self.arms[name]
+            q[arm.model_q_indices] = arm.home if values is None else arm._q(values)
+        return q
+
+    def link_poses(self, q: ArrayLike | None = None) -> dict[str, NDArray[np.float64]]:
+        """World pose of every link for a full configuration (default: both arms at home)."""
+        full = self.full_configuration() if q is None else _arrays.vector(q, "q", len(self.joint_names))
+        return dict(zip(self.link_names, self._core.link_poses(full)))
+
+    def link_geometry(self, link: str, kind: str = "collision") -> list[dict[str, Any]]:
+        """Shapes of one link (``kind`` 'collision' or 'visual'), each with its origin in the link frame."""
+        return self._core.link_geometry(link, kind)
