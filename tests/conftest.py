@@ -1,0 +1,62 @@
+from __future__ import annotations
+
+import glob
+import os
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+import twohands
+
+
+def example_robot_data_dir() -> Path:
+    """Robots of the example-robot-data pip package (it has no loader, so find them by path)."""
+    for entry in sys.path:
+        candidate = Path(entry) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+        if candidate.is_dir():
+            return candidate
+    matches = glob.glob(os.path.join(sys.prefix, "**", "example-robot-data", "robots"), recursive=True)
+    if matches:
+        return Path(matches[0])
+    raise RuntimeError("example-robot-data is not installed; it is a dev dependency (uv sync --extra dev)")
+
+
+BAXTER_CONFIG = {
+    "name": "baxter",
+    "arms": {
+        # The left arm ends at a tip link with an explicit TCP offset, the right at a TCP link of the URDF,
+        # so both ways of naming the TCP are checked against Pinocchio.
+        "left": {
+            "base_link": "left_arm_mount",
+            "tip_link": "left_hand_link",
+            "tcp_offset": {"xyz": [0.0, 0.01, 0.12], "rpy": [0.1, -0.2, 0.3]},
+            "gripper": {"links": ["left_gripper_base_link", "l_gripper_l_finger", "l_gripper_r_finger"],
+                        "finger_joints": ["l_gripper_l_finger_joint", "l_gripper_r_finger_joint"]},
+        },
+        "right": {"base_link": "right_arm_mount", "tcp_link": "right_gripper"},
+    },
+}
+
+
+@pytest.fixture(scope="session")
+def default_robot() -> twohands.Robot:
+    return twohands.Robot.default()
+
+
+@pytest.fixture(scope="session")
+def baxter_urdf() -> Path:
+    return example_robot_data_dir() / "baxter_description" / "urdf" / "baxter.urdf"
+
+
+@pytest.fixture(scope="session")
+def baxter_config_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("baxter") / "baxter.yaml"
+    path.write_text(yaml.safe_dump(BAXTER_CONFIG, sort_keys=False))
+    return path
+
+
+@pytest.fixture(scope="session")
+def baxter(baxter_urdf: Path, baxter_config_path: Path) -> twohands.Robot:
+    return twohands.Robot.from_urdf(baxter_urdf, baxter_config_path)

@@ -1,0 +1,135 @@
+"""Bad input gets a clear error naming the field and the value, from Python."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import twohands
+
+URDF_HEAD = '<robot name="r"><link name="world"/><link name="base"/><link name="tool"/>'
+GOOD_JOINTS = (
+    '<joint name="mount" type="fixed"><parent link="world"/><child link="base"/></joint>'
+    '<joint name="j1" type="revolute"><parent link="base"/><child link="tool"/><axis xyz="0 0 1"/>'
+    '<limit lower="-1" upper="1" velocity="1" effort="1"/></joint>'
+)
+
+
+def write(tmp_path: Path, name: str, text: str) -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def load(tmp_path: Path, urdf_text: str, config: dict | None = None) -> twohands.Robot:
+    urdf = write(tmp_path, "robot.urdf", urdf_text)
+    config = config or {"arms": {"left": {"base_link": "base", "tcp_link": "tool"}, "right": {"base_link": "base", "tcp_link": "tool"}}}
+    return twohands.Robot.from_urdf(urdf, config)
+
+
+@pytest.mark.parametrize(
+    "joints, fragments",
+    [
+        ('<joint name="j" type="fixed"><parent link="world"/><child link="nowhere"/></joint>', ["joint 'j' child", "'nowhere'"]),
+        ('<joint name="j" type="hinge"><parent link="world"/><child link="base"/></joint>', ["hinge"]),
+        ('<joint name="j" type="planar"><parent link="world"/><child link="base"/></joint>', ["joint 'j' type", "planar"]),
+        ('<joint name="j" type="fixed"><parent link="world"/><child link="base"/><origin xyz="nan 0 0"/></joint>', ["origin xyz[0]", "NaN"]),
+        (
+            '<joint name="j" type="prismatic"><parent link="world"/><child link="base"/><limit lower="0.5" upper="0.1" velocity="1" effort="1"/></joint>',
+            ["joint 'j' limit", "lower 0.5 is greater than upper 0.1"],
+        ),
+        ('<joint name="a" type="fixed"><parent link="world"/><child link="base"/></joint>', ["2 root links", "world, tool"]),
+        (
+            '<joint name="a" type="fixed"><parent link="world"/><child link="base"/></joint>'
+            '<joint name="b" type="fixed"><parent link="base"/><child link="tool"/></joint>'
+            '<joint name="c" type="fixed"><parent link="tool"/><child link="base"/></joint>',
+            ["two parent joints", "'c'"],
+        ),
+    ],
+)
+def test_malformed_urdf(tmp_path: Path, joints: str, fragments: list[str]) -> None:
+    with pytest.raises(twohands.UrdfError) as error:
+        load(tmp_path, URDF_HEAD + joints + "</robot>")
+    for fragment in fragments:
+        assert fragment in str(error.value)
+
+
+def test_not_xml(tmp_path: Path) -> None:
+    with pytest.raises(twohands.UrdfError, match="malformed URDF"):
+        load(tmp_path, "<robot name='r'><link name='a'>")
+
+
+def test_missing_files(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError, match="nope.urdf"):
+        twohands.Robot.from_urdf(tmp_path / "nope.urdf", {"arms": {}})
+    with pytest.raises(FileNotFoundError):
+        twohands.Robot.from_config(tmp_path / "nope.yaml")
+
+
+@pytest.mark.parametrize(
+    "config, fragments",
+    [
+        ({"arms": {"left": {"base_link": "base", "tcp_link": "tool"}}}, ["arms", "'left' and 'right'"]),
+        ({"arms": {"left": {"base_link": "tool", "tcp_link": "base"}, "right": {"base_link": "base", "tcp_link": "tool"}}}, ["arms.left.tcp_link", "does not connect"]),
+        ({"arms": {"left": {"base_link": "base", "tcp_link": "tool", "home": [5.0]}, "right": {"base_link": "base", "tcp_link": "tool"}}}, ["arms.left.home[0]", "5"]),
+        ({"arms": {"left": {"base_link": "base", "tcp_link": "tool", "colour": "red"}, "right": {"base_link": "base", "tcp_link": "tool"}}}, ["unknown field `colour`"]),
+        ({"arms": {"left": {"base_link": "base"}, "right": {"base_link": "base", "tcp_link": "tool"}}}, ["arms.left.tcp_link", "missing"]),
+        ({"arms": {"left": {"base_link": "base", "tcp_link": "tool", "tcp_offset": {"xyz": [0, 0, 1]}}, "right": {"base_link": "base", "tcp_link": "tool"}}}, ["arms.left.tcp_offset", "tip_link"]),
+    ],
+)
+def test_bad_config(tmp_path: Path, config: dict, fragments: list[str]) -> None:
+    # The two arms may not share joints, so the good case needs a second chain; the bad cases fail before that.
+    with pytest.raises(twohands.RobotConfigError) as error:
+        load(tmp_path, URDF_HEAD + GOOD_JOINTS + "</robot>", config)
+    for fragment in fragments:
+        assert fragment in str(error.value), str(error.value)
+
+
+def test_shared_joints_are_rejected(tmp_path: Path) -> None:
+    with pytest.raises(twohands.RobotConfigError, match="share joints"):
+        load(tmp_path, URDF_HEAD + GOOD_JOINTS + "</robot>")
+
+
+def test_config_file_errors_give_line(tmp_path: Path) -> None:
+    urdf = write(tmp_path, "robot.urdf", URDF_HEAD + GOOD_JOINTS + "</robot>")
+    config = write(tmp_path, "robot.yaml", yaml.safe_dump({"urdf": "robot.urdf", "arms": {"left": {"base_link": "base", "tcp_lnk": "tool"}}}))
+    with pytest.raises(twohands.RobotConfigError, match=r"unknown field `tcp_lnk`.*line"):
+        twohands.Robot.from_config(config)
+    del urdf
+
+
+def test_wrong_shapes_and_dtypes(default_robot: twohands.Robot) -> None:
+    arm = default_robot.arms["left"]
+    with pytest.raises(ValueError, match=r"q: expected shape \(7,\), got \(6,\)"):
+        arm.fk(np.zeros(6))
+    with pytest.raises(ValueError, match=r"expected shape \(7,\), got \(1, 7\)"):
+        arm.jacobian(np.zeros((1, 7)))
+    with pytest.raises(ValueError, match=r"configurations: expected shape \(N, 7\), got \(10, 6\)"):
+        arm.fk_batch(np.zeros((10, 6)))
+    with pytest.raises(ValueError, match=r"expected shape \(N, 7\), got \(7,\)"):
+        arm.manipulability_batch(np.zeros(7))
+    with pytest.raises(ValueError, match="dtype"):
+        arm.fk(np.array(["a"] * 7))
+    with pytest.raises(ValueError, match="dtype"):
+        arm.fk(np.zeros(7, dtype=complex))
+    with pytest.raises(ValueError, match=r"q\[2\]"):
+        arm.manipulability(np.array([0, 0, np.nan, 0, 0, 0, 0.0]))
+    bad = np.zeros((5, 7))
+    bad[3, 4] = np.inf
+    with pytest.raises(ValueError, match=r"configurations\[3, 4\]"):
+        arm.fk_batch(bad)
+    with pytest.raises(ValueError, match=r"expected shape \(18,\)"):
+        default_robot.link_poses(np.zeros(3))
+
+
+def test_inputs_need_no_copy_and_other_layouts_work(default_robot: twohands.Robot) -> None:
+    arm = default_robot.arms["right"]
+    configurations = arm.random_configurations(64, seed=0)
+    expected = arm.fk_batch(configurations)
+    np.testing.assert_array_equal(arm.fk_batch(np.asfortranarray(configurations)), expected)
+    np.testing.assert_array_equal(arm.fk_batch(configurations.astype(np.float32).astype(np.float64)[:, :].copy()), arm.fk_batch(configurations.astype(np.float32)))
+    np.testing.assert_array_equal(arm.fk_batch(np.repeat(configurations, 2, axis=0)[::2]), expected)
+    assert arm.fk_batch(np.zeros((0, 7))).shape == (0, 4, 4)
