@@ -4,8 +4,10 @@
 //! Pure Rust; the Python package binds it through `twohands-py`.
 
 pub mod error;
+pub mod handover;
 pub mod kinematics;
 pub mod math;
 pub mod model;
+pub mod reach;
 
 pub use error::{Error, Result};

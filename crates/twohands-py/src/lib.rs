@@ -3,6 +3,8 @@
 
 mod arrays;
 mod errors;
+mod handover;
+mod reach;
 mod robot;
 
 use pyo3::prelude::*;
@@ -13,5 +15,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<robot::PyArm>()?;
+    reach::register(m)?;
+    handover::register(m)?;
     Ok(())
 }

@@ -162,7 +162,7 @@ pub fn forward_kinematics(chain: &ArmChain, data: &mut ChainData, q: &[f64]) {
         if joint.prismatic {
             frame.translate_local_z(value);
         } else {
-            let (sin, cos) = value.sin_cos();
+            let (sin, cos) = crate::math::sin_cos(value);
             frame.rotate_local_z(sin, cos);
         }
         *out = frame;

@@ -16,7 +16,22 @@ pub fn manipulability(chain: &ArmChain, data: &mut ChainData, q: &[f64]) -> f64 
 #[inline]
 pub fn manipulability_from_jacobian(columns: &[[f64; 6]]) -> f64 {
     let mut gram = [[0.0f64; 6]; 6];
-    let dim = if columns.len() >= 6 {
+    let dim = if columns.len() == 7 {
+        // The common 7-joint case: rows padded to 8 lanes, so each Gram entry is one
+        // vectorised dot product.
+        let mut rows = [[0.0f64; 8]; 6];
+        for (c, column) in columns.iter().enumerate() {
+            for r in 0..6 {
+                rows[r][c] = column[r];
+            }
+        }
+        for r in 0..6 {
+            for s in 0..=r {
+                gram[r][s] = dot8(&rows[r], &rows[s]);
+            }
+        }
+        6
+    } else if columns.len() >= 6 {
         for c in columns {
             for r in 0..6 {
                 for s in 0..=r {
@@ -36,32 +51,42 @@ pub fn manipulability_from_jacobian(columns: &[[f64; 6]]) -> f64 {
     sqrt_det_spd(&mut gram, dim)
 }
 
+#[inline(always)]
+fn dot8(a: &[f64; 8], b: &[f64; 8]) -> f64 {
+    let mut lanes = [0.0; 4];
+    for i in 0..4 {
+        lanes[i] = a[i] * b[i] + a[i + 4] * b[i + 4];
+    }
+    (lanes[0] + lanes[2]) + (lanes[1] + lanes[3])
+}
+
 /// sqrt(det(A)) of a symmetric positive semi-definite matrix (lower triangle used),
-/// by Cholesky: det(A) = Π L_ii². A non-positive pivot means a singular matrix.
+/// by an LDLᵀ factorisation: det(A) = Π D_j, with one square root at the end.
+/// A non-positive pivot means a singular matrix.
 #[inline]
 fn sqrt_det_spd(a: &mut [[f64; 6]; 6], dim: usize) -> f64 {
+    let mut pivots = [0.0f64; 6];
     let mut product = 1.0;
     for j in 0..dim {
-        let mut diagonal = a[j][j];
+        let mut pivot = a[j][j];
         for k in 0..j {
-            diagonal -= a[j][k] * a[j][k];
+            pivot -= a[j][k] * a[j][k] * pivots[k];
         }
-        if diagonal <= 0.0 {
+        if pivot <= 0.0 {
             return 0.0;
         }
-        let l = diagonal.sqrt();
-        a[j][j] = l;
-        product *= l;
-        let inverse = 1.0 / l;
+        pivots[j] = pivot;
+        product *= pivot;
+        let inverse = 1.0 / pivot;
         for i in (j + 1)..dim {
             let mut value = a[i][j];
             for k in 0..j {
-                value -= a[i][k] * a[j][k];
+                value -= a[i][k] * a[j][k] * pivots[k];
             }
             a[i][j] = value * inverse;
         }
     }
-    product
+    product.sqrt()
 }
 
 #[cfg(test)]

@@ -1,0 +1,95 @@
+//! Task evaluation and handover pose selection.
+
+use numpy::{IntoPyArray, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use twohands_core::handover::{self, ArmAtPose, HandoverCriterion, HandoverSettings};
+use twohands_core::math::Frame;
+
+use crate::errors::guarded;
+use crate::reach::PyReachMap;
+
+fn pose(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Frame> {
+    if array.shape() != [4, 4] {
+        return Err(PyValueError::new_err(format!("{field}: expected a 4x4 transform, got shape {:?}", array.shape())));
+    }
+    let slice = array.as_slice().map_err(|_| PyValueError::new_err(format!("{field}: expected a C-contiguous array")))?;
+    guarded(|| Frame::from_matrix_row_major(field, slice))
+}
+
+fn arm_dict<'py>(py: Python<'py>, state: &ArmAtPose) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("samples", state.samples)?;
+    d.set_item("manipulability", state.manipulability)?;
+    d.set_item("usable_directions", state.usable_directions)?;
+    d.set_item("reachable", state.reachable())?;
+    Ok(d)
+}
+
+/// Strategy, reason, per-arm map values and (for handovers) ranked handover candidates.
+#[pyfunction]
+#[pyo3(signature = (map, start, goal, start_usable, goal_usable, criterion = "average", vicinity_voxels = 3.0, max_candidates = 100))]
+#[allow(clippy::too_many_arguments)]
+pub fn plan_task<'py>(
+    py: Python<'py>,
+    map: &PyReachMap,
+    start: PyReadonlyArray2<'py, f64>,
+    goal: PyReadonlyArray2<'py, f64>,
+    start_usable: u64,
+    goal_usable: u64,
+    criterion: &str,
+    vicinity_voxels: f64,
+    max_candidates: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let start = pose(&start, "start")?;
+    let goal = pose(&goal, "goal")?;
+    let settings = HandoverSettings {
+        criterion: guarded(|| HandoverCriterion::parse(criterion))?,
+        vicinity_voxels,
+        max_candidates,
+    };
+    let plan = guarded(|| handover::plan_task(&map.inner, &start, &goal, start_usable, goal_usable, &settings))?;
+    let names = &map.inner.arm_names;
+    let out = PyDict::new(py);
+    out.set_item("strategy", plan.evaluation.strategy.name())?;
+    out.set_item("reason", &plan.evaluation.reason)?;
+    for (label, states) in [("start", &plan.evaluation.start), ("goal", &plan.evaluation.goal)] {
+        let d = PyDict::new(py);
+        for (name, state) in names.iter().zip(states.iter()) {
+            d.set_item(name, arm_dict(py, state)?)?;
+        }
+        out.set_item(label, d)?;
+    }
+    if let Some(selection) = plan.handover {
+        let d = PyDict::new(py);
+        d.set_item("criterion", selection.criterion.name())?;
+        d.set_item("vicinity", selection.vicinity)?;
+        d.set_item("requested_vicinity", selection.requested_vicinity)?;
+        d.set_item("widened", selection.widened())?;
+        d.set_item("total", selection.total)?;
+        let mut candidates = Vec::new();
+        for c in &selection.candidates {
+            let item = PyDict::new(py);
+            let mut matrix = numpy::ndarray::Array2::<f64>::zeros((4, 4));
+            c.pose.to_matrix_row_major(matrix.as_slice_mut().expect("contiguous"));
+            item.set_item("pose", matrix.into_pyarray(py))?;
+            item.set_item("t", c.t)?;
+            item.set_item("distance", c.distance)?;
+            item.set_item("manipulability", c.manipulability.to_vec())?;
+            item.set_item("score", c.score)?;
+            item.set_item("voxel", c.voxel)?;
+            candidates.push(item);
+        }
+        d.set_item("candidates", candidates)?;
+        out.set_item("handover", d)?;
+    } else {
+        out.set_item("handover", py.None())?;
+    }
+    Ok(out)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(plan_task, m)?)?;
+    Ok(())
+}
