@@ -60,3 +60,17 @@ def baxter_config_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="session")
 def baxter(baxter_urdf: Path, baxter_config_path: Path) -> twohands.Robot:
     return twohands.Robot.from_urdf(baxter_urdf, baxter_config_path)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def isolated_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Maps built by the tests go to a temporary cache, never the user's."""
+    path = tmp_path_factory.mktemp("cache")
+    os.environ["TWOHANDS_CACHE_DIR"] = str(path)
+    return path
+
+
+@pytest.fixture(scope="session")
+def default_map(default_robot: twohands.Robot) -> twohands.ReachabilityMap:
+    """The default map (default settings), as the CLI and the demo use it."""
+    return twohands.ReachabilityMap.for_robot(default_robot, twohands.ReachSettings(), progress=False)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -33,10 +34,42 @@ def test_robot_summary_baxter(baxter_urdf: Path, baxter_config_path: Path) -> No
     assert "left_s0" in result.output and "right_w2" in result.output
 
 
-def test_demo_runs() -> None:
-    result = runner.invoke(app, ["demo", "--samples", "2000"], env={"COLUMNS": "200"})
+def test_demo_evaluates_the_fig1_task() -> None:
+    result = runner.invoke(app, ["demo"], env={"COLUMNS": "200"})
     assert result.exit_code == 0, result.output
-    assert "manipulability" in result.output
+    assert "handover_left_to_right" in result.output
+    assert "handover candidates" in result.output
+
+
+def test_reach_build_summarises() -> None:
+    result = runner.invoke(app, ["reach", "build", "--samples", "40000", "--resolution", "0.06", "--seed", "3"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0, result.output
+    for fragment in ("voxels reachable by left", "voxels reachable by both", "build time", "convergence (right)", "cached at"):
+        assert fragment in result.output
+
+
+def test_reach_show_writes_pictures(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["reach", "show", "-o", str(tmp_path), "--samples", "40000", "--resolution", "0.06"])
+    assert result.exit_code == 0, result.output
+    for name in ("slices_horizontal.png", "slices_vertical.png", "projections.png"):
+        data = (tmp_path / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+
+
+def test_task_json() -> None:
+    result = runner.invoke(app, ["task", "--start", "0.55,0.5,0.86", "--goal", "0.15,-0.7,0.74,0,0,0.7071068,0.7071068", "--json"])
+    assert result.exit_code == 0, result.output
+    evaluation = json.loads(result.output)
+    assert evaluation["strategy"] == "handover_left_to_right"
+    assert evaluation["handover_candidates"] and "reason" in evaluation
+    far = runner.invoke(app, ["task", "--start", "0.55,0.5,0.86", "--goal", "3,0,0", "--json"])
+    assert json.loads(far.output)["strategy"] == "infeasible"
+
+
+def test_task_rejects_bad_poses() -> None:
+    result = runner.invoke(app, ["task", "--start", "1,2", "--goal", "0,0,0"])
+    assert result.exit_code != 0
+    assert "--start" in result.output
 
 
 def test_console_script_reports_errors_cleanly(tmp_path: Path) -> None:

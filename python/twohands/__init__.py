@@ -2,6 +2,24 @@
 
 from ._core import RobotConfigError, TwohandsError, UrdfError
 from ._core import __version__ as __version__
+from .reach import ReachabilityMap, ReachSettings
 from .robot import Arm, Robot
+from .scene import Scene, SceneError
+from .task import HandoverCandidate, TaskEvaluation, evaluate_task, handover_candidates
 
-__all__ = ["Arm", "Robot", "RobotConfigError", "TwohandsError", "UrdfError", "__version__"]
+__all__ = [
+    "Arm",
+    "HandoverCandidate",
+    "ReachSettings",
+    "ReachabilityMap",
+    "Robot",
+    "RobotConfigError",
+    "Scene",
+    "SceneError",
+    "TaskEvaluation",
+    "TwohandsError",
+    "UrdfError",
+    "__version__",
+    "evaluate_task",
+    "handover_candidates",
+]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 from typing import Optional
@@ -14,6 +15,8 @@ from rich.table import Table
 from .robot import Arm, Robot
 
 app = typer.Typer(help="Bimanual handover planning for fixed dual-arm robots.", no_args_is_help=True, add_completion=False)
+reach_app = typer.Typer(help="The reachability map R: build it, or draw it.", no_args_is_help=True)
+app.add_typer(reach_app, name="reach")
 console = Console()
 
 ConfigOption = typer.Option(None, "--config", "-c", help="Robot config (YAML); default: the shipped dual LWA 4D robot.")
@@ -80,26 +83,172 @@ def robot(config: Optional[Path] = ConfigOption, urdf: Optional[Path] = UrdfOpti
     console.print(f"robot hash {loaded.hash[:16]}…  ({len(loaded.link_names)} links, {len(loaded.joint_names)} movable joints)")
 
 
-@app.command()
-def demo(samples: int = typer.Option(200_000, help="Configurations per arm for the kinematics run."), seed: int = 0) -> None:
-    """Run the pipeline on the embedded default robot and scene, as far as it is built."""
-    loaded = Robot.default()
-    for table in robot_tables(loaded):
-        console.print(table)
-    console.rule("kinematics")
-    for arm in loaded.arms.values():
-        configurations = arm.random_configurations(samples, seed)
-        start = time.perf_counter()
-        values = arm.manipulability_batch(configurations)
-        elapsed = time.perf_counter() - start
-        console.print(
-            f"{arm.name}: FK + Jacobian + manipulability of {samples:,} random configurations in {elapsed * 1e3:.1f} ms "
-            f"({samples / elapsed / 1e6:.2f} M/s); manipulability mean {values.mean():.4f}, max {values.max():.4f}"
+ResolutionOption = typer.Option(None, "--resolution", "-r", help="Voxel edge in metres (default 0.03).")
+SamplesOption = typer.Option(None, "--samples", "-n", help="Random configurations per arm (default 2,000,000).")
+SeedOption = typer.Option(None, "--seed", help="Seed of the sampling (default 0).")
+SceneOption = typer.Option(None, "--scene", "-s", help="Scene file (YAML); default: the shipped Fig. 1 scene.")
+
+
+def reach_settings(resolution: Optional[float], samples: Optional[int], seed: Optional[int]):
+    from .reach import ReachSettings
+
+    defaults = ReachSettings()
+    try:
+        return ReachSettings(
+            defaults.resolution if resolution is None else resolution,
+            defaults.samples if samples is None else samples,
+            defaults.seed if seed is None else seed,
         )
+    except ValueError as error:
+        raise typer.BadParameter(str(error)) from None
+
+
+def load_map(robot: Robot, settings):
+    from .reach import ReachabilityMap
+
+    return ReachabilityMap.for_robot(robot, settings, progress=True, log=lambda message: console.print(f"[yellow]{message}[/]"))
+
+
+def load_scene(scene: Optional[Path]):
+    from .scene import Scene
+
+    return Scene.default() if scene is None else Scene.from_yaml(scene)
+
+
+@reach_app.command("build")
+def reach_build(
+    samples: Optional[int] = SamplesOption,
+    resolution: Optional[float] = ResolutionOption,
+    seed: Optional[int] = SeedOption,
+    config: Optional[Path] = ConfigOption,
+    urdf: Optional[Path] = UrdfOption,
+    check_convergence: bool = typer.Option(True, help="Also build with half the samples and report the change."),
+) -> None:
+    """Build the reachability map (and cache it), then summarise it."""
+    from .reach import ReachabilityMap, ReachSettings
+
+    robot = load_robot(config, urdf)
+    settings = reach_settings(resolution, samples, seed)
+    reach_map = ReachabilityMap.build(robot, settings, progress=True)
+    path = reach_map.save(ReachabilityMap.cache_path(robot, settings))
+    table = Table(title=f"Reachability map of {robot.name}")
+    table.add_column("")
+    table.add_column("value", justify="right")
+    table.add_row("grid", f"{reach_map.dims[0]} x {reach_map.dims[1]} x {reach_map.dims[2]} voxels of {reach_map.resolution} m")
+    table.add_row("samples per arm", f"{settings.samples:,} (seed {settings.seed})")
+    for arm in ("left", "right"):
+        table.add_row(f"voxels reachable by {arm}", f"{reach_map.reachable_voxels(arm):,}")
+        table.add_row(f"samples left out ({arm}, filter: {reach_map.sample_filter})", f"{reach_map.rejected_samples(arm):,}")
+    table.add_row("voxels reachable by both", f"{reach_map.both_reachable_voxels():,}")
+    seconds = reach_map.build_seconds or 0.0
+    table.add_row("build time", f"{seconds:.2f} s ({2 * settings.samples / max(seconds, 1e-9) / 1e6:.2f} M samples/s)")
+    if check_convergence:
+        half = ReachabilityMap.build(robot, ReachSettings(settings.resolution, max(1, settings.samples // 2), settings.seed), progress=False)
+        for arm in ("left", "right"):
+            table.add_row(f"convergence ({arm}): voxels changed from N/2 to N", f"{100 * reach_map.reachability_change(half, arm):.2f} %")
+    table.add_row("cached at", str(path))
+    console.print(table)
+
+
+@reach_app.command("show")
+def reach_show(
+    out: Path = typer.Option(..., "--out", "-o", help="Folder for the PNG files."),
+    samples: Optional[int] = SamplesOption,
+    resolution: Optional[float] = ResolutionOption,
+    seed: Optional[int] = SeedOption,
+    scene: Optional[Path] = SceneOption,
+) -> None:
+    """Write PNG slices and projections of the map, with the robot and the scene drawn in."""
+    from .reach_plots import write_reach_plots
+
+    loaded_scene = load_scene(scene)
+    robot = loaded_scene.load_robot()
+    reach_map = load_map(robot, reach_settings(resolution, samples, seed))
+    for path in write_reach_plots(reach_map, robot, out, loaded_scene):
+        console.print(f"wrote {path}")
+
+
+def print_evaluation(evaluation, top: int) -> None:
+    colour = "red" if evaluation.strategy == "infeasible" else "green"
+    console.print(f"strategy: [bold {colour}]{evaluation.strategy}[/]")
+    console.print(f"reason: {evaluation.reason}")
+    if evaluation.handover_candidates:
+        widened = f", widened from {evaluation.requested_vicinity:.3f} m" if evaluation.vicinity_widened else ""
+        table = Table(title=f"handover candidates (criterion {evaluation.criterion}, within {evaluation.vicinity:.3f} m of the segment{widened}; {evaluation.candidates_in_vicinity} voxels)")
+        for column in ("#", "position [m]", "quaternion (x, y, z, w)", "t", "dist [m]", "m left", "m right", "score"):
+            table.add_column(column, justify="right")
+        for i, c in enumerate(evaluation.handover_candidates[:top]):
+            table.add_row(
+                str(i + 1),
+                "(" + ", ".join(f"{v:+.3f}" for v in c.position) + ")",
+                "(" + ", ".join(f"{v:+.3f}" for v in c.orientation) + ")",
+                f"{c.t:.3f}",
+                f"{c.distance_to_segment:.3f}",
+                f"{c.manipulability['left']:.4f}",
+                f"{c.manipulability['right']:.4f}",
+                f"{c.score:.4f}",
+            )
+        console.print(table)
+
+
+@app.command()
+def task(
+    start: Optional[str] = typer.Option(None, help="Start pose x,y,z[,qx,qy,qz,qw]; default: the scene's."),
+    goal: Optional[str] = typer.Option(None, help="Goal pose x,y,z[,qx,qy,qz,qw]; default: the scene's."),
+    scene: Optional[Path] = SceneOption,
+    criterion: str = typer.Option("average", help="Handover ranking: average (the paper's), max_min, product or midpoint."),
+    vicinity: float = typer.Option(3.0, help="Candidates within this many voxels of the start–goal segment (widened when none)."),
+    top: int = typer.Option(5, help="Handover candidates to show."),
+    as_json: bool = typer.Option(False, "--json", help="Print the evaluation as JSON."),
+    samples: Optional[int] = SamplesOption,
+    resolution: Optional[float] = ResolutionOption,
+    seed: Optional[int] = SeedOption,
+) -> None:
+    """Decide one arm, a handover or infeasible for a start and goal pose, and rank handover poses."""
+    from .poses import parse_pose
+    from .task import evaluate_task
+
+    loaded_scene = load_scene(scene)
+    robot = loaded_scene.load_robot()
+    try:
+        start_pose = loaded_scene.start.matrix() if start is None else parse_pose(start, "--start")
+        goal_pose = loaded_scene.goal.matrix() if goal is None else parse_pose(goal, "--goal")
+    except ValueError as error:
+        raise typer.BadParameter(str(error)) from None
+    reach_map = load_map(robot, reach_settings(resolution, samples, seed))
+    evaluation = evaluate_task(reach_map, start_pose, goal_pose, criterion=criterion, vicinity_voxels=vicinity, max_candidates=max(top, 1))  # type: ignore[arg-type]
+    if as_json:
+        print(json.dumps(evaluation.to_dict(), indent=2))
+    else:
+        print_evaluation(evaluation, top)
+
+
+@app.command()
+def demo(seed: int = typer.Option(0, help="Seed of every random process.")) -> None:
+    """Run the pipeline on the embedded default robot and scene, as far as it is built."""
+    from .reach import ReachSettings
+    from .task import evaluate_task
+
+    loaded_scene = load_scene(None)
+    robot = loaded_scene.load_robot()
+    for table in robot_tables(robot):
+        console.print(table)
+    console.rule("reachability map")
+    settings = ReachSettings(seed=seed)
+    start = time.perf_counter()
+    reach_map = load_map(robot, settings)
+    console.print(
+        f"{reach_map.dims[0]}x{reach_map.dims[1]}x{reach_map.dims[2]} voxels of {reach_map.resolution} m, {reach_map.samples_per_arm:,} samples per arm "
+        f"(ready in {time.perf_counter() - start:.2f} s); reachable voxels: left {reach_map.reachable_voxels('left'):,}, "
+        f"right {reach_map.reachable_voxels('right'):,}, both {reach_map.both_reachable_voxels():,}"
+    )
+    console.rule(f"task: {loaded_scene.object.name} from the table to the cart (the paper's Fig. 1)")
+    evaluation = evaluate_task(reach_map, loaded_scene.start.matrix(), loaded_scene.goal.matrix())
+    print_evaluation(evaluation, top=5)
     console.rule("pipeline")
     console.print(
-        "[yellow]Built so far: robot model, kinematics.[/] Not yet built: reachability map, task evaluation, "
-        "handover pose, grasps, collision-free IK, IK-BiRRT paths, simulation."
+        "[yellow]Built so far: robot model, kinematics, reachability map, task evaluation, handover pose selection.[/] "
+        "Not yet built: grasps, collision checking, IK, IK-BiRRT paths, time parameterisation, simulation."
     )
 
 
@@ -108,7 +257,7 @@ def main() -> None:
 
     try:
         app()
-    except (TwohandsError, FileNotFoundError) as error:
+    except (TwohandsError, FileNotFoundError, ValueError) as error:
         console.print(f"[red]error:[/] {error}")
         raise SystemExit(2) from None
 

@@ -4,7 +4,7 @@ use numpy::{IntoPyArray, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use twohands_core::handover::{self, ArmAtPose, HandoverCriterion, HandoverSettings};
+use twohands_core::handover::{self, ArmAtPose, HandoverCriterion, HandoverSelection, HandoverSettings};
 use twohands_core::math::Frame;
 
 use crate::errors::guarded;
@@ -61,7 +61,15 @@ pub fn plan_task<'py>(
         }
         out.set_item(label, d)?;
     }
-    if let Some(selection) = plan.handover {
+    match plan.handover {
+        Some(selection) => out.set_item("handover", selection_dict(py, &selection)?)?,
+        None => out.set_item("handover", py.None())?,
+    }
+    Ok(out)
+}
+
+fn selection_dict<'py>(py: Python<'py>, selection: &HandoverSelection) -> PyResult<Bound<'py, PyDict>> {
+    {
         let d = PyDict::new(py);
         d.set_item("criterion", selection.criterion.name())?;
         d.set_item("vicinity", selection.vicinity)?;
@@ -82,14 +90,35 @@ pub fn plan_task<'py>(
             candidates.push(item);
         }
         d.set_item("candidates", candidates)?;
-        out.set_item("handover", d)?;
-    } else {
-        out.set_item("handover", py.None())?;
+        Ok(d)
     }
-    Ok(out)
+}
+
+/// Ranked handover candidates near the segment from `start` to `goal`, whatever the strategy.
+#[pyfunction]
+#[pyo3(signature = (map, start, goal, criterion = "average", vicinity_voxels = 3.0, max_candidates = 100))]
+pub fn handover_candidates<'py>(
+    py: Python<'py>,
+    map: &PyReachMap,
+    start: PyReadonlyArray2<'py, f64>,
+    goal: PyReadonlyArray2<'py, f64>,
+    criterion: &str,
+    vicinity_voxels: f64,
+    max_candidates: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let start = pose(&start, "start")?;
+    let goal = pose(&goal, "goal")?;
+    let settings = HandoverSettings {
+        criterion: guarded(|| HandoverCriterion::parse(criterion))?,
+        vicinity_voxels,
+        max_candidates,
+    };
+    let selection = guarded(|| handover::handover_candidates(&map.inner, &start, &goal, &settings))?;
+    selection_dict(py, &selection)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan_task, m)?)?;
+    m.add_function(wrap_pyfunction!(handover_candidates, m)?)?;
     Ok(())
 }

@@ -64,6 +64,15 @@ impl PyReachBuilder {
         detached(py, || Ok(builder.add_chunks(arm, chunks)))
     }
 
+    /// The configurations (S, dof) that chunk `chunk` of `arm` samples.
+    fn chunk_configurations<'py>(&self, py: Python<'py>, arm: usize, chunk: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if arm > 1 {
+            return Err(PyValueError::new_err(format!("arm: expected 0 (left) or 1 (right), got {arm}")));
+        }
+        let (flat, dof) = self.with(|b| (b.chunk_configurations(arm, chunk), b.dof(arm)))?;
+        Ok(numpy::ndarray::Array2::from_shape_vec((flat.len() / dof, dof), flat).expect("rows of dof").into_pyarray(py))
+    }
+
     fn finish(&self, py: Python<'_>) -> PyResult<PyReachMap> {
         let builder = self
             .builder

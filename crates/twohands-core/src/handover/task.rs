@@ -84,6 +84,9 @@ fn describe_pose(map: &ReachMap, label: &str, point: &Vector3<f64>, arms: &[ArmA
     if !arms[0].inside_map {
         return format!("the {label} {} is outside both arms' workspace", describe_point(point));
     }
+    if arms.iter().all(|a| a.samples == 0) {
+        return format!("the {label} {} is unreachable for both arms", describe_point(point));
+    }
     let mut parts = Vec::new();
     for (arm, state) in arms.iter().enumerate() {
         let text = if state.reachable() {
@@ -141,7 +144,7 @@ pub fn evaluate_task(map: &ReachMap, start: &Frame, goal: &Frame, start_usable: 
             } else if s[1].reachable() && g[0].reachable() {
                 (Strategy::HandoverRightToLeft, format!("no arm reaches both poses: the {} arm picks, the {} arm places", names[1], names[0]))
             } else {
-                (Strategy::Infeasible, "no arm reaches the start and the other the goal".to_string())
+                (Strategy::Infeasible, "no arm reaches both poses, and no handover helps: the start and the goal are not reached by one arm each".to_string())
             }
         }
     };

@@ -84,6 +84,28 @@ impl Accumulator {
     }
 }
 
+/// The seeded sample stream of one chunk: uniform joint values within the sampling limits.
+struct ChunkSampler {
+    rng: ChaCha8Rng,
+    samples: usize,
+}
+
+impl ChunkSampler {
+    fn new(settings: &ReachSettings, arm: usize, chunk: usize) -> Self {
+        Self {
+            rng: ChaCha8Rng::seed_from_u64(mix(settings.seed, arm, chunk)),
+            samples: CHUNK_SAMPLES.min(settings.samples_per_arm.saturating_sub(chunk * CHUNK_SAMPLES)),
+        }
+    }
+
+    #[inline(always)]
+    fn next(&mut self, chain: &ArmChain, q: &mut [f64]) {
+        for (j, value) in q.iter_mut().enumerate() {
+            *value = chain.sample_lower[j] + (chain.sample_upper[j] - chain.sample_lower[j]) * self.rng.random::<f64>();
+        }
+    }
+}
+
 pub struct ReachBuilder {
     robot: Arc<Robot>,
     settings: ReachSettings,
@@ -152,8 +174,24 @@ impl ReachBuilder {
         self.settings.samples_per_arm.div_ceil(CHUNK_SAMPLES)
     }
 
+    pub fn dof(&self, arm: usize) -> usize {
+        self.robot.arms[arm].chain.dof()
+    }
+
     pub fn chunks_done(&self, arm: usize) -> usize {
         self.chunks_done[arm]
+    }
+
+    /// The configurations that chunk `chunk` of `arm` samples (row-major, dof per row), for
+    /// checking the map against an independent binning of the very same samples.
+    pub fn chunk_configurations(&self, arm: usize, chunk: usize) -> Vec<f64> {
+        let chain = &self.robot.arms[arm].chain;
+        let mut sampler = ChunkSampler::new(&self.settings, arm, chunk);
+        let mut out = vec![0.0; sampler.samples * chain.dof()];
+        for row in out.chunks_exact_mut(chain.dof()) {
+            sampler.next(chain, row);
+        }
+        out
     }
 
     /// Samples the next `chunks` chunks of `arm` (fewer at the end); returns how many it did.
@@ -170,12 +208,9 @@ impl ReachBuilder {
             let mut data = ChainData::new(chain);
             let mut q = vec![0.0; chain.dof()];
             for chunk in (start + worker..end).step_by(workers) {
-                let mut rng = ChaCha8Rng::seed_from_u64(mix(settings.seed, arm, chunk));
-                let samples = CHUNK_SAMPLES.min(settings.samples_per_arm - chunk * CHUNK_SAMPLES);
-                for _ in 0..samples {
-                    for (j, value) in q.iter_mut().enumerate() {
-                        *value = chain.sample_lower[j] + (chain.sample_upper[j] - chain.sample_lower[j]) * rng.random::<f64>();
-                    }
+                let mut sampler = ChunkSampler::new(&settings, arm, chunk);
+                for _ in 0..sampler.samples {
+                    sampler.next(chain, &mut q);
                     let m = manipulability(chain, &mut data, &q);
                     if !filter.keep(arm, &q, &data) {
                         acc.rejected += 1;

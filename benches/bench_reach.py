@@ -1,0 +1,66 @@
+"""Reachability map build: twohands against the same sampling done with Pinocchio from Python.
+
+Run: uv run --extra dev python benches/bench_reach.py
+Both sample uniform joint configurations, compute the TCP and sqrt(det(J Jᵀ)), and bin the TCP into
+0.03 m voxels (count + manipulability sum). Pinocchio runs a subset; its rate is per sample.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+import pinocchio as pin
+
+import twohands
+from twohands.reach import ReachabilityMap, ReachSettings, convergence
+
+
+def pinocchio_build(robot: twohands.Robot, reach_map: ReachabilityMap, samples: int) -> float:
+    model = pin.buildModelFromUrdf(str(robot.urdf_path))
+    data = model.createData()
+    start = time.perf_counter()
+    for arm in robot.arms.values():
+        frame = model.getFrameId(arm.tcp_link)
+        q_index = [model.joints[model.getJointId(n)].idx_q for n in arm.joint_names]
+        counts = np.zeros(reach_map.dims, dtype=np.int64)
+        sums = np.zeros(reach_map.dims)
+        q = pin.neutral(model)
+        for arm_q in arm.random_configurations(samples, seed=0):
+            q[q_index] = arm_q
+            jacobian = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:, q_index]
+            cell = tuple(((data.oMf[frame].translation - reach_map.origin) // reach_map.resolution).astype(int))
+            counts[cell] += 1
+            sums[cell] += np.sqrt(max(np.linalg.det(jacobian @ jacobian.T), 0.0))
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--pinocchio-samples", type=int, default=20_000, help="per arm")
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    robot = twohands.Robot.default()
+    settings = ReachSettings()
+    times = []
+    for _ in range(args.repeats):
+        start = time.perf_counter()
+        reach_map = ReachabilityMap.build(robot, settings, progress=False)
+        times.append(time.perf_counter() - start)
+    best = min(times)
+    twohands_rate = 2 * settings.samples / best
+    pin_time = pinocchio_build(robot, reach_map, args.pinocchio_samples)
+    pin_rate = 2 * args.pinocchio_samples / pin_time
+    change = convergence(robot, settings)
+    print(f"default map: {settings.samples:,} samples/arm, {settings.resolution} m voxels, {reach_map.dims} grid, {os.cpu_count()} cores")
+    print(f"twohands build (both arms, best of {args.repeats}): {best:.3f} s  ->  {twohands_rate:,.0f} samples/s")
+    print(f"Pinocchio from Python ({args.pinocchio_samples:,} samples/arm): {pin_rate:,.0f} samples/s  ->  {2 * settings.samples / pin_rate:.1f} s for the default map")
+    print(f"ratio: {twohands_rate / pin_rate:.1f}x")
+    print(f"reachable voxels: left {reach_map.reachable_voxels('left'):,}, right {reach_map.reachable_voxels('right'):,}, both {reach_map.both_reachable_voxels():,}")
+    print("convergence (reachable voxels changed from N/2 to N): " + ", ".join(f"{arm} {100 * v:.2f}%" for arm, v in change.items()))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,182 @@
+"""Scenes: the robot, obstacles, the manipulated object, start and goal. Format: docs/scene-format.md."""
+
+from __future__ import annotations
+
+import os
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Literal, Optional, Union
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, ValidationError, field_validator, model_validator
+
+from ._core import TwohandsError
+from .poses import normalized_quaternion, pose_matrix
+from .robot import Robot
+
+DEFAULT_SCENE = "fig1_bottle_to_cart"
+
+
+class SceneError(TwohandsError):
+    """A scene file that cannot be used; the message names the field and the value."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Pose(_Strict):
+    position: tuple[float, float, float]
+    #: Quaternion (x, y, z, w); normalised with a warning when its norm is close to 1.
+    orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+
+    @field_validator("position")
+    @classmethod
+    def _finite(cls, value: tuple[float, float, float]) -> tuple[float, float, float]:
+        if not all(np.isfinite(value)):
+            raise ValueError(f"must be finite, got {list(value)}")
+        return value
+
+    @field_validator("orientation")
+    @classmethod
+    def _unit(cls, value: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+        return normalized_quaternion(value, "orientation")
+
+    def matrix(self) -> NDArray[np.float64]:
+        return pose_matrix(self.position, self.orientation)
+
+
+class Box(_Strict):
+    type: Literal["box"]
+    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat]
+
+
+class Cylinder(_Strict):
+    type: Literal["cylinder"]
+    radius: PositiveFloat
+    #: Along the shape's z axis, centred on its origin.
+    length: PositiveFloat
+
+
+class Capsule(_Strict):
+    type: Literal["capsule"]
+    radius: PositiveFloat
+    length: PositiveFloat
+
+
+class Sphere(_Strict):
+    type: Literal["sphere"]
+    radius: PositiveFloat
+
+
+class Mesh(_Strict):
+    type: Literal["mesh"]
+    #: Relative to the scene file.
+    path: str
+    scale: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = (1.0, 1.0, 1.0)
+
+
+Shape = Annotated[Union[Box, Cylinder, Capsule, Sphere, Mesh], Field(discriminator="type")]
+
+
+class Obstacle(_Strict):
+    name: str
+    shape: Shape
+    pose: Pose
+
+
+class SceneObject(_Strict):
+    name: str = "object"
+    shape: Shape
+
+
+class RobotSource(_Strict):
+    #: A shipped robot's name, or a config file (with its own 'urdf' key, or with 'urdf' here).
+    shipped: Optional[str] = None
+    config: Optional[str] = None
+    urdf: Optional[str] = None
+
+    @model_validator(mode="after")
+    def _one_source(self) -> "RobotSource":
+        if (self.shipped is None) == (self.config is None):
+            raise ValueError("give either 'shipped' (a shipped robot's name) or 'config' (a robot config file)")
+        if self.urdf is not None and self.config is None:
+            raise ValueError("'urdf' needs 'config', which names the two arms")
+        return self
+
+
+class PlannerSettings(_Strict):
+    seed: int = Field(0, ge=0)
+    time_limit: PositiveFloat = 10.0
+
+
+class Scene(_Strict):
+    name: str = "scene"
+    robot: RobotSource = RobotSource(shipped="dual_lwa4d")
+    obstacles: list[Obstacle] = []
+    object: SceneObject
+    start: Pose
+    goal: Pose
+    planner: PlannerSettings = PlannerSettings()
+    #: Folder the relative paths are resolved from (the scene file's folder).
+    base_dir: Optional[str] = Field(None, exclude=True)
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> "Scene":
+        names = [o.name for o in self.obstacles]
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ValueError(f"obstacle names must be unique, repeated: {duplicates}")
+        return self
+
+    @classmethod
+    def from_yaml(cls, path: str | os.PathLike[str]) -> "Scene":
+        path = Path(path)
+        try:
+            data = yaml.safe_load(path.read_text())
+        except yaml.YAMLError as error:
+            raise SceneError(f"{path}: not valid YAML: {error}") from None
+        if not isinstance(data, dict):
+            raise SceneError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+        return cls.from_dict(data, origin=str(path), base_dir=str(path.parent))
+
+    @classmethod
+    def from_dict(cls, data: dict, origin: str = "<dict>", base_dir: str | None = None) -> "Scene":
+        try:
+            return cls.model_validate({**data, "base_dir": base_dir})
+        except ValidationError as error:
+            lines = []
+            for issue in error.errors():
+                location = ".".join(str(part) for part in issue["loc"])
+                lines.append(f"{location}: {issue['msg']} (got {issue.get('input')!r})")
+            raise SceneError(f"invalid scene {origin}:\n  " + "\n  ".join(lines)) from None
+
+    @classmethod
+    def default(cls) -> "Scene":
+        """The paper's Fig. 1 task: a bottle on a table at the robot's front-left, to a cart at its right."""
+        return cls.shipped(DEFAULT_SCENE)
+
+    @classmethod
+    def shipped(cls, name: str) -> "Scene":
+        path = Path(str(resources.files("twohands") / "scenes" / f"{name}.yaml"))
+        if not path.is_file():
+            raise SceneError(f"scene: no shipped scene named {name!r}")
+        return cls.from_yaml(path)
+
+    def load_robot(self) -> Robot:
+        source = self.robot
+        if source.shipped is not None:
+            return Robot.shipped(source.shipped)
+        base = Path(self.base_dir or ".")
+        config = base / source.config  # type: ignore[operator]
+        if source.urdf is None:
+            return Robot.from_config(config)
+        return Robot.from_urdf(base / source.urdf, config)
+
+    def obstacle(self, name: str) -> Obstacle:
+        for obstacle in self.obstacles:
+            if obstacle.name == name:
+                return obstacle
+        raise KeyError(f"obstacle: no obstacle named {name!r} (have {[o.name for o in self.obstacles]})")
