@@ -3,6 +3,7 @@
 //!
 //! Pure Rust; the Python package binds it through `twohands-py`.
 
+pub mod collision;
 pub mod error;
 pub mod handover;
 pub mod kinematics;

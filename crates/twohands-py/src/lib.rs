@@ -2,6 +2,7 @@
 //! Validation of shapes happens here; every algorithm lives in the core.
 
 mod arrays;
+mod collision;
 mod errors;
 mod handover;
 mod reach;
@@ -16,6 +17,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<robot::PyArm>()?;
     reach::register(m)?;
+    collision::register(m)?;
     handover::register(m)?;
     Ok(())
 }

@@ -1,0 +1,119 @@
+//! The allowed-collision matrix: which body pairs are never checked.
+//!
+//! As MoveIt's setup assistant does: pairs of adjacent links, pairs that collide in (almost)
+//! every random configuration, and pairs that collide in none are disabled. Pairs may also come
+//! from an SRDF's `disable_collisions`.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::robot_model::{Anchor, CollisionBody};
+use crate::model::Robot;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum DisableReason {
+    Adjacent,
+    Always,
+    Never,
+    /// Both bodies are static: nothing can change between them.
+    Static,
+    /// From the user (an SRDF or the API).
+    User,
+}
+
+/// Disabled pairs by body names (sorted pair), with why.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct AllowedCollisions {
+    pub pairs: BTreeMap<(String, String), DisableReason>,
+    pub samples: usize,
+    pub seed: u64,
+}
+
+impl AllowedCollisions {
+    pub fn key(a: &str, b: &str) -> (String, String) {
+        if a <= b {
+            (a.to_string(), b.to_string())
+        } else {
+            (b.to_string(), a.to_string())
+        }
+    }
+
+    pub fn is_disabled(&self, a: &str, b: &str) -> bool {
+        self.pairs.contains_key(&Self::key(a, b))
+    }
+
+    pub fn disable(&mut self, a: &str, b: &str, reason: DisableReason) {
+        self.pairs.entry(Self::key(a, b)).or_insert(reason);
+    }
+
+    pub fn count(&self, reason: DisableReason) -> usize {
+        self.pairs.values().filter(|r| **r == reason).count()
+    }
+}
+
+/// Pairs of bodies whose links are joined directly, or through links without collision geometry.
+pub fn adjacent_pairs(robot: &Robot, bodies: &[CollisionBody]) -> Vec<(usize, usize)> {
+    let model = &robot.model;
+    let body_of_link: BTreeMap<usize, usize> = bodies.iter().enumerate().map(|(i, b)| (b.link, i)).collect();
+    let mut pairs = Vec::new();
+    for (index, body) in bodies.iter().enumerate() {
+        let mut current = body.link;
+        while let Some(joint) = model.links[current].parent_joint {
+            current = model.joints[joint].parent_link;
+            if let Some(&parent_body) = body_of_link.get(&current) {
+                pairs.push((parent_body, index));
+                break;
+            }
+        }
+    }
+    pairs
+}
+
+/// The static pairs and adjacency, before sampling.
+pub fn structural(robot: &Robot, bodies: &[CollisionBody]) -> AllowedCollisions {
+    let mut acm = AllowedCollisions::default();
+    for (a, b) in adjacent_pairs(robot, bodies) {
+        acm.disable(&bodies[a].name, &bodies[b].name, DisableReason::Adjacent);
+    }
+    for (i, a) in bodies.iter().enumerate() {
+        for b in &bodies[i + 1..] {
+            if a.anchor == Anchor::Static && b.anchor == Anchor::Static {
+                acm.disable(&a.name, &b.name, DisableReason::Static);
+            }
+        }
+    }
+    acm
+}
+
+/// Parses the `<disable_collisions link1="a" link2="b" .../>` elements of an SRDF.
+pub fn srdf_disabled_pairs(text: &str) -> Vec<(String, String)> {
+    let mut pairs = Vec::new();
+    for element in text.split("<disable_collisions").skip(1) {
+        let end = element.find('>').unwrap_or(element.len());
+        let attributes = &element[..end];
+        let value = |name: &str| {
+            let start = attributes.find(&format!("{name}="))? + name.len() + 1;
+            let quote = attributes[start..].chars().next()?;
+            let rest = &attributes[start + 1..];
+            rest.find(quote).map(|stop| rest[..stop].to_string())
+        };
+        if let (Some(a), Some(b)) = (value("link1"), value("link2")) {
+            pairs.push((a, b));
+        }
+    }
+    pairs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srdf_pairs() {
+        let text = r#"<robot name="r"><disable_collisions link1="a" link2="b" reason="Adjacent"/>
+            <disable_collisions link2='d' link1='c' reason="Never" /></robot>"#;
+        assert_eq!(srdf_disabled_pairs(text), vec![("a".into(), "b".into()), ("c".into(), "d".into())]);
+    }
+}

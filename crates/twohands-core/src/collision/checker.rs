@@ -1,0 +1,466 @@
+//! Collision queries for a dual-arm configuration: both arms against each other, the torso and
+//! the world, with held objects.
+//!
+//! *Fast* mode tests the conservative sphere models against exact primitives and each other: it
+//! never misses a collision, and may report one where spheres overlap but the true geometry does
+//! not. *Exact* mode confirms each sphere hit with an exact distance query (parry) on the true
+//! geometry, so it reports a collision only where the geometry is within `EXACT_MARGIN`.
+
+use std::sync::Arc;
+
+use nalgebra::Vector3;
+use parry3d_f64::shape::SharedShape;
+
+use super::acm::AllowedCollisions;
+use super::environment::Obstacle;
+use super::robot_model::{bound_of, object_spheres, Anchor, CollisionBody};
+use super::shapes::{parry_pose, Primitive};
+use super::spheres::Sphere;
+use crate::kinematics::{forward_kinematics, ChainData};
+use crate::math::Frame;
+use crate::model::Robot;
+use crate::{Error, Result};
+
+/// Exact mode counts geometry closer than this as touching, so that round-off in the distance
+/// query cannot hide a contact that another exact checker reports.
+pub const EXACT_MARGIN: f64 = 1e-6;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CheckMode {
+    Fast,
+    Exact,
+}
+
+impl CheckMode {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "fast" => Ok(CheckMode::Fast),
+            "exact" => Ok(CheckMode::Exact),
+            other => Err(Error::invalid("mode", format!("expected 'fast' or 'exact', got '{other}'"))),
+        }
+    }
+}
+
+/// One side of a collision.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    Body(usize),
+    Obstacle(usize),
+    /// The object held by this arm.
+    Object(usize),
+}
+
+/// An object held by a gripper: it moves with the TCP, may touch its own gripper, and
+/// collides with everything else, the other arm included.
+#[derive(Clone)]
+pub struct AttachedObject {
+    pub name: String,
+    pub shape: Primitive,
+    pub object_in_tcp: Frame,
+    /// Spheres in the TCP frame.
+    pub spheres: Vec<Sphere>,
+    pub bound: Sphere,
+    pub sphere_error: f64,
+    parry: (SharedShape, Frame),
+}
+
+#[derive(Clone)]
+struct MovingBody {
+    body: usize,
+    arm: usize,
+    joint: usize,
+    spheres: std::ops::Range<usize>,
+    parry_parts: Vec<(SharedShape, Frame)>,
+}
+
+/// The checker: immutable once built (obstacles and held objects are set before queries).
+#[derive(Clone)]
+pub struct CollisionChecker {
+    pub robot: Arc<Robot>,
+    pub bodies: Vec<CollisionBody>,
+    pub acm: AllowedCollisions,
+    pub obstacles: Vec<Obstacle>,
+    /// Static robot bodies' parts as obstacles, with the body each comes from.
+    static_parts: Vec<(usize, Obstacle)>,
+    moving: Vec<MovingBody>,
+    /// Sphere centres in their anchor joint frame, and radii (structure of arrays).
+    local_x: Vec<f64>,
+    local_y: Vec<f64>,
+    local_z: Vec<f64>,
+    radius: Vec<f64>,
+    /// Moving body pairs that are checked (indices into `moving`).
+    self_pairs: Vec<(usize, usize)>,
+    /// Per moving body: the static parts it is checked against.
+    static_checks: Vec<Vec<usize>>,
+    pub attached: [Option<AttachedObject>; 2],
+}
+
+/// Workspace for one thread.
+#[derive(Clone, Debug)]
+pub struct CheckerData {
+    chains: [ChainData; 2],
+    world_x: Vec<f64>,
+    world_y: Vec<f64>,
+    world_z: Vec<f64>,
+    bounds: Vec<(Vector3<f64>, f64)>,
+    objects: [Vec<Sphere>; 2],
+    object_bounds: [(Vector3<f64>, f64); 2],
+}
+
+impl CollisionChecker {
+    pub fn new(robot: Arc<Robot>, bodies: Vec<CollisionBody>, acm: AllowedCollisions) -> Result<Self> {
+        let mut static_parts = Vec::new();
+        let mut moving = Vec::new();
+        let (mut local_x, mut local_y, mut local_z, mut radius) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (index, body) in bodies.iter().enumerate() {
+            match body.anchor {
+                Anchor::Static => {
+                    for (k, (origin, shape)) in body.parts.iter().enumerate() {
+                        let pose = body.offset.compose(origin);
+                        static_parts.push((index, Obstacle::new(&format!("{}[{k}]", body.name), shape.clone(), pose)?));
+                    }
+                }
+                Anchor::Arm { arm, joint } => {
+                    let start = radius.len();
+                    for s in &body.spheres {
+                        local_x.push(s.centre.x);
+                        local_y.push(s.centre.y);
+                        local_z.push(s.centre.z);
+                        radius.push(s.radius);
+                    }
+                    let mut parry_parts = Vec::new();
+                    for (origin, shape) in &body.parts {
+                        let (parry, convention) = shape.to_parry()?;
+                        parry_parts.push((parry, body.offset.compose(origin).compose(&convention)));
+                    }
+                    moving.push(MovingBody { body: index, arm, joint, spheres: start..radius.len(), parry_parts });
+                }
+            }
+        }
+        let mut self_pairs = Vec::new();
+        for a in 0..moving.len() {
+            for b in a + 1..moving.len() {
+                if !acm.is_disabled(&bodies[moving[a].body].name, &bodies[moving[b].body].name) {
+                    self_pairs.push((a, b));
+                }
+            }
+        }
+        let static_checks = moving
+            .iter()
+            .map(|m| {
+                static_parts
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, (owner, _))| !acm.is_disabled(&bodies[m.body].name, &bodies[*owner].name))
+                    .map(|(i, _)| i)
+                    .collect()
+            })
+            .collect();
+        Ok(Self {
+            robot,
+            bodies,
+            acm,
+            obstacles: Vec::new(),
+            static_parts,
+            moving,
+            local_x,
+            local_y,
+            local_z,
+            radius,
+            self_pairs,
+            static_checks,
+            attached: [None, None],
+        })
+    }
+
+    pub fn dof(&self) -> usize {
+        self.robot.arms[0].chain.dof() + self.robot.arms[1].chain.dof()
+    }
+
+    pub fn sphere_count(&self) -> usize {
+        self.radius.len()
+    }
+
+    pub fn self_pair_count(&self) -> usize {
+        self.self_pairs.len()
+    }
+
+    pub fn set_obstacles(&mut self, obstacles: Vec<Obstacle>) {
+        self.obstacles = obstacles;
+    }
+
+    /// Attaches `shape` to the gripper of `arm`, placed at `object_in_tcp` in the TCP frame.
+    pub fn attach(&mut self, arm: usize, name: &str, shape: Primitive, object_in_tcp: Frame, max_error: f64) -> Result<()> {
+        if arm > 1 {
+            return Err(Error::invalid("arm", format!("expected 0 (left) or 1 (right), got {arm}")));
+        }
+        shape.validate(&format!("object '{name}'"))?;
+        let (spheres, sphere_error) = object_spheres(&shape, &object_in_tcp, max_error);
+        let (parry, convention) = shape.to_parry()?;
+        self.attached[arm] = Some(AttachedObject {
+            name: name.to_string(),
+            bound: bound_of(&spheres),
+            spheres,
+            sphere_error,
+            parry: (parry, object_in_tcp.compose(&convention)),
+            shape,
+            object_in_tcp,
+        });
+        Ok(())
+    }
+
+    pub fn detach(&mut self, arm: usize) {
+        if arm < 2 {
+            self.attached[arm] = None;
+        }
+    }
+
+    pub fn data(&self) -> CheckerData {
+        let n = self.radius.len();
+        CheckerData {
+            chains: [ChainData::new(&self.robot.arms[0].chain), ChainData::new(&self.robot.arms[1].chain)],
+            world_x: vec![0.0; n],
+            world_y: vec![0.0; n],
+            world_z: vec![0.0; n],
+            bounds: vec![(Vector3::zeros(), 0.0); self.moving.len()],
+            objects: [Vec::new(), Vec::new()],
+            object_bounds: [(Vector3::zeros(), 0.0); 2],
+        }
+    }
+
+    pub fn check_configuration(&self, q: &[f64]) -> Result<()> {
+        if q.len() != self.dof() {
+            return Err(Error::shape("q", format!("{} values (left arm then right arm)", self.dof()), q.len().to_string()));
+        }
+        crate::error::check_finite("q", q)
+    }
+
+    /// Places every sphere for configuration `q` (left joints, then right joints).
+    #[inline]
+    fn place(&self, data: &mut CheckerData, q: &[f64]) {
+        let split = self.robot.arms[0].chain.dof();
+        forward_kinematics(&self.robot.arms[0].chain, &mut data.chains[0], &q[..split]);
+        forward_kinematics(&self.robot.arms[1].chain, &mut data.chains[1], &q[split..]);
+        for (m, bound) in self.moving.iter().zip(data.bounds.iter_mut()) {
+            let frame = &data.chains[m.arm].joint_frames[m.joint];
+            let r = &frame.rotation;
+            let t = &frame.translation;
+            for i in m.spheres.clone() {
+                let (x, y, z) = (self.local_x[i], self.local_y[i], self.local_z[i]);
+                data.world_x[i] = r[(0, 0)] * x + r[(0, 1)] * y + r[(0, 2)] * z + t.x;
+                data.world_y[i] = r[(1, 0)] * x + r[(1, 1)] * y + r[(1, 2)] * z + t.y;
+                data.world_z[i] = r[(2, 0)] * x + r[(2, 1)] * y + r[(2, 2)] * z + t.z;
+            }
+            let b = &self.bodies[m.body].bound;
+            *bound = (frame.transform_point(&b.centre), b.radius);
+        }
+        for arm in 0..2 {
+            data.objects[arm].clear();
+            if let Some(object) = &self.attached[arm] {
+                let tcp = data.chains[arm].tcp;
+                data.objects[arm].extend(object.spheres.iter().map(|s| Sphere { centre: tcp.transform_point(&s.centre), radius: s.radius }));
+                data.object_bounds[arm] = (tcp.transform_point(&object.bound.centre), object.bound.radius);
+            }
+        }
+    }
+
+    #[inline]
+    fn sphere(&self, data: &CheckerData, i: usize) -> (Vector3<f64>, f64) {
+        (Vector3::new(data.world_x[i], data.world_y[i], data.world_z[i]), self.radius[i])
+    }
+
+    fn link_pose(&self, data: &CheckerData, m: &MovingBody) -> Frame {
+        data.chains[m.arm].joint_frames[m.joint]
+    }
+
+    fn exact_body_obstacle(&self, data: &CheckerData, m: &MovingBody, obstacle: &Obstacle) -> bool {
+        let anchor = self.link_pose(data, m);
+        m.parry_parts.iter().any(|(shape, local)| exact_close(&anchor.compose(local), shape, &obstacle.parry_pose, &obstacle.parry))
+    }
+
+    fn exact_body_body(&self, data: &CheckerData, a: &MovingBody, b: &MovingBody) -> bool {
+        let (pa, pb) = (self.link_pose(data, a), self.link_pose(data, b));
+        a.parry_parts.iter().any(|(sa, la)| {
+            let pose_a = parry_pose(&pa.compose(la));
+            b.parry_parts.iter().any(|(sb, lb)| exact_close_poses(&pose_a, sa, &parry_pose(&pb.compose(lb)), sb))
+        })
+    }
+
+    fn object_pose(&self, data: &CheckerData, arm: usize) -> parry3d_f64::math::Pose {
+        let object = self.attached[arm].as_ref().expect("attached");
+        parry_pose(&data.chains[arm].tcp.compose(&object.parry.1))
+    }
+
+    fn body_spheres_hit_obstacle(&self, data: &CheckerData, m: &MovingBody, index: usize, obstacle: &Obstacle) -> bool {
+        let (centre, radius) = data.bounds[index];
+        if !obstacle.touches_sphere(&centre, radius) {
+            return false;
+        }
+        m.spheres.clone().any(|i| {
+            let (c, r) = self.sphere(data, i);
+            obstacle.touches_sphere(&c, r)
+        })
+    }
+
+    fn body_spheres_hit_body(&self, data: &CheckerData, a: usize, b: usize) -> bool {
+        let ((ca, ra), (cb, rb)) = (data.bounds[a], data.bounds[b]);
+        if (ca - cb).norm_squared() > (ra + rb) * (ra + rb) {
+            return false;
+        }
+        let range_b = self.moving[b].spheres.clone();
+        self.moving[a].spheres.clone().any(|i| {
+            let (xi, yi, zi, ri) = (data.world_x[i], data.world_y[i], data.world_z[i], self.radius[i]);
+            range_b.clone().any(|j| {
+                let (dx, dy, dz, rr) = (data.world_x[j] - xi, data.world_y[j] - yi, data.world_z[j] - zi, self.radius[j] + ri);
+                dx * dx + dy * dy + dz * dz <= rr * rr
+            })
+        })
+    }
+
+    /// The first colliding pair found at `q`, or `None`. `q` must be checked by the caller.
+    pub fn first_collision(&self, data: &mut CheckerData, q: &[f64], mode: CheckMode) -> Option<(Part, Part)> {
+        self.place(data, q);
+        let exact = mode == CheckMode::Exact;
+        for (index, m) in self.moving.iter().enumerate() {
+            for (o, obstacle) in self.obstacles.iter().enumerate() {
+                if self.body_spheres_hit_obstacle(data, m, index, obstacle) && (!exact || self.exact_body_obstacle(data, m, obstacle)) {
+                    return Some((Part::Body(m.body), Part::Obstacle(o)));
+                }
+            }
+            for &s in &self.static_checks[index] {
+                let (owner, part) = &self.static_parts[s];
+                if self.body_spheres_hit_obstacle(data, m, index, part) && (!exact || self.exact_body_obstacle(data, m, part)) {
+                    return Some((Part::Body(m.body), Part::Body(*owner)));
+                }
+            }
+        }
+        for &(a, b) in &self.self_pairs {
+            if self.body_spheres_hit_body(data, a, b) && (!exact || self.exact_body_body(data, &self.moving[a], &self.moving[b])) {
+                return Some((Part::Body(self.moving[a].body), Part::Body(self.moving[b].body)));
+            }
+        }
+        for arm in 0..2 {
+            if let Some(hit) = self.object_collision(data, arm, exact) {
+                return Some(hit);
+            }
+        }
+        None
+    }
+
+    fn object_collision(&self, data: &CheckerData, arm: usize, exact: bool) -> Option<(Part, Part)> {
+        let object = self.attached[arm].as_ref()?;
+        let spheres = &data.objects[arm];
+        let (bound_centre, bound_radius) = data.object_bounds[arm];
+        let object_pose = || self.object_pose(data, arm);
+        for (o, obstacle) in self.obstacles.iter().enumerate().map(|(o, ob)| (Part::Obstacle(o), ob)).chain(self.static_parts.iter().map(|(owner, ob)| (Part::Body(*owner), ob))) {
+            if obstacle.touches_sphere(&bound_centre, bound_radius)
+                && spheres.iter().any(|s| obstacle.touches_sphere(&s.centre, s.radius))
+                && (!exact || exact_close_poses(&object_pose(), &object.parry.0, &obstacle.parry_pose, &obstacle.parry))
+            {
+                return Some((Part::Object(arm), o));
+            }
+        }
+        for (index, m) in self.moving.iter().enumerate() {
+            let body = &self.bodies[m.body];
+            if m.arm == arm && body.is_gripper {
+                continue;
+            }
+            let (c, r) = data.bounds[index];
+            if (c - bound_centre).norm_squared() > (r + bound_radius).powi(2) {
+                continue;
+            }
+            let hit = spheres.iter().any(|s| m.spheres.clone().any(|i| (self.sphere(data, i).0 - s.centre).norm() <= self.radius[i] + s.radius));
+            if hit {
+                let confirmed = !exact || {
+                    let anchor = self.link_pose(data, m);
+                    let pose = object_pose();
+                    m.parry_parts.iter().any(|(shape, local)| exact_close_poses(&parry_pose(&anchor.compose(local)), shape, &pose, &object.parry.0))
+                };
+                if confirmed {
+                    return Some((Part::Object(arm), Part::Body(m.body)));
+                }
+            }
+        }
+        // The two held objects against each other.
+        if arm == 0 {
+            if let Some(other) = &self.attached[1] {
+                let hit = spheres.iter().any(|a| data.objects[1].iter().any(|b| (a.centre - b.centre).norm() <= a.radius + b.radius));
+                if hit && (!exact || exact_close_poses(&object_pose(), &object.parry.0, &self.object_pose(data, 1), &other.parry.0)) {
+                    return Some((Part::Object(0), Part::Object(1)));
+                }
+            }
+        }
+        None
+    }
+
+    /// Every colliding pair at `q` (for reports; slower than `first_collision`).
+    pub fn all_collisions(&self, data: &mut CheckerData, q: &[f64], mode: CheckMode) -> Vec<(Part, Part)> {
+        self.place(data, q);
+        let exact = mode == CheckMode::Exact;
+        let mut out = Vec::new();
+        for (index, m) in self.moving.iter().enumerate() {
+            for (o, obstacle) in self.obstacles.iter().enumerate() {
+                if self.body_spheres_hit_obstacle(data, m, index, obstacle) && (!exact || self.exact_body_obstacle(data, m, obstacle)) {
+                    out.push((Part::Body(m.body), Part::Obstacle(o)));
+                }
+            }
+            let mut owners = Vec::new();
+            for &s in &self.static_checks[index] {
+                let (owner, part) = &self.static_parts[s];
+                if !owners.contains(owner) && self.body_spheres_hit_obstacle(data, m, index, part) && (!exact || self.exact_body_obstacle(data, m, part)) {
+                    owners.push(*owner);
+                    out.push((Part::Body(m.body), Part::Body(*owner)));
+                }
+            }
+        }
+        for &(a, b) in &self.self_pairs {
+            if self.body_spheres_hit_body(data, a, b) && (!exact || self.exact_body_body(data, &self.moving[a], &self.moving[b])) {
+                out.push((Part::Body(self.moving[a].body), Part::Body(self.moving[b].body)));
+            }
+        }
+        for arm in 0..2 {
+            if let Some(hit) = self.object_collision(data, arm, exact) {
+                out.push(hit);
+            }
+        }
+        out
+    }
+
+    pub fn part_name(&self, part: Part) -> String {
+        match part {
+            Part::Body(b) => self.bodies[b].name.clone(),
+            Part::Obstacle(o) => self.obstacles[o].name.clone(),
+            Part::Object(arm) => self.attached[arm].as_ref().map_or("object".into(), |o| o.name.clone()),
+        }
+    }
+
+    /// World-frame spheres at `q`, for drawing and debugging: (body name, centre, radius).
+    pub fn world_spheres(&self, data: &mut CheckerData, q: &[f64]) -> Vec<(String, Vector3<f64>, f64)> {
+        self.place(data, q);
+        let mut out = Vec::new();
+        for m in &self.moving {
+            for i in m.spheres.clone() {
+                let (c, r) = self.sphere(data, i);
+                out.push((self.bodies[m.body].name.clone(), c, r));
+            }
+        }
+        for arm in 0..2 {
+            if let Some(object) = &self.attached[arm] {
+                out.extend(data.objects[arm].iter().map(|s| (object.name.clone(), s.centre, s.radius)));
+            }
+        }
+        out
+    }
+}
+
+fn exact_close(pose: &Frame, shape: &SharedShape, other_pose: &parry3d_f64::math::Pose, other: &SharedShape) -> bool {
+    exact_close_poses(&parry_pose(pose), shape, other_pose, other)
+}
+
+fn exact_close_poses(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape) -> bool {
+    match parry3d_f64::query::distance(pa, &**a, pb, &**b) {
+        Ok(d) => d.distance <= EXACT_MARGIN,
+        // A pair parry cannot measure counts as touching: exact mode must never miss a contact.
+        Err(_) => parry3d_f64::query::intersection_test(pa, &**a, pb, &**b).map(|r| r.intersecting).unwrap_or(true),
+    }
+}

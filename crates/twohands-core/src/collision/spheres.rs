@@ -1,0 +1,231 @@
+//! Conservative sphere models: spheres whose union covers a body's true geometry.
+//!
+//! A body is a set of primitives placed in its link frame, with `sdf` the minimum of their
+//! signed distances. Grid points within half a cell diagonal `h` of the body must be covered
+//! by spheres of radius `depth(c) + (max_error − h)` centred inside the body; every sphere is
+//! then grown by `h`. Any point of the body lies within `h` of such a grid point, so the grown
+//! spheres cover the body, and no sphere reaches farther than `max_error` beyond it.
+
+use std::collections::HashMap;
+
+use nalgebra::Vector3;
+
+use super::shapes::Primitive;
+use crate::math::Frame;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    pub centre: Vector3<f64>,
+    pub radius: f64,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct SphereFitSettings {
+    /// Largest distance a sphere may reach beyond the true geometry, in metres.
+    pub max_error: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct SphereFit {
+    pub spheres: Vec<Sphere>,
+    /// Measured: the farthest any sphere surface point lies outside the geometry.
+    pub max_error: f64,
+}
+
+pub fn union_sdf(parts: &[(Frame, Primitive)], inverse: &[Frame], p: &Vector3<f64>) -> f64 {
+    parts
+        .iter()
+        .zip(inverse)
+        .map(|((_, shape), inv)| shape.signed_distance(&inv.transform_point(p)))
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn bounds(parts: &[(Frame, Primitive)]) -> (Vector3<f64>, Vector3<f64>) {
+    let mut lower = Vector3::repeat(f64::INFINITY);
+    let mut upper = Vector3::repeat(f64::NEG_INFINITY);
+    for (pose, shape) in parts {
+        let (lo, hi) = shape.local_bounds();
+        for corner in 0..8 {
+            let c = Vector3::new(
+                if corner & 1 == 0 { lo.x } else { hi.x },
+                if corner & 2 == 0 { lo.y } else { hi.y },
+                if corner & 4 == 0 { lo.z } else { hi.z },
+            );
+            let w = pose.transform_point(&c);
+            lower = lower.inf(&w);
+            upper = upper.sup(&w);
+        }
+    }
+    (lower, upper)
+}
+
+/// Fits conservative spheres to the union of `parts` (placed in one frame).
+pub fn fit_spheres(parts: &[(Frame, Primitive)], settings: &SphereFitSettings) -> SphereFit {
+    if parts.is_empty() {
+        return SphereFit { spheres: Vec::new(), max_error: 0.0 };
+    }
+    // Exact spheres need no fitting.
+    if let [(pose, Primitive::Sphere { radius })] = parts {
+        return SphereFit {
+            spheres: vec![Sphere { centre: pose.translation, radius: *radius }],
+            max_error: 0.0,
+        };
+    }
+    let inverse: Vec<Frame> = parts.iter().map(|(p, _)| p.inverse()).collect();
+    let sdf = |p: &Vector3<f64>| union_sdf(parts, &inverse, p);
+    let (lower, upper) = bounds(parts);
+    let extent = upper - lower;
+    // Cell size: small against the error budget, but at most ~60k samples per body.
+    let volume = extent.x * extent.y * extent.z;
+    let spacing = (settings.max_error / 2.5).max((volume / 60_000.0).cbrt());
+    let half_diagonal = spacing * 3f64.sqrt() / 2.0;
+    let fit_error = (settings.max_error - half_diagonal).max(settings.max_error * 0.2);
+    let counts = extent.map(|e| (e / spacing).ceil() as usize + 1);
+    let point = |i: usize, j: usize, k: usize| lower + Vector3::new(i as f64, j as f64, k as f64) * spacing;
+
+    let mut samples = Vec::new();
+    let mut candidates = Vec::new();
+    for i in 0..=counts.x {
+        for j in 0..=counts.y {
+            for k in 0..=counts.z {
+                let p = point(i, j, k);
+                let d = sdf(&p);
+                if d <= half_diagonal {
+                    samples.push(p);
+                }
+                if d < 0.0 && i % 2 == 0 && j % 2 == 0 && k % 2 == 0 {
+                    candidates.push(Sphere { centre: p, radius: -d + fit_error });
+                }
+            }
+        }
+    }
+    // Spatial hash of the samples, cell = the largest candidate radius.
+    let reach = candidates.iter().map(|c| c.radius).fold(fit_error, f64::max);
+    let key = |p: &Vector3<f64>| ((p.x / reach).floor() as i64, (p.y / reach).floor() as i64, (p.z / reach).floor() as i64);
+    let mut buckets: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    for (index, s) in samples.iter().enumerate() {
+        buckets.entry(key(s)).or_default().push(index);
+    }
+    let near = |p: &Vector3<f64>| {
+        let (x, y, z) = key(p);
+        let mut out = Vec::new();
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = buckets.get(&(x + dx, y + dy, z + dz)) {
+                        out.extend_from_slice(list);
+                    }
+                }
+            }
+        }
+        out
+    };
+    let mut covered = vec![false; samples.len()];
+    let mut remaining = samples.len();
+    let mut chosen: Vec<Sphere> = Vec::new();
+    let mut next_uncovered = 0;
+    while remaining > 0 {
+        while covered[next_uncovered] {
+            next_uncovered += 1;
+        }
+        let target = samples[next_uncovered];
+        // Among candidates that cover the first uncovered sample, take the one covering the most.
+        let mut best: Option<(usize, Sphere)> = None;
+        for c in candidates.iter().filter(|c| (c.centre - target).norm() <= c.radius) {
+            let gain = near(&c.centre).into_iter().filter(|&s| !covered[s] && (samples[s] - c.centre).norm() <= c.radius).count();
+            if best.is_none_or(|(g, _)| gain > g) {
+                best = Some((gain, *c));
+            }
+        }
+        let sphere = best.map(|(_, c)| c).unwrap_or(Sphere { centre: target, radius: fit_error });
+        for s in near(&sphere.centre) {
+            if !covered[s] && (samples[s] - sphere.centre).norm() <= sphere.radius {
+                covered[s] = true;
+                remaining -= 1;
+            }
+        }
+        if !covered[next_uncovered] {
+            covered[next_uncovered] = true;
+            remaining -= 1;
+        }
+        chosen.push(sphere);
+    }
+    let spheres: Vec<Sphere> = chosen
+        .into_iter()
+        .map(|s| Sphere {
+            centre: s.centre,
+            radius: s.radius + half_diagonal,
+        })
+        .collect();
+    let max_error = measure_error(&spheres, &sdf);
+    SphereFit { spheres, max_error }
+}
+
+/// The farthest that sampled sphere-surface points lie outside the geometry.
+pub fn measure_error(spheres: &[Sphere], sdf: &dyn Fn(&Vector3<f64>) -> f64) -> f64 {
+    let directions = fibonacci_directions(256);
+    let mut worst: f64 = 0.0;
+    for s in spheres {
+        for d in &directions {
+            worst = worst.max(sdf(&(s.centre + d * s.radius)));
+        }
+    }
+    worst
+}
+
+fn fibonacci_directions(n: usize) -> Vec<Vector3<f64>> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let phi = golden * i as f64;
+            Vector3::new(r * phi.cos(), r * phi.sin(), z)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn covers(fit: &SphereFit, parts: &[(Frame, Primitive)]) -> bool {
+        // Dense random points inside the geometry must lie in some sphere.
+        let inverse: Vec<Frame> = parts.iter().map(|(p, _)| p.inverse()).collect();
+        let (lower, upper) = bounds(parts);
+        let mut seed = 3u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut inside = 0;
+        for _ in 0..200_000 {
+            let p = lower + (upper - lower).component_mul(&Vector3::new(next(), next(), next()));
+            if union_sdf(parts, &inverse, &p) <= 0.0 {
+                inside += 1;
+                if !fit.spheres.iter().any(|s| (p - s.centre).norm() <= s.radius) {
+                    return false;
+                }
+            }
+        }
+        inside > 1000
+    }
+
+    #[test]
+    fn boxes_and_cylinders_are_covered_within_the_error() {
+        let cases = vec![
+            vec![(Frame::from_xyz_rpy([0.0, 0.0, 0.1], [0.3, 0.0, 0.0]), Primitive::Cylinder { radius: 0.06, half_length: 0.15 })],
+            vec![(Frame::IDENTITY, Primitive::Box { half: [0.045, 0.045, 0.03] })],
+            vec![
+                (Frame::IDENTITY, Primitive::Box { half: [0.01, 0.0075, 0.035] }),
+                (Frame::from_translation([0.0, 0.0, 0.05]), Primitive::Sphere { radius: 0.02 }),
+            ],
+        ];
+        for parts in cases {
+            let fit = fit_spheres(&parts, &SphereFitSettings { max_error: 0.01 });
+            assert!(covers(&fit, &parts), "not covered: {fit:?}");
+            assert!(fit.max_error <= 0.01 + 1e-9, "error {}", fit.max_error);
+            assert!(fit.spheres.len() < 80, "{} spheres", fit.spheres.len());
+        }
+    }
+}

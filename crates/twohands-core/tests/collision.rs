@@ -1,0 +1,65 @@
+//! The collision model of the shipped robot: sphere cover, ACM, and fast/exact agreement.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use twohands_core::collision::{self, AcmSettings, CheckMode, CollisionChecker, DisableReason, Obstacle, Primitive, SphereModelSettings, TriangleMesh};
+use twohands_core::kinematics::Threads;
+use twohands_core::math::Frame;
+use twohands_core::model::Robot;
+
+fn shipped() -> Arc<Robot> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../python/twohands/robots/dual_lwa4d");
+    Arc::new(Robot::from_files(None, &dir.join("robot.yaml"), &[]).unwrap())
+}
+
+fn no_meshes(path: &std::path::Path, _: [f64; 3]) -> twohands_core::Result<TriangleMesh> {
+    panic!("the shipped robot has no meshes, asked for {}", path.display())
+}
+
+fn checker() -> CollisionChecker {
+    let robot = shipped();
+    let (bodies, acm, _) = collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
+    let mut checker = CollisionChecker::new(robot, bodies, acm).unwrap();
+    checker.set_obstacles(vec![Obstacle::new("table", Primitive::Box { half: [0.35, 0.5, 0.36] }, Frame::from_translation([0.75, 0.45, 0.36])).unwrap()]);
+    checker
+}
+
+#[test]
+fn acm_disables_adjacent_and_closed_fingers() {
+    let checker = checker();
+    assert!(checker.acm.count(DisableReason::Adjacent) >= 16);
+    assert!(checker.acm.is_disabled("left_finger_1_link", "left_finger_2_link"));
+    assert!(!checker.acm.is_disabled("left_gripper_palm", "right_gripper_palm"));
+    assert!(checker.sphere_count() > 20);
+}
+
+#[test]
+fn home_is_free_and_exact_agrees_with_fast_when_free() {
+    let checker = checker();
+    let robot = &checker.robot;
+    let mut q = robot.arms[0].home.clone();
+    q.extend_from_slice(&robot.arms[1].home);
+    let mut data = checker.data();
+    assert_eq!(checker.all_collisions(&mut data, &q, CheckMode::Exact), vec![], "home must be collision-free");
+    // Random configurations: exact ⊆ fast.
+    let n = 3000;
+    let mut configurations = Vec::new();
+    let mut seed = 11u64;
+    for _ in 0..n {
+        for arm in &robot.arms {
+            for j in 0..7 {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                configurations.push(arm.chain.lower[j] + (arm.chain.upper[j] - arm.chain.lower[j]) * u);
+            }
+        }
+    }
+    let mut fast = vec![false; n];
+    let mut exact = vec![false; n];
+    collision::check_batch(&checker, &configurations, CheckMode::Fast, Threads::All, &mut fast).unwrap();
+    collision::check_batch(&checker, &configurations, CheckMode::Exact, Threads::All, &mut exact).unwrap();
+    assert!(exact.iter().zip(&fast).all(|(e, f)| !e || *f), "exact found a collision that fast missed");
+    let (nf, ne) = (fast.iter().filter(|x| **x).count(), exact.iter().filter(|x| **x).count());
+    assert!(ne > 100 && nf >= ne, "fast {nf} exact {ne}");
+}

@@ -1,0 +1,290 @@
+//! The collision checker: built from a robot (with cached spheres and ACM), obstacles, held objects.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Arc, RwLock};
+
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use twohands_core::collision::{self, AcmSettings, CheckMode, CollisionChecker, CollisionModelCache, Obstacle, Primitive, SphereModelSettings, TriangleMesh};
+use twohands_core::kinematics::Threads;
+use twohands_core::math::Frame;
+use twohands_core::Error;
+
+use crate::arrays::{matrix, vector};
+use crate::errors::{detached, guarded};
+use crate::robot::PyRobot;
+
+type MeshArrays<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>);
+
+fn triangle_mesh(vertices: &PyReadonlyArray2<'_, f64>, faces: &PyReadonlyArray2<'_, i64>, field: &str) -> PyResult<TriangleMesh> {
+    if vertices.shape()[1] != 3 || faces.shape()[1] != 3 {
+        return Err(PyValueError::new_err(format!("{field}: expected vertices (N, 3) and faces (M, 3)")));
+    }
+    let v = vertices.as_slice().map_err(|_| PyValueError::new_err(format!("{field}: vertices must be C-contiguous")))?;
+    let f = faces.as_slice().map_err(|_| PyValueError::new_err(format!("{field}: faces must be C-contiguous")))?;
+    if f.iter().any(|&i| i < 0 || i > u32::MAX as i64) {
+        return Err(PyValueError::new_err(format!("{field}: face indices must be non-negative")));
+    }
+    Ok(TriangleMesh {
+        vertices: v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        triangles: f.chunks_exact(3).map(|c| [c[0] as u32, c[1] as u32, c[2] as u32]).collect(),
+    })
+}
+
+/// A shape from the Python side: ("box", [sx, sy, sz]) full sizes, ("cylinder", [radius, length]),
+/// ("capsule", [radius, length]), ("sphere", [radius]) or ("mesh", mesh arrays).
+fn primitive(kind: &str, params: &[f64], mesh: Option<MeshArrays<'_>>, field: &str) -> PyResult<Primitive> {
+    let need = |n: usize| {
+        if params.len() == n {
+            Ok(())
+        } else {
+            Err(PyValueError::new_err(format!("{field}: a {kind} takes {n} parameters, got {}", params.len())))
+        }
+    };
+    Ok(match kind {
+        "box" => {
+            need(3)?;
+            Primitive::Box { half: [params[0] / 2.0, params[1] / 2.0, params[2] / 2.0] }
+        }
+        "cylinder" => {
+            need(2)?;
+            Primitive::Cylinder { radius: params[0], half_length: params[1] / 2.0 }
+        }
+        "capsule" => {
+            need(2)?;
+            Primitive::Capsule { radius: params[0], half_length: params[1] / 2.0 }
+        }
+        "sphere" => {
+            need(1)?;
+            Primitive::Sphere { radius: params[0] }
+        }
+        "mesh" => {
+            let (v, f) = mesh.ok_or_else(|| PyValueError::new_err(format!("{field}: a mesh needs vertices and faces")))?;
+            Primitive::Mesh(Arc::new(triangle_mesh(&v, &f, field)?))
+        }
+        other => return Err(PyValueError::new_err(format!("{field}: unknown shape type '{other}' (box, cylinder, capsule, sphere, mesh)"))),
+    })
+}
+
+fn pose16(values: &[f64], field: &str) -> PyResult<Frame> {
+    guarded(|| Frame::from_matrix_row_major(field, values))
+}
+
+#[pyclass(name = "CollisionChecker", module = "twohands._core", frozen)]
+pub struct PyCollisionChecker {
+    inner: RwLock<CollisionChecker>,
+    cache_json: String,
+}
+
+impl PyCollisionChecker {
+    fn read(&self) -> PyResult<std::sync::RwLockReadGuard<'_, CollisionChecker>> {
+        self.inner.read().map_err(|_| PyRuntimeError::new_err("collision checker poisoned by an earlier panic"))
+    }
+    fn write(&self) -> PyResult<std::sync::RwLockWriteGuard<'_, CollisionChecker>> {
+        self.inner.write().map_err(|_| PyRuntimeError::new_err("collision checker poisoned by an earlier panic"))
+    }
+}
+
+fn mode(name: &str) -> PyResult<CheckMode> {
+    guarded(|| CheckMode::parse(name))
+}
+
+#[pymethods]
+impl PyCollisionChecker {
+    /// `meshes` maps each collision mesh path of the URDF to (vertices, faces); `cache_json` is a
+    /// previous `cache_json` (reused when it fits the robot and settings).
+    #[new]
+    #[pyo3(signature = (robot, max_error, gripper_max_error, acm_samples, acm_seed, meshes, cache_json = None, disabled_pairs = Vec::new()))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        robot: &PyRobot,
+        max_error: f64,
+        gripper_max_error: f64,
+        acm_samples: usize,
+        acm_seed: u64,
+        meshes: HashMap<PathBuf, MeshArrays<'_>>,
+        cache_json: Option<String>,
+        disabled_pairs: Vec<(String, String)>,
+    ) -> PyResult<Self> {
+        let mut loaded: HashMap<PathBuf, TriangleMesh> = HashMap::new();
+        for (path, (v, f)) in &meshes {
+            loaded.insert(path.clone(), triangle_mesh(v, f, &format!("meshes['{}']", path.display()))?);
+        }
+        let robot = robot.inner.clone();
+        let cache: Option<CollisionModelCache> = cache_json.and_then(|text| serde_json::from_str(&text).ok());
+        let (checker, cache) = detached(py, move || {
+            let loader = |path: &std::path::Path, scale: [f64; 3]| -> twohands_core::Result<TriangleMesh> {
+                let mesh = loaded.get(path).ok_or_else(|| Error::invalid("meshes", format!("no vertices given for mesh {}", path.display())))?;
+                Ok(TriangleMesh {
+                    vertices: mesh.vertices.iter().map(|v| [v[0] * scale[0], v[1] * scale[1], v[2] * scale[2]]).collect(),
+                    triangles: mesh.triangles.clone(),
+                })
+            };
+            let spheres = SphereModelSettings { max_error, gripper_max_error };
+            let acm = AcmSettings { samples: acm_samples, seed: acm_seed };
+            let (bodies, acm, cache) = collision::build_collision_model(&robot, &spheres, &acm, &loader, cache.as_ref(), &disabled_pairs)?;
+            Ok((CollisionChecker::new(robot, bodies, acm)?, cache))
+        })?;
+        let cache_json = serde_json::to_string(&cache).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok(Self { inner: RwLock::new(checker), cache_json })
+    }
+
+    #[getter]
+    fn cache_json(&self) -> String {
+        self.cache_json.clone()
+    }
+
+    #[getter]
+    fn dof(&self) -> PyResult<usize> {
+        Ok(self.read()?.dof())
+    }
+
+    #[getter]
+    fn sphere_count(&self) -> PyResult<usize> {
+        Ok(self.read()?.sphere_count())
+    }
+
+    /// Per body: name, link, whether it moves, whether it is the gripper, sphere count, measured error (m).
+    fn bodies<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let checker = self.read()?;
+        checker
+            .bodies
+            .iter()
+            .map(|b| {
+                let d = PyDict::new(py);
+                d.set_item("name", &b.name)?;
+                d.set_item("moving", b.anchor != collision::Anchor::Static)?;
+                d.set_item("gripper", b.is_gripper)?;
+                d.set_item("spheres", b.spheres.len())?;
+                d.set_item("max_error", b.sphere_error)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// Disabled pairs: {(a, b): reason}.
+    fn allowed_pairs(&self) -> PyResult<HashMap<(String, String), String>> {
+        let checker = self.read()?;
+        Ok(checker.acm.pairs.iter().map(|(k, v)| (k.clone(), format!("{v:?}").to_lowercase())).collect())
+    }
+
+    /// Replaces the obstacles: (name, type, params, pose 4x4 flat, optional (vertices, faces)).
+    fn set_obstacles(&self, obstacles: Vec<(String, String, Vec<f64>, Vec<f64>, Option<MeshArrays<'_>>)>) -> PyResult<()> {
+        let mut built = Vec::new();
+        for (name, kind, params, pose, mesh) in obstacles {
+            let field = format!("obstacles['{name}']");
+            let shape = primitive(&kind, &params, mesh, &field)?;
+            let pose = pose16(&pose, &format!("{field}.pose"))?;
+            built.push(guarded(|| Obstacle::new(&name, shape, pose))?);
+        }
+        self.write()?.set_obstacles(built);
+        Ok(())
+    }
+
+    fn obstacle_names(&self) -> PyResult<Vec<String>> {
+        Ok(self.read()?.obstacles.iter().map(|o| o.name.clone()).collect())
+    }
+
+    #[pyo3(signature = (arm, name, kind, params, object_in_tcp, max_error = 0.005, mesh = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn attach(&self, arm: usize, name: String, kind: String, params: Vec<f64>, object_in_tcp: Vec<f64>, max_error: f64, mesh: Option<MeshArrays<'_>>) -> PyResult<()> {
+        let shape = primitive(&kind, &params, mesh, "object")?;
+        let pose = pose16(&object_in_tcp, "object_in_tcp")?;
+        let mut checker = self.write()?;
+        guarded(|| checker.attach(arm, &name, shape, pose, max_error))
+    }
+
+    fn detach(&self, arm: usize) -> PyResult<()> {
+        self.write()?.detach(arm);
+        Ok(())
+    }
+
+    fn in_collision(&self, q: PyReadonlyArray1<'_, f64>, mode_name: &str) -> PyResult<bool> {
+        let checker = self.read()?;
+        let q = vector(&q, "q", checker.dof())?;
+        let mode = mode(mode_name)?;
+        guarded(|| {
+            checker.check_configuration(q)?;
+            let mut data = checker.data();
+            Ok(checker.first_collision(&mut data, q, mode).is_some())
+        })
+    }
+
+    /// Every colliding pair at `q`, by name.
+    fn collisions(&self, q: PyReadonlyArray1<'_, f64>, mode_name: &str) -> PyResult<Vec<(String, String)>> {
+        let checker = self.read()?;
+        let q = vector(&q, "q", checker.dof())?;
+        let mode = mode(mode_name)?;
+        guarded(|| {
+            checker.check_configuration(q)?;
+            let mut data = checker.data();
+            Ok(checker.all_collisions(&mut data, q, mode).into_iter().map(|(a, b)| (checker.part_name(a), checker.part_name(b))).collect())
+        })
+    }
+
+    #[pyo3(signature = (configurations, mode_name, threads = 0))]
+    fn check_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, mode_name: &str, threads: usize) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let checker = self.read()?;
+        let (q, rows) = matrix(&configurations, "configurations", checker.dof())?;
+        let mode = mode(mode_name)?;
+        let mut out = vec![false; rows];
+        detached(py, || collision::check_batch(&checker, q, mode, Threads::from_count(threads), &mut out))?;
+        Ok(out.into_pyarray(py))
+    }
+
+    /// Flags per segment, and the number of interpolated states checked.
+    #[pyo3(signature = (starts, ends, max_step, mode_name, threads = 0))]
+    fn check_motions<'py>(
+        &self,
+        py: Python<'py>,
+        starts: PyReadonlyArray2<'py, f64>,
+        ends: PyReadonlyArray2<'py, f64>,
+        max_step: f64,
+        mode_name: &str,
+        threads: usize,
+    ) -> PyResult<(Bound<'py, PyArray1<bool>>, usize)> {
+        let checker = self.read()?;
+        let (a, rows) = matrix(&starts, "starts", checker.dof())?;
+        let (b, rows_b) = matrix(&ends, "ends", checker.dof())?;
+        if rows != rows_b {
+            return Err(PyValueError::new_err(format!("ends: expected {rows} rows like starts, got {rows_b}")));
+        }
+        let mode = mode(mode_name)?;
+        let mut out = vec![false; rows];
+        let states = detached(py, || collision::check_motions(&checker, a, b, max_step, mode, Threads::from_count(threads), &mut out))?;
+        Ok((out.into_pyarray(py), states))
+    }
+
+    /// World spheres at `q`: (names, centres (S, 3), radii (S,)).
+    #[allow(clippy::type_complexity)]
+    fn world_spheres<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<(Vec<String>, Bound<'py, numpy::PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+        let checker = self.read()?;
+        let q = vector(&q, "q", checker.dof())?;
+        let spheres = guarded(|| {
+            checker.check_configuration(q)?;
+            let mut data = checker.data();
+            Ok(checker.world_spheres(&mut data, q))
+        })?;
+        let names = spheres.iter().map(|s| s.0.clone()).collect();
+        let centres: Vec<f64> = spheres.iter().flat_map(|s| [s.1.x, s.1.y, s.1.z]).collect();
+        let radii: Vec<f64> = spheres.iter().map(|s| s.2).collect();
+        let centres = numpy::ndarray::Array2::from_shape_vec((radii.len(), 3), centres).expect("rows of 3");
+        Ok((names, centres.into_pyarray(py), radii.into_pyarray(py)))
+    }
+}
+
+#[pyfunction]
+pub fn srdf_disabled_pairs(text: &str) -> Vec<(String, String)> {
+    collision::srdf_disabled_pairs(text)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyCollisionChecker>()?;
+    m.add_function(wrap_pyfunction!(srdf_disabled_pairs, m)?)?;
+    m.add("EXACT_MARGIN", collision::EXACT_MARGIN)?;
+    Ok(())
+}
