@@ -25,10 +25,39 @@ pub enum DisableReason {
 
 /// Disabled pairs by body names (sorted pair), with why.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(into = "AllowedCollisionsRepr", from = "AllowedCollisionsRepr")]
 pub struct AllowedCollisions {
     pub pairs: BTreeMap<(String, String), DisableReason>,
     pub samples: usize,
     pub seed: u64,
+}
+
+/// JSON form: a list of pairs, since JSON keys must be strings.
+#[derive(Serialize, Deserialize)]
+struct AllowedCollisionsRepr {
+    pairs: Vec<(String, String, DisableReason)>,
+    samples: usize,
+    seed: u64,
+}
+
+impl From<AllowedCollisions> for AllowedCollisionsRepr {
+    fn from(acm: AllowedCollisions) -> Self {
+        Self {
+            pairs: acm.pairs.into_iter().map(|((a, b), r)| (a, b, r)).collect(),
+            samples: acm.samples,
+            seed: acm.seed,
+        }
+    }
+}
+
+impl From<AllowedCollisionsRepr> for AllowedCollisions {
+    fn from(repr: AllowedCollisionsRepr) -> Self {
+        Self {
+            pairs: repr.pairs.into_iter().map(|(a, b, r)| ((a, b), r)).collect(),
+            samples: repr.samples,
+            seed: repr.seed,
+        }
+    }
 }
 
 impl AllowedCollisions {

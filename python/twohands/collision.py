@@ -1,0 +1,185 @@
+"""Collision checking: both arms against each other, the torso, the world and held objects.
+
+The Rust core tests conservative sphere models of the moving links against exact primitives
+(``mode="fast"``), and can confirm each hit on the true geometry (``mode="exact"``).
+Sphere models and the allowed-collision matrix are cached per robot hash. See docs/collision.md.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from functools import lru_cache
+from pathlib import Path
+from typing import TYPE_CHECKING, Iterable, Literal, Optional, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _arrays, _core
+from .reach import cache_dir
+from .robot import Robot
+
+if TYPE_CHECKING:
+    from .scene import Obstacle, Scene
+
+Mode = Literal["fast", "exact"]
+ARM_INDEX = {"left": 0, "right": 1}
+CACHE_VERSION = 1
+
+
+@lru_cache(maxsize=64)
+def load_mesh(path: str) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Vertices and triangles of a mesh file (STL, OBJ, PLY, DAE, ...), in the file's units."""
+    import trimesh
+
+    try:
+        mesh = trimesh.load(path, force="mesh")
+    except Exception as error:  # trimesh raises many kinds for unreadable files
+        raise _core.TwohandsError(f"mesh {path}: cannot be read ({type(error).__name__}: {error})") from None
+    if len(mesh.faces) == 0:
+        raise _core.TwohandsError(f"mesh {path}: has no triangles")
+    return np.ascontiguousarray(mesh.vertices, dtype=np.float64), np.ascontiguousarray(mesh.faces, dtype=np.int64)
+
+
+def _shape_arguments(shape: dict, base_dir: Optional[str]) -> tuple[str, list[float], Optional[tuple]]:
+    kind = shape["type"]
+    if kind == "box":
+        return kind, [float(v) for v in shape["size"]], None
+    if kind in ("cylinder", "capsule"):
+        return kind, [float(shape["radius"]), float(shape["length"])], None
+    if kind == "sphere":
+        return kind, [float(shape["radius"])], None
+    if kind == "mesh":
+        path = Path(shape["path"])
+        if not path.is_absolute() and base_dir is not None:
+            path = Path(base_dir) / path
+        vertices, faces = load_mesh(str(path))
+        scale = np.asarray(shape.get("scale", (1.0, 1.0, 1.0)), dtype=float)
+        return kind, [], (np.ascontiguousarray(vertices * scale), faces)
+    raise ValueError(f"shape.type: unknown shape type {kind!r}")
+
+
+class CollisionChecker:
+    """Checks dual-arm configurations ``q`` = (left arm joints, then right arm joints)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        scene: Optional["Scene"] = None,
+        mode: Mode = "fast",
+        max_error: float = 0.025,
+        gripper_max_error: float = 0.01,
+        acm_samples: int = 20_000,
+        acm_seed: int = 0,
+        srdf: Optional[str | os.PathLike[str]] = None,
+        use_cache: bool = True,
+    ) -> None:
+        if mode not in ("fast", "exact"):
+            raise ValueError(f"mode: expected 'fast' or 'exact', got {mode!r}")
+        for name, value in (("max_error", max_error), ("gripper_max_error", gripper_max_error)):
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: must be a positive distance in metres, got {value}")
+        if acm_samples < 1:
+            raise ValueError(f"acm_samples: must be at least 1, got {acm_samples}")
+        self.robot = robot
+        self.mode: Mode = mode
+        meshes = {}
+        for link in robot.link_names:
+            for geometry in robot.link_geometry(link, "collision"):
+                if geometry["type"] == "mesh":
+                    meshes[geometry["path"]] = load_mesh(str(geometry["path"]))
+        disabled = []
+        if srdf is not None:
+            disabled = _core.srdf_disabled_pairs(Path(srdf).read_text())
+        cache_path = cache_dir() / "collision" / f"collision-v{CACHE_VERSION}-{robot.hash[:16]}-e{max_error:g}-g{gripper_max_error:g}-n{acm_samples}-s{acm_seed}.json"
+        cached = cache_path.read_text() if use_cache and cache_path.exists() else None
+        self._core = _core.CollisionChecker(robot._core, max_error, gripper_max_error, acm_samples, acm_seed, meshes, cached, disabled)
+        if use_cache and self._core.cache_json != cached:
+            cache_path.parent.mkdir(parents=True, exist_ok=True)
+            temporary = cache_path.with_name(cache_path.name + f".tmp{os.getpid()}")
+            temporary.write_text(self._core.cache_json)
+            os.replace(temporary, cache_path)
+        self.dof: int = self._core.dof
+        self._split = robot.arms["left"].dof
+        self._obstacle_specs: list = []
+        if scene is not None:
+            self.set_obstacles(scene.obstacles, base_dir=scene.base_dir)
+
+    # ---- the world ------------------------------------------------------------------------
+    def set_obstacles(self, obstacles: Iterable["Obstacle"], base_dir: Optional[str] = None) -> None:
+        """Replaces the obstacles (scene ``Obstacle`` models)."""
+        specs = []
+        for obstacle in obstacles:
+            kind, params, mesh = _shape_arguments(obstacle.shape.model_dump(), base_dir)
+            specs.append((obstacle.name, kind, params, obstacle.pose.matrix().ravel().tolist(), mesh))
+        self._core.set_obstacles(specs)
+
+    @property
+    def obstacle_names(self) -> list[str]:
+        return self._core.obstacle_names()
+
+    def attach(self, arm: str, shape: dict, object_in_tcp: ArrayLike, name: str = "object", max_error: float = 0.005, base_dir: Optional[str] = None) -> None:
+        """Holds an object in ``arm``'s gripper at ``object_in_tcp`` (its pose in the TCP frame).
+
+        It may touch that gripper and collides with everything else, the other arm included.
+        ``shape`` is a scene shape dict, e.g. ``{"type": "cylinder", "radius": 0.035, "length": 0.28}``.
+        """
+        kind, params, mesh = _shape_arguments(shape, base_dir)
+        self._core.attach(self._arm(arm), name, kind, params, _arrays.transform(object_in_tcp, "object_in_tcp").ravel().tolist(), max_error, mesh)
+
+    def detach(self, arm: str) -> None:
+        self._core.detach(self._arm(arm))
+
+    @staticmethod
+    def _arm(arm: str) -> int:
+        if arm not in ARM_INDEX:
+            raise ValueError(f"arm: expected 'left' or 'right', got {arm!r}")
+        return ARM_INDEX[arm]
+
+    # ---- queries --------------------------------------------------------------------------
+    def configuration(self, left: ArrayLike, right: ArrayLike) -> NDArray[np.float64]:
+        """The dual configuration (left joints, then right joints)."""
+        return np.concatenate([self.robot.arms["left"]._q(left), self.robot.arms["right"]._q(right)])
+
+    def _mode(self, mode: Optional[str]) -> str:
+        return self.mode if mode is None else mode
+
+    def in_collision(self, q: ArrayLike, mode: Optional[Mode] = None) -> bool:
+        return self._core.in_collision(_arrays.vector(q, "q", self.dof), self._mode(mode))
+
+    def collisions(self, q: ArrayLike, mode: Optional[Mode] = None) -> list[tuple[str, str]]:
+        """Every colliding pair at ``q``, by link, obstacle or object name."""
+        return self._core.collisions(_arrays.vector(q, "q", self.dof), self._mode(mode))
+
+    def check_batch(self, configurations: ArrayLike, mode: Optional[Mode] = None, threads: int = 0) -> NDArray[np.bool_]:
+        """In-collision flags (N,) for configurations (N, dof)."""
+        return self._core.check_batch(_arrays.rows(configurations, "configurations", self.dof), self._mode(mode), threads)
+
+    def check_motions(self, starts: ArrayLike, ends: ArrayLike, max_step: float = 0.02, mode: Optional[Mode] = None, threads: int = 0) -> NDArray[np.bool_]:
+        """Per segment, whether any state interpolated every ``max_step`` (largest joint step) collides."""
+        flags, _ = self.check_motions_counted(starts, ends, max_step, mode, threads)
+        return flags
+
+    def check_motions_counted(self, starts: ArrayLike, ends: ArrayLike, max_step: float = 0.02, mode: Optional[Mode] = None, threads: int = 0) -> tuple[NDArray[np.bool_], int]:
+        """As :meth:`check_motions`, also returning the number of interpolated states checked."""
+        return self._core.check_motions(
+            _arrays.rows(starts, "starts", self.dof), _arrays.rows(ends, "ends", self.dof), float(max_step), self._mode(mode), threads
+        )
+
+    # ---- the model ------------------------------------------------------------------------
+    def sphere_report(self) -> list[dict]:
+        """Per collision body: name, moving, gripper, sphere count and measured over-approximation (m)."""
+        return self._core.bodies()
+
+    @property
+    def sphere_count(self) -> int:
+        return self._core.sphere_count
+
+    def allowed_pairs(self) -> dict[tuple[str, str], str]:
+        """Pairs never checked, with why: adjacent, always, never, static or user."""
+        return self._core.allowed_pairs()
+
+    def world_spheres(self, q: ArrayLike) -> tuple[list[str], NDArray[np.float64], NDArray[np.float64]]:
+        """The sphere model placed at ``q``: body names, centres (S, 3), radii (S,)."""
+        return self._core.world_spheres(_arrays.vector(q, "q", self.dof))
