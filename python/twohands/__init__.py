@@ -1,6 +1,6 @@
 """twohands: bimanual handover planning for fixed dual-arm robots."""
 
-from ._core import RobotConfigError, TwohandsError, UrdfError
+from ._core import IkError, RobotConfigError, TwohandsError, UrdfError
 from ._core import __version__ as __version__
 from .reach import ReachabilityMap, ReachSettings
 from .robot import Arm, Robot
@@ -10,6 +10,7 @@ from .task import HandoverCandidate, TaskEvaluation, evaluate_task, handover_can
 __all__ = [
     "Arm",
     "HandoverCandidate",
+    "IkError",
     "ReachSettings",
     "ReachabilityMap",
     "Robot",

@@ -92,6 +92,87 @@ class Arm:
         """Manipulability (N,) for configurations (N, dof)."""
         return self._core.manipulability_batch(self._batch(configurations), threads)
 
+    def _ik_core(self) -> _core.ArmIk:
+        """The arm's IK solvers, built on first use from its kinematics at q = 0 (see docs/ik.md)."""
+        core = self.__dict__.get("_ik")
+        if core is None:
+            zeros = np.zeros(self.dof)
+            core = _core.ArmIk.from_zero_kinematics(
+                self._core.fk(zeros), self._core.jacobian(zeros), self.lower, self.upper, self.joint_names, self.home
+            )
+            self.__dict__["_ik"] = core
+        return core
+
+    @property
+    def ik_solvers(self) -> tuple[str, ...]:
+        """IK solvers this arm has: ``("analytic", "numeric")`` for a 7-DOF SRS arm, else ``("numeric",)``."""
+        return tuple(self._ik_core().solvers)
+
+    @property
+    def analytic_ik_unavailable_reason(self) -> str | None:
+        """Why the analytic solver does not apply to this arm (``None`` when it does)."""
+        return self._ik_core().analytic_unavailable_reason
+
+    def ik(
+        self,
+        target: ArrayLike,
+        seed: ArrayLike | None = None,
+        solver: str = "auto",
+        *,
+        position_tolerance: float | None = None,
+        orientation_tolerance: float | None = None,
+        max_iterations: int | None = None,
+        max_restarts: int | None = None,
+        redundancy_steps: int | None = None,
+        random_seed: int = 0,
+    ) -> NDArray[np.float64]:
+        """Joint values (dof,) that put the TCP at ``target`` (4x4, world frame), within the joint limits.
+
+        ``seed`` (default: ``home``) is where the search starts; the solution closest to it is preferred.
+        ``solver``: ``"auto"`` (analytic when the arm is SRS, else numeric), ``"analytic"`` or ``"numeric"``.
+        The keyword settings override the defaults of docs/ik.md (tolerances 1e-9 m / 1e-9 rad).
+        Raises ``IkError`` when there is no solution (saying whether the target is beyond reach) and
+        ``TwohandsError`` for a malformed target or seed, or a solver the arm does not have.
+        """
+        target = _arrays.transform(target, "target")
+        seed_array = None if seed is None else self._q(seed)
+        q, _ = self._ik_core().solve(
+            target, seed_array, solver, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed
+        )
+        return q
+
+    def ik_batch(
+        self,
+        targets: ArrayLike,
+        seeds: ArrayLike | None = None,
+        solver: str = "auto",
+        *,
+        threads: int = 0,
+        position_tolerance: float | None = None,
+        orientation_tolerance: float | None = None,
+        max_iterations: int | None = None,
+        max_restarts: int | None = None,
+        redundancy_steps: int | None = None,
+        random_seed: int = 0,
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """IK of N targets (N, 4, 4): returns ``(solutions (N, dof), success (N,) bool)``.
+
+        Rows of failed targets are NaN; unreachable targets raise nothing. ``seeds``: None (``home``),
+        one joint vector (dof,) for all, or one per target (N, dof). ``threads=0`` uses all cores; the
+        results do not depend on it (target i draws its restarts from the stream (random_seed, i)).
+        """
+        array = _arrays._as_float64(targets, "targets")
+        if array.ndim != 3 or array.shape[1:] != (4, 4):
+            raise _core.TwohandsError(f"targets: expected shape (N, 4, 4), got {array.shape}")
+        flat = np.ascontiguousarray(array.reshape(len(array), 16))
+        seed_rows = None
+        if seeds is not None:
+            seed_array = _arrays._as_float64(seeds, "seeds")
+            seed_rows = self._batch(seed_array[None, :] if seed_array.ndim == 1 else seed_array)
+        return self._ik_core().solve_batch(
+            flat, seed_rows, solver, threads, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed
+        )
+
     def random_configurations(self, count: int, seed: int) -> NDArray[np.float64]:
         """Uniform samples within the joint limits (continuous joints in [-π, π])."""
         rng = np.random.default_rng(seed)

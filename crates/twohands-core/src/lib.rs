@@ -6,6 +6,7 @@
 pub mod collision;
 pub mod error;
 pub mod handover;
+pub mod ik;
 pub mod kinematics;
 pub mod math;
 pub mod model;

@@ -5,6 +5,7 @@ mod arrays;
 mod collision;
 mod errors;
 mod handover;
+mod ik;
 mod reach;
 mod robot;
 
@@ -19,5 +20,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     reach::register(m)?;
     collision::register(m)?;
     handover::register(m)?;
+    ik::register(m)?;
     Ok(())
 }

@@ -1,0 +1,267 @@
+//! Inverse kinematics of one arm: `_core.ArmIk`, and the `IkError` exception.
+#![allow(clippy::type_complexity)]
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::prelude::*;
+use twohands_core::ik::{self, AnalyticSrsIk, IkSettings, IkSolver, NumericIk, Seeds};
+use twohands_core::kinematics::{ArmChain, Threads};
+use twohands_core::math::Frame;
+use twohands_core::Error;
+
+use crate::arrays::{matrix, vector};
+use crate::errors::{detached, guarded, to_py, TwohandsError};
+use crate::robot::PyRobot;
+
+create_exception!(
+    _core,
+    IkError,
+    TwohandsError,
+    "No inverse-kinematics solution for a target pose (out of reach, or none within the joint limits)."
+);
+
+/// The IK solvers of one arm, built once; per-call settings override the defaults.
+#[pyclass(name = "ArmIk", module = "twohands._core", frozen)]
+pub struct PyArmIk {
+    analytic: std::result::Result<AnalyticSrsIk, String>,
+    numeric: NumericIk,
+    home: Vec<f64>,
+}
+
+impl PyArmIk {
+    fn new(chain: &ArmChain, home: Vec<f64>) -> PyResult<Self> {
+        let numeric = guarded(|| NumericIk::new(chain, IkSettings::default()))?;
+        let analytic = AnalyticSrsIk::new(chain, IkSettings::default()).map_err(|e| match e {
+            Error::InvalidInput { message, .. } => message,
+            other => other.to_string(),
+        });
+        Ok(Self { analytic, numeric, home })
+    }
+
+    fn chain(&self) -> &ArmChain {
+        self.numeric.chain()
+    }
+
+    /// The solver for `name` with `settings`, borrowed when the settings are the defaults.
+    fn solver(&self, name: &str, settings: IkSettings) -> PyResult<Solver<'_>> {
+        guarded(|| settings.validate())?;
+        let default = settings == IkSettings::default();
+        Ok(match name {
+            "analytic" => {
+                let a = self
+                    .analytic
+                    .as_ref()
+                    .map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
+                if default {
+                    Solver::Borrowed(a)
+                } else {
+                    let mut a = a.clone();
+                    a.settings = settings;
+                    Solver::Owned(Box::new(a))
+                }
+            }
+            "numeric" => {
+                if default {
+                    Solver::Borrowed(&self.numeric)
+                } else {
+                    let mut n = self.numeric.clone();
+                    n.settings = settings;
+                    Solver::Owned(Box::new(n))
+                }
+            }
+            "auto" => return self.solver(if self.analytic.is_ok() { "analytic" } else { "numeric" }, settings),
+            other => return Err(to_py(Error::invalid("solver", format!("expected 'auto', 'analytic' or 'numeric', got '{other}'")))),
+        })
+    }
+}
+
+/// A cached solver, or a copy with other settings.
+enum Solver<'a> {
+    Borrowed(&'a (dyn IkSolver + 'static)),
+    Owned(Box<dyn IkSolver>),
+}
+
+impl std::ops::Deref for Solver<'_> {
+    type Target = dyn IkSolver;
+    fn deref(&self) -> &(dyn IkSolver + 'static) {
+        match self {
+            Solver::Borrowed(s) => *s,
+            Solver::Owned(s) => &**s,
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn settings(
+    position_tolerance: Option<f64>,
+    orientation_tolerance: Option<f64>,
+    max_iterations: Option<usize>,
+    max_restarts: Option<usize>,
+    redundancy_steps: Option<usize>,
+    random_seed: u64,
+) -> IkSettings {
+    let d = IkSettings::default();
+    IkSettings {
+        position_tolerance: position_tolerance.unwrap_or(d.position_tolerance),
+        orientation_tolerance: orientation_tolerance.unwrap_or(d.orientation_tolerance),
+        max_iterations: max_iterations.unwrap_or(d.max_iterations),
+        max_restarts: max_restarts.unwrap_or(d.max_restarts),
+        redundancy_steps: redundancy_steps.unwrap_or(d.redundancy_steps),
+        seed: random_seed,
+    }
+}
+
+#[pymethods]
+impl PyArmIk {
+    /// IK of arm `arm` of a loaded robot, on its own chain.
+    #[staticmethod]
+    fn from_robot(robot: &PyRobot, arm: &str) -> PyResult<Self> {
+        let arm = guarded(|| robot.inner.arm(arm).map(|a| (a.chain.clone(), a.home.clone())))?;
+        Self::new(&arm.0, arm.1)
+    }
+
+    /// IK of a chain given by its kinematics at q = 0: the TCP pose (4, 4) and the geometric
+    /// Jacobian (6, dof), with its joint limits, names and home (the default seed).
+    #[staticmethod]
+    fn from_zero_kinematics(
+        tcp0: PyReadonlyArray2<'_, f64>,
+        jacobian0: PyReadonlyArray2<'_, f64>,
+        lower: PyReadonlyArray1<'_, f64>,
+        upper: PyReadonlyArray1<'_, f64>,
+        joint_names: Vec<String>,
+        home: PyReadonlyArray1<'_, f64>,
+    ) -> PyResult<Self> {
+        let (t, _) = matrix(&tcp0, "tcp0", 4)?;
+        let (j, rows) = matrix(&jacobian0, "jacobian0", jacobian0.shape()[1])?;
+        let dof = jacobian0.shape()[1];
+        if rows != 6 {
+            return Err(to_py(Error::shape("jacobian0", format!("(6, {dof})"), format!("({rows}, {dof})"))));
+        }
+        let columns: Vec<[f64; 6]> = (0..dof).map(|c| std::array::from_fn(|r| j[r * dof + c])).collect();
+        let lower = vector(&lower, "lower", dof)?;
+        let upper = vector(&upper, "upper", dof)?;
+        let home = vector(&home, "home", dof)?.to_vec();
+        let chain = guarded(|| {
+            let tcp0 = Frame::from_matrix_row_major("tcp0", t)?;
+            ik::chain_from_zero_kinematics(&tcp0, &columns, lower, upper, &joint_names)
+        })?;
+        Self::new(&chain, home)
+    }
+
+    #[getter]
+    fn dof(&self) -> usize {
+        self.chain().dof()
+    }
+
+    /// Names of the solvers this arm has: always "numeric", and "analytic" first for SRS arms.
+    #[getter]
+    fn solvers(&self) -> Vec<&'static str> {
+        if self.analytic.is_ok() {
+            vec!["analytic", "numeric"]
+        } else {
+            vec!["numeric"]
+        }
+    }
+
+    /// Why the analytic solver is unavailable, or None.
+    #[getter]
+    fn analytic_unavailable_reason(&self) -> Option<String> {
+        self.analytic.as_ref().err().cloned()
+    }
+
+    /// (shoulder–wrist distance range (m), shoulder point, wrist point at q = 0) of an SRS arm.
+    fn srs_geometry(&self) -> Option<((f64, f64), [f64; 3], [f64; 3])> {
+        self.analytic.as_ref().ok().map(|a| {
+            let (s, w) = a.shoulder_and_wrist();
+            (a.wrist_reach(), [s[0], s[1], s[2]], [w[0], w[1], w[2]])
+        })
+    }
+
+    /// One solve; raises IkError when there is no solution. Returns (q, stats dict).
+    #[pyo3(signature = (target, seed = None, solver = "auto", position_tolerance = None, orientation_tolerance = None,
+                        max_iterations = None, max_restarts = None, redundancy_steps = None, random_seed = 0))]
+    #[allow(clippy::too_many_arguments)]
+    fn solve<'py>(
+        &self,
+        py: Python<'py>,
+        target: PyReadonlyArray2<'py, f64>,
+        seed: Option<PyReadonlyArray1<'py, f64>>,
+        solver: &str,
+        position_tolerance: Option<f64>,
+        orientation_tolerance: Option<f64>,
+        max_iterations: Option<usize>,
+        max_restarts: Option<usize>,
+        redundancy_steps: Option<usize>,
+        random_seed: u64,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, (f64, f64, usize))> {
+        let dof = self.chain().dof();
+        let (t, rows) = matrix(&target, "target", 4)?;
+        if rows != 4 {
+            return Err(to_py(Error::shape("target", "a 4x4 homogeneous transform", format!("shape ({rows}, 4)"))));
+        }
+        let seed = match &seed {
+            Some(s) => vector(s, "seed", dof)?.to_vec(),
+            None => self.home.clone(),
+        };
+        let solver = self.solver(solver, settings(position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed))?;
+        let (frame, result) = guarded(|| {
+            let frame = Frame::from_matrix_row_major("target", t)?;
+            Ok((frame, solver.solve(&frame, &seed, &mut |_| true)?))
+        })?;
+        match result {
+            Ok(solution) => Ok((PyArray1::from_vec(py, solution.q), (solution.stats.position_error, solution.stats.orientation_error, solution.stats.iterations))),
+            Err(failure) => Err(IkError::new_err(failure.message(&frame))),
+        }
+    }
+
+    /// Solves N targets (N, 16) (row-major 4x4 matrices); seeds (N, dof), (1, dof) or None (home).
+    /// Returns (solutions (N, dof), NaN rows where it failed; success (N,) bool).
+    #[pyo3(signature = (targets, seeds = None, solver = "auto", threads = 0, position_tolerance = None, orientation_tolerance = None,
+                        max_iterations = None, max_restarts = None, redundancy_steps = None, random_seed = 0))]
+    #[allow(clippy::too_many_arguments)]
+    fn solve_batch<'py>(
+        &self,
+        py: Python<'py>,
+        targets: PyReadonlyArray2<'py, f64>,
+        seeds: Option<PyReadonlyArray2<'py, f64>>,
+        solver: &str,
+        threads: usize,
+        position_tolerance: Option<f64>,
+        orientation_tolerance: Option<f64>,
+        max_iterations: Option<usize>,
+        max_restarts: Option<usize>,
+        redundancy_steps: Option<usize>,
+        random_seed: u64,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+        let dof = self.chain().dof();
+        let (t, rows) = matrix(&targets, "targets", 16)?;
+        let seed_rows = match &seeds {
+            Some(s) => Some(matrix(s, "seeds", dof)?),
+            None => None,
+        };
+        let seeds = match seed_rows {
+            None => Seeds::One(&self.home),
+            Some((s, 1)) => Seeds::One(s),
+            Some((s, n)) if n == rows => Seeds::PerTarget(s),
+            Some((_, n)) => return Err(to_py(Error::shape("seeds", format!("({rows}, {dof}) or (1, {dof})"), format!("({n}, {dof})")))),
+        };
+        let solver = self.solver(solver, settings(position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed))?;
+        let solutions = PyArray2::<f64>::zeros(py, [rows, dof], false);
+        let success = PyArray1::<bool>::zeros(py, [rows], false);
+        {
+            let mut q = solutions.readwrite();
+            let mut ok = success.readwrite();
+            let q = q.as_slice_mut().expect("fresh arrays are contiguous");
+            let ok = ok.as_slice_mut().expect("fresh arrays are contiguous");
+            let solver: &dyn IkSolver = &*solver;
+            detached(py, || ik::ik_batch(solver, t, seeds, q, ok, Threads::from_count(threads), |_, _| true))?;
+        }
+        Ok((solutions, success))
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("IkError", m.py().get_type::<IkError>())?;
+    m.add_class::<PyArmIk>()?;
+    Ok(())
+}
