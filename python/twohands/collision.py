@@ -68,8 +68,8 @@ class CollisionChecker:
         robot: Robot,
         scene: Optional["Scene"] = None,
         mode: Mode = "fast",
-        max_error: float = 0.025,
-        gripper_max_error: float = 0.01,
+        max_error: float = 0.01,
+        gripper_max_error: float = 0.008,
         acm_samples: int = 20_000,
         acm_seed: int = 0,
         srdf: Optional[str | os.PathLike[str]] = None,
@@ -146,7 +146,10 @@ class CollisionChecker:
         return self.mode if mode is None else mode
 
     def in_collision(self, q: ArrayLike, mode: Optional[Mode] = None) -> bool:
-        return self._core.in_collision(_arrays.vector(q, "q", self.dof), self._mode(mode))
+        # The common case, a float64 vector, goes straight to the core, which checks its shape.
+        if type(q) is not np.ndarray or q.dtype != np.float64:
+            q = _arrays.vector(q, "q", self.dof)
+        return self._core.in_collision(q, self.mode if mode is None else mode)
 
     def collisions(self, q: ArrayLike, mode: Optional[Mode] = None) -> list[tuple[str, str]]:
         """Every colliding pair at ``q``, by link, obstacle or object name."""

@@ -63,3 +63,36 @@ fn home_is_free_and_exact_agrees_with_fast_when_free() {
     let (nf, ne) = (fast.iter().filter(|x| **x).count(), exact.iter().filter(|x| **x).count());
     assert!(ne > 100 && nf >= ne, "fast {nf} exact {ne}");
 }
+
+/// Cost probe, run by hand: `cargo test --release --test collision probe -- --ignored --nocapture`
+/// under `perf stat -e cycles,instructions` (counts that do not depend on the machine's load).
+#[test]
+#[ignore]
+fn probe_check_cost() {
+    let checker = checker();
+    let robot = &checker.robot;
+    let mut seed = 5u64;
+    let mut free = Vec::new();
+    let mut data = checker.data();
+    while free.len() < 2000 * 14 {
+        let mut q = Vec::new();
+        for arm in &robot.arms {
+            for j in 0..7 {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                q.push(arm.chain.lower[j] + (arm.chain.upper[j] - arm.chain.lower[j]) * u);
+            }
+        }
+        if checker.first_collision(&mut data, &q, CheckMode::Exact).is_none() {
+            free.extend(q);
+        }
+    }
+    let start = std::time::Instant::now();
+    let mut hits = 0;
+    for _ in 0..100 {
+        for q in free.chunks_exact(14) {
+            hits += checker.first_collision(&mut data, q, CheckMode::Fast).is_some() as usize;
+        }
+    }
+    println!("fast check of a free configuration: {:.0} ns ({hits} fast hits of 200000)", start.elapsed().as_nanos() as f64 / 200_000.0);
+}

@@ -77,6 +77,8 @@ fn pose16(values: &[f64], field: &str) -> PyResult<Frame> {
 pub struct PyCollisionChecker {
     inner: RwLock<CollisionChecker>,
     cache_json: String,
+    /// Workspace reused by single-configuration calls, so that they allocate nothing.
+    scratch: std::sync::Mutex<Option<twohands_core::collision::CheckerData>>,
 }
 
 impl PyCollisionChecker {
@@ -130,7 +132,7 @@ impl PyCollisionChecker {
             Ok((CollisionChecker::new(robot, bodies, acm)?, cache))
         })?;
         let cache_json = serde_json::to_string(&cache).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        Ok(Self { inner: RwLock::new(checker), cache_json })
+        Ok(Self { inner: RwLock::new(checker), cache_json, scratch: std::sync::Mutex::new(None) })
     }
 
     #[getter]
@@ -207,10 +209,11 @@ impl PyCollisionChecker {
         let checker = self.read()?;
         let q = vector(&q, "q", checker.dof())?;
         let mode = mode(mode_name)?;
+        let mut scratch = self.scratch.lock().map_err(|_| PyRuntimeError::new_err("collision workspace poisoned"))?;
         guarded(|| {
             checker.check_configuration(q)?;
-            let mut data = checker.data();
-            Ok(checker.first_collision(&mut data, q, mode).is_some())
+            let data = scratch.get_or_insert_with(|| checker.data());
+            Ok(checker.first_collision(data, q, mode).is_some())
         })
     }
 

@@ -3,7 +3,8 @@
 //!
 //! *Fast* mode tests the conservative sphere models against exact primitives and each other: it
 //! never misses a collision, and may report one where spheres overlap but the true geometry does
-//! not. *Exact* mode confirms each sphere hit with an exact distance query (parry) on the true
+//! not. Sphere hits between two links of the same arm are confirmed on the true geometry even in
+//! fast mode, since neighbours across a joint face each other with their sphere-capped ends. *Exact* mode confirms each sphere hit with an exact distance query (parry) on the true
 //! geometry, so it reports a collision only where the geometry is within `EXACT_MARGIN`.
 
 use std::sync::Arc;
@@ -103,6 +104,12 @@ pub struct CheckerData {
     world_y: Vec<f64>,
     world_z: Vec<f64>,
     bounds: Vec<(Vector3<f64>, f64)>,
+    /// World bounds of all spheres of each arm (held object included).
+    arm_lower: [Vector3<f64>; 2],
+    arm_upper: [Vector3<f64>; 2],
+    /// Extra radius per moving body (and per held object), for swept checks; zero otherwise.
+    inflation: Vec<f64>,
+    object_inflation: [f64; 2],
     objects: [Vec<Sphere>; 2],
     object_bounds: [(Vector3<f64>, f64); 2],
 }
@@ -223,6 +230,10 @@ impl CollisionChecker {
             world_y: vec![0.0; n],
             world_z: vec![0.0; n],
             bounds: vec![(Vector3::zeros(), 0.0); self.moving.len()],
+            arm_lower: [Vector3::zeros(); 2],
+            arm_upper: [Vector3::zeros(); 2],
+            inflation: vec![0.0; self.moving.len()],
+            object_inflation: [0.0; 2],
             objects: [Vec::new(), Vec::new()],
             object_bounds: [(Vector3::zeros(), 0.0); 2],
         }
@@ -241,7 +252,9 @@ impl CollisionChecker {
         let split = self.robot.arms[0].chain.dof();
         forward_kinematics(&self.robot.arms[0].chain, &mut data.chains[0], &q[..split]);
         forward_kinematics(&self.robot.arms[1].chain, &mut data.chains[1], &q[split..]);
-        for (m, bound) in self.moving.iter().zip(data.bounds.iter_mut()) {
+        data.arm_lower = [Vector3::repeat(f64::INFINITY); 2];
+        data.arm_upper = [Vector3::repeat(f64::NEG_INFINITY); 2];
+        for (index, (m, bound)) in self.moving.iter().zip(data.bounds.iter_mut()).enumerate() {
             let frame = &data.chains[m.arm].joint_frames[m.joint];
             let r = &frame.rotation;
             let t = &frame.translation;
@@ -252,14 +265,23 @@ impl CollisionChecker {
                 data.world_z[i] = r[(2, 0)] * x + r[(2, 1)] * y + r[(2, 2)] * z + t.z;
             }
             let b = &self.bodies[m.body].bound;
-            *bound = (frame.transform_point(&b.centre), b.radius);
+            let grow = data.inflation[index];
+            *bound = (frame.transform_point(&b.centre), b.radius + grow);
+            let reach = Vector3::repeat(bound.1);
+            data.arm_lower[m.arm] = data.arm_lower[m.arm].inf(&(bound.0 - reach));
+            data.arm_upper[m.arm] = data.arm_upper[m.arm].sup(&(bound.0 + reach));
         }
         for arm in 0..2 {
             data.objects[arm].clear();
             if let Some(object) = &self.attached[arm] {
                 let tcp = data.chains[arm].tcp;
                 data.objects[arm].extend(object.spheres.iter().map(|s| Sphere { centre: tcp.transform_point(&s.centre), radius: s.radius }));
-                data.object_bounds[arm] = (tcp.transform_point(&object.bound.centre), object.bound.radius);
+                let grow = data.object_inflation[arm];
+                data.objects[arm].iter_mut().for_each(|s| s.radius += grow);
+                data.object_bounds[arm] = (tcp.transform_point(&object.bound.centre), object.bound.radius + grow);
+                let reach = Vector3::repeat(data.object_bounds[arm].1);
+                data.arm_lower[arm] = data.arm_lower[arm].inf(&(data.object_bounds[arm].0 - reach));
+                data.arm_upper[arm] = data.arm_upper[arm].sup(&(data.object_bounds[arm].0 + reach));
             }
         }
     }
@@ -296,9 +318,10 @@ impl CollisionChecker {
         if !obstacle.touches_sphere(&centre, radius) {
             return false;
         }
+        let grow = data.inflation[index];
         m.spheres.clone().any(|i| {
             let (c, r) = self.sphere(data, i);
-            obstacle.touches_sphere(&c, r)
+            obstacle.touches_sphere(&c, r + grow)
         })
     }
 
@@ -308,8 +331,9 @@ impl CollisionChecker {
             return false;
         }
         let range_b = self.moving[b].spheres.clone();
+        let grow = data.inflation[a] + data.inflation[b];
         self.moving[a].spheres.clone().any(|i| {
-            let (xi, yi, zi, ri) = (data.world_x[i], data.world_y[i], data.world_z[i], self.radius[i]);
+            let (xi, yi, zi, ri) = (data.world_x[i], data.world_y[i], data.world_z[i], self.radius[i] + grow);
             range_b.clone().any(|j| {
                 let (dx, dy, dz, rr) = (data.world_x[j] - xi, data.world_y[j] - yi, data.world_z[j] - zi, self.radius[j] + ri);
                 dx * dx + dy * dy + dz * dz <= rr * rr
@@ -321,8 +345,17 @@ impl CollisionChecker {
     pub fn first_collision(&self, data: &mut CheckerData, q: &[f64], mode: CheckMode) -> Option<(Part, Part)> {
         self.place(data, q);
         let exact = mode == CheckMode::Exact;
+        let near = [
+            self.obstacles.iter().map(|o| o.bounds_overlap(&data.arm_lower[0], &data.arm_upper[0])).fold(0u64, |mask, hit| (mask << 1) | hit as u64),
+            self.obstacles.iter().map(|o| o.bounds_overlap(&data.arm_lower[1], &data.arm_upper[1])).fold(0u64, |mask, hit| (mask << 1) | hit as u64),
+        ];
+        let count = self.obstacles.len();
         for (index, m) in self.moving.iter().enumerate() {
             for (o, obstacle) in self.obstacles.iter().enumerate() {
+                // Bit (count − 1 − o) of the arm's mask: the obstacle overlaps the arm's bounds.
+                if count <= 64 && (near[m.arm] >> (count - 1 - o)) & 1 == 0 {
+                    continue;
+                }
                 if self.body_spheres_hit_obstacle(data, m, index, obstacle) && (!exact || self.exact_body_obstacle(data, m, obstacle)) {
                     return Some((Part::Body(m.body), Part::Obstacle(o)));
                 }
@@ -334,8 +367,15 @@ impl CollisionChecker {
                 }
             }
         }
+        let arms_apart = (0..3).any(|a| data.arm_lower[0][a] > data.arm_upper[1][a] || data.arm_lower[1][a] > data.arm_upper[0][a]);
         for &(a, b) in &self.self_pairs {
-            if self.body_spheres_hit_body(data, a, b) && (!exact || self.exact_body_body(data, &self.moving[a], &self.moving[b])) {
+            let same_arm = self.moving[a].arm == self.moving[b].arm;
+            if arms_apart && !same_arm {
+                continue;
+            }
+            // Within one arm, neighbours across a joint have their sphere caps facing each other,
+            // so sphere hits there are confirmed on the true geometry even in fast mode.
+            if self.body_spheres_hit_body(data, a, b) && (!(exact || same_arm) || self.exact_body_body(data, &self.moving[a], &self.moving[b])) {
                 return Some((Part::Body(self.moving[a].body), Part::Body(self.moving[b].body)));
             }
         }
@@ -369,7 +409,8 @@ impl CollisionChecker {
             if (c - bound_centre).norm_squared() > (r + bound_radius).powi(2) {
                 continue;
             }
-            let hit = spheres.iter().any(|s| m.spheres.clone().any(|i| (self.sphere(data, i).0 - s.centre).norm() <= self.radius[i] + s.radius));
+            let grow = data.inflation[index];
+            let hit = spheres.iter().any(|s| m.spheres.clone().any(|i| (self.sphere(data, i).0 - s.centre).norm() <= self.radius[i] + grow + s.radius));
             if hit {
                 let confirmed = !exact || {
                     let anchor = self.link_pose(data, m);

@@ -18,6 +18,9 @@ pub struct Obstacle {
     pub radius: f64,
     pub parry: SharedShape,
     pub parry_pose: parry3d_f64::math::Pose,
+    /// World-frame axis-aligned bounds.
+    pub lower: Vector3<f64>,
+    pub upper: Vector3<f64>,
 }
 
 impl std::fmt::Debug for Obstacle {
@@ -37,7 +40,21 @@ impl Obstacle {
             Primitive::Mesh(mesh) => mesh.vertices.iter().map(|v| (Vector3::from(*v) - local_centre).norm()).fold(0.0, f64::max),
             _ => ((upper - lower) * 0.5).norm(),
         };
+        let mut world_lower = Vector3::repeat(f64::INFINITY);
+        let mut world_upper = Vector3::repeat(f64::NEG_INFINITY);
+        for corner in 0..8 {
+            let c = Vector3::new(
+                if corner & 1 == 0 { lower.x } else { upper.x },
+                if corner & 2 == 0 { lower.y } else { upper.y },
+                if corner & 4 == 0 { lower.z } else { upper.z },
+            );
+            let w = pose.transform_point(&c);
+            world_lower = world_lower.inf(&w);
+            world_upper = world_upper.sup(&w);
+        }
         Ok(Obstacle {
+            lower: world_lower,
+            upper: world_upper,
             name: name.to_string(),
             centre: pose.transform_point(&local_centre),
             radius,
@@ -49,10 +66,23 @@ impl Obstacle {
         })
     }
 
+    /// Whether the world box [lower, upper] overlaps this obstacle's bounds.
+    #[inline(always)]
+    pub fn bounds_overlap(&self, lower: &Vector3<f64>, upper: &Vector3<f64>) -> bool {
+        self.lower.x <= upper.x && lower.x <= self.upper.x && self.lower.y <= upper.y && lower.y <= self.upper.y && self.lower.z <= upper.z && lower.z <= self.upper.z
+    }
+
     /// Whether a world-frame sphere touches the obstacle (exact for every primitive).
     #[inline]
     pub fn touches_sphere(&self, centre: &Vector3<f64>, radius: f64) -> bool {
-        if (centre - self.centre).norm_squared() > (radius + self.radius) * (radius + self.radius) {
+        if (centre - self.centre).norm_squared() > (radius + self.radius) * (radius + self.radius)
+            || centre.x + radius < self.lower.x
+            || centre.x - radius > self.upper.x
+            || centre.y + radius < self.lower.y
+            || centre.y - radius > self.upper.y
+            || centre.z + radius < self.lower.z
+            || centre.z - radius > self.upper.z
+        {
             return false;
         }
         match &self.shape {
