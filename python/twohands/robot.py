@@ -32,8 +32,9 @@ class Arm:
     Joint vectors have one entry per arm joint, in ``joint_names`` order.
     """
 
-    def __init__(self, core_arm: _core.Arm) -> None:
+    def __init__(self, core_arm: _core.Arm, core_robot: _core.Robot) -> None:
         self._core = core_arm
+        self._robot_core = core_robot
         info = core_arm.info()
         self.name: str = core_arm.name
         self.dof: int = core_arm.dof
@@ -93,13 +94,10 @@ class Arm:
         return self._core.manipulability_batch(self._batch(configurations), threads)
 
     def _ik_core(self) -> _core.ArmIk:
-        """The arm's IK solvers, built on first use from its kinematics at q = 0 (see docs/ik.md)."""
+        """The arm's IK solvers, built on first use on the arm's own chain (see docs/ik.md)."""
         core = self.__dict__.get("_ik")
         if core is None:
-            zeros = np.zeros(self.dof)
-            core = _core.ArmIk.from_zero_kinematics(
-                self._core.fk(zeros), self._core.jacobian(zeros), self.lower, self.upper, self.joint_names, self.home
-            )
+            core = _core.ArmIk.from_robot(self._robot_core, self.name)
             self.__dict__["_ik"] = core
         return core
 
@@ -187,7 +185,7 @@ class Robot:
     def __init__(self, core_robot: _core.Robot, config_path: Path | None = None) -> None:
         self._core = core_robot
         self.config_path = config_path
-        self.arms: dict[str, Arm] = {name: Arm(core_robot.arm(name)) for name in ("left", "right")}
+        self.arms: dict[str, Arm] = {name: Arm(core_robot.arm(name), core_robot) for name in ("left", "right")}
 
     @classmethod
     def default(cls) -> "Robot":

@@ -257,31 +257,6 @@ fn timing() {
 }
 
 #[test]
-fn chain_rebuilt_from_zero_kinematics_has_the_same_fk_and_ik() {
-    let robot = shipped_robot();
-    let chain = &robot.arms[0].chain;
-    let mut data = ChainData::new(chain);
-    forward_kinematics(chain, &mut data, &[0.0; 7]);
-    twohands_core::kinematics::jacobian(chain, &mut data);
-    let rebuilt = twohands_core::ik::chain_from_zero_kinematics(&data.tcp, &data.jacobian, &chain.lower, &chain.upper, &chain.joint_names).unwrap();
-    let configurations = random_configurations(chain, 1_000, 5);
-    let (a, b) = (targets_of(chain, &configurations), targets_of(&rebuilt, &configurations));
-    for (x, y) in a.iter().zip(&b) {
-        let (p, r) = pose_errors(x, y);
-        assert!(p < 1e-13 && r < 1e-13, "{p} {r}");
-    }
-    let original = AnalyticSrsIk::new(chain, IkSettings::default()).unwrap();
-    let copy = AnalyticSrsIk::new(&rebuilt, IkSettings::default()).unwrap();
-    let (mut w1, mut w2) = (original.workspace(), copy.workspace());
-    let (mut q1, mut q2) = (vec![0.0; 7], vec![0.0; 7]);
-    for target in &a[..200] {
-        original.solve_into(&mut w1, target, &robot.arms[0].home, 0, &mut |_| true, &mut q1).unwrap();
-        copy.solve_into(&mut w2, target, &robot.arms[0].home, 0, &mut |_| true, &mut q2).unwrap();
-        assert!(q1.iter().zip(&q2).all(|(x, y)| (x - y).abs() < 1e-9), "{q1:?} {q2:?}");
-    }
-}
-
-#[test]
 fn numeric_reach_bound_is_tight_on_the_default_robot() {
     // Stretched out, the TCP is 1.0834 m from the base and 0.8434 m from the shoulder (J2).
     let robot = shipped_robot();

@@ -1,7 +1,7 @@
 //! Inverse kinematics of one arm: `_core.ArmIk`, and the `IkError` exception.
 #![allow(clippy::type_complexity)]
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::create_exception;
 use pyo3::prelude::*;
 use twohands_core::ik::{self, AnalyticSrsIk, IkSettings, IkSolver, NumericIk, Seeds};
@@ -118,34 +118,6 @@ impl PyArmIk {
     fn from_robot(robot: &PyRobot, arm: &str) -> PyResult<Self> {
         let arm = guarded(|| robot.inner.arm(arm).map(|a| (a.chain.clone(), a.home.clone())))?;
         Self::new(&arm.0, arm.1)
-    }
-
-    /// IK of a chain given by its kinematics at q = 0: the TCP pose (4, 4) and the geometric
-    /// Jacobian (6, dof), with its joint limits, names and home (the default seed).
-    #[staticmethod]
-    fn from_zero_kinematics(
-        tcp0: PyReadonlyArray2<'_, f64>,
-        jacobian0: PyReadonlyArray2<'_, f64>,
-        lower: PyReadonlyArray1<'_, f64>,
-        upper: PyReadonlyArray1<'_, f64>,
-        joint_names: Vec<String>,
-        home: PyReadonlyArray1<'_, f64>,
-    ) -> PyResult<Self> {
-        let (t, _) = matrix(&tcp0, "tcp0", 4)?;
-        let (j, rows) = matrix(&jacobian0, "jacobian0", jacobian0.shape()[1])?;
-        let dof = jacobian0.shape()[1];
-        if rows != 6 {
-            return Err(to_py(Error::shape("jacobian0", format!("(6, {dof})"), format!("({rows}, {dof})"))));
-        }
-        let columns: Vec<[f64; 6]> = (0..dof).map(|c| std::array::from_fn(|r| j[r * dof + c])).collect();
-        let lower = vector(&lower, "lower", dof)?;
-        let upper = vector(&upper, "upper", dof)?;
-        let home = vector(&home, "home", dof)?.to_vec();
-        let chain = guarded(|| {
-            let tcp0 = Frame::from_matrix_row_major("tcp0", t)?;
-            ik::chain_from_zero_kinematics(&tcp0, &columns, lower, upper, &joint_names)
-        })?;
-        Self::new(&chain, home)
     }
 
     #[getter]

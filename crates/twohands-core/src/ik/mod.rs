@@ -235,65 +235,6 @@ pub fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
     axis * angle
 }
 
-/// Rebuilds a chain from its kinematics at q = 0: the TCP pose and the geometric Jacobian (columns
-/// [linear; angular] at the TCP, world axes). The product-of-exponentials form of the chain needs
-/// nothing else, so the rebuilt chain has the same FK (to rounding) as the original; it carries no
-/// links. Used where only an arm's kinematics is at hand (the Python `Arm`), not its model.
-pub fn chain_from_zero_kinematics(tcp0: &Frame, jacobian0: &[[f64; 6]], lower: &[f64], upper: &[f64], joint_names: &[String]) -> crate::Result<ArmChain> {
-    use crate::kinematics::{ChainJoint, ChainLink};
-    let n = jacobian0.len();
-    if lower.len() != n || upper.len() != n || joint_names.len() != n {
-        return Err(crate::Error::shape("limits", format!("{n} lower, upper and names"), format!("{}, {}, {}", lower.len(), upper.len(), joint_names.len())));
-    }
-    let mut frames = Vec::with_capacity(n);
-    let mut prismatic = Vec::with_capacity(n);
-    for (i, column) in jacobian0.iter().enumerate() {
-        let linear = Vector3::new(column[0], column[1], column[2]);
-        let angular = Vector3::new(column[3], column[4], column[5]);
-        let (axis, origin, is_prismatic) = if angular.norm() < 1e-9 {
-            (linear, tcp0.translation, true)
-        } else {
-            // v = ω × (tcp − p), so tcp + ω × v lies on the axis.
-            (angular, tcp0.translation + angular.cross(&linear), false)
-        };
-        if (axis.norm() - 1.0).abs() > 1e-6 {
-            return Err(crate::Error::invalid(format!("jacobian0[:, {i}]"), format!("joint axis must be a unit vector, got norm {}", axis.norm())));
-        }
-        frames.push(Frame::new(crate::math::rotation_z_to(&axis.normalize()), origin));
-        prismatic.push(is_prismatic);
-    }
-    let mut joints = Vec::with_capacity(n);
-    let mut previous = Frame::IDENTITY;
-    for (frame, is_prismatic) in frames.iter().zip(&prismatic) {
-        joints.push(ChainJoint {
-            pre: previous.inverse().compose(frame),
-            prismatic: *is_prismatic,
-        });
-        previous = *frame;
-    }
-    let sample = |v: f64, default: f64| if v.is_finite() { v } else { default };
-    Ok(ArmChain {
-        base_pose: Frame::IDENTITY,
-        joints,
-        tcp_offset: previous.inverse().compose(tcp0),
-        joint_names: joint_names.to_vec(),
-        model_q_indices: (0..n).collect(),
-        model_joints: (0..n).collect(),
-        lower: lower.to_vec(),
-        upper: upper.to_vec(),
-        velocity: vec![0.0; n],
-        effort: vec![0.0; n],
-        sample_lower: lower.iter().map(|&v| sample(v, -std::f64::consts::PI)).collect(),
-        sample_upper: upper.iter().map(|&v| sample(v, std::f64::consts::PI)).collect(),
-        links: vec![ChainLink {
-            link: 0,
-            name: "base".into(),
-            joint: None,
-            offset: Frame::IDENTITY,
-        }],
-    })
-}
-
 /// Seed of the random stream of target `stream` (splitmix64 of both).
 pub(crate) fn stream_seed(seed: u64, stream: u64) -> u64 {
     let mut z = seed ^ stream.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
