@@ -17,7 +17,7 @@ from twohands.reach import ARMS, FORMAT_VERSION, ReachabilityMap, ReachSettings,
 
 def test_map_equals_independent_binning_with_pinocchio(default_robot: twohands.Robot) -> None:
     """Re-bin the builder's own samples with Pinocchio kinematics and numpy: same counts, same means."""
-    settings = ReachSettings(resolution=0.05, samples=3 * _core.CHUNK_SAMPLES, seed=42)
+    settings = ReachSettings(resolution=0.05, samples=3 * _core.CHUNK_SAMPLES, seed=42, self_collision=False)
     builder = _core.ReachBuilder(default_robot._core, settings.resolution, settings.samples, settings.seed)
     chunks = {arm: [builder.chunk_configurations(i, c) for c in range(builder.total_chunks)] for i, arm in enumerate(ARMS)}
     reach_map = ReachabilityMap(builder.finish(), {})
@@ -69,9 +69,14 @@ def test_left_and_right_maps_mirror(default_map: ReachabilityMap) -> None:
     mirrored = right[:, ::-1, :]  # the grid is aligned, so y → −y reverses the y index
     y = default_map.voxel_centres()[1]
     np.testing.assert_allclose(y, -y[::-1], atol=1e-12)
+    # Sampling noise lives at the boundary, where voxels hold a sample or two; away from it the
+    # mirrored voxel of every well-sampled voxel is reachable too.
+    for these, those in ((left, mirrored), (mirrored, left)):
+        well = these >= 10
+        assert (those[well] > 0).mean() > 0.995
     reach_left, reach_right = left > 0, mirrored > 0
     disagreement = (reach_left != reach_right).sum() / (reach_left | reach_right).sum()
-    assert disagreement < 0.05, disagreement
+    assert disagreement < 0.10, disagreement
     well_sampled = (left >= 50) & (mirrored >= 50)
     m_left = default_map.manipulability("left")[well_sampled]
     m_right = default_map.manipulability("right")[:, ::-1, :][well_sampled]
@@ -202,7 +207,7 @@ def test_capability_map_records_the_samples_approach_directions(default_robot: t
 
 
 def test_convergence_is_small(default_robot: twohands.Robot) -> None:
-    change = convergence(default_robot, ReachSettings(resolution=0.05, samples=400_000, seed=0))
+    change = convergence(default_robot, ReachSettings(resolution=0.05, samples=400_000, seed=0, self_collision=False))
     assert set(change) == set(ARMS)
     assert all(0 <= v < 0.05 for v in change.values()), change
 
@@ -216,3 +221,24 @@ def test_bad_settings_and_queries(default_map: ReachabilityMap) -> None:
         default_map.query("left", np.zeros((4, 2)))
     with pytest.raises(ValueError, match="unknown arm 'middle'"):
         default_map.counts("middle")
+
+
+def test_self_colliding_samples_are_left_out(default_robot: twohands.Robot) -> None:
+    """With the filter, the map bins exactly the samples whose arm clears itself and the torso."""
+    from twohands.collision import CollisionChecker
+
+    checker = CollisionChecker(default_robot)
+    builder = _core.ReachBuilder(default_robot._core, 0.06, 2 * _core.CHUNK_SAMPLES, 8, checker._core)
+    configurations = {arm: np.vstack([builder.chunk_configurations(i, c) for c in range(builder.total_chunks)]) for i, arm in enumerate(ARMS)}
+    reach_map = ReachabilityMap(builder.finish(), {})
+    assert "self-collision" in reach_map.sample_filter
+    for arm_name in ARMS:
+        arm = default_robot.arms[arm_name]
+        colliding = np.array([checker.arm_self_collision(arm_name, q) for q in configurations[arm_name]])
+        assert 0.05 < colliding.mean() < 0.9
+        assert reach_map.rejected_samples(arm_name) == colliding.sum()
+        kept = arm.fk_batch(configurations[arm_name][~colliding])[:, :3, 3]
+        cells = np.floor((kept - reach_map.origin) / reach_map.resolution).astype(int)
+        counts = np.zeros(reach_map.dims, dtype=np.int64)
+        np.add.at(counts, tuple(cells.T), 1)
+        np.testing.assert_array_equal(reach_map.counts(arm_name), counts)

@@ -2,6 +2,7 @@
 
 from ._core import IkError, RobotConfigError, TwohandsError, UrdfError
 from ._core import __version__ as __version__
+from .collision import CollisionChecker
 from .reach import ReachabilityMap, ReachSettings
 from .robot import Arm, Robot
 from .scene import Scene, SceneError
@@ -9,6 +10,7 @@ from .task import HandoverCandidate, TaskEvaluation, evaluate_task, handover_can
 
 __all__ = [
     "Arm",
+    "CollisionChecker",
     "HandoverCandidate",
     "IkError",
     "ReachSettings",

@@ -143,7 +143,7 @@ def reach_build(
     seconds = reach_map.build_seconds or 0.0
     table.add_row("build time", f"{seconds:.2f} s ({2 * settings.samples / max(seconds, 1e-9) / 1e6:.2f} M samples/s)")
     if check_convergence:
-        half = ReachabilityMap.build(robot, ReachSettings(settings.resolution, max(1, settings.samples // 2), settings.seed), progress=False)
+        half = ReachabilityMap.build(robot, ReachSettings(settings.resolution, max(1, settings.samples // 2), settings.seed, settings.self_collision), progress=False)
         for arm in ("left", "right"):
             table.add_row(f"convergence ({arm}): voxels changed from N/2 to N", f"{100 * reach_map.reachability_change(half, arm):.2f} %")
     table.add_row("cached at", str(path))

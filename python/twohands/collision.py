@@ -151,6 +151,11 @@ class CollisionChecker:
             q = _arrays.vector(q, "q", self.dof)
         return self._core.in_collision(q, self.mode if mode is None else mode)
 
+    def arm_self_collision(self, arm: str, q_arm: ArrayLike, mode: Mode = "exact") -> bool:
+        """Whether ``arm`` at ``q_arm`` hits itself or the torso (the other arm and the world ignored):
+        the samples the reachability map leaves out."""
+        return self._core.arm_self_collision(self._arm(arm), self.robot.arms[arm]._q(q_arm), mode)
+
     def collisions(self, q: ArrayLike, mode: Optional[Mode] = None) -> list[tuple[str, str]]:
         """Every colliding pair at ``q``, by link, obstacle or object name."""
         return self._core.collisions(_arrays.vector(q, "q", self.dof), self._mode(mode))
@@ -169,6 +174,57 @@ class CollisionChecker:
         return self._core.check_motions(
             _arrays.rows(starts, "starts", self.dof), _arrays.rows(ends, "ends", self.dof), float(max_step), self._mode(mode), threads
         )
+
+    def min_distance(self, q: ArrayLike) -> tuple[float, Optional[tuple[str, str]]]:
+        """The smallest exact distance (m) between any checked pair at ``q``, with the pair (0 in contact)."""
+        return self._core.min_distance(_arrays.vector(q, "q", self.dof))
+
+    # ---- collision-free IK ----------------------------------------------------------------
+    def _ik_arguments(self, arm: str, other_q: Optional[ArrayLike]) -> tuple[int, NDArray[np.float64]]:
+        index = self._arm(arm)
+        other = self.robot.arms["right" if arm == "left" else "left"]
+        return index, other.home if other_q is None else other._q(other_q)
+
+    def ik(
+        self,
+        arm: str,
+        target: ArrayLike,
+        other_q: Optional[ArrayLike] = None,
+        seed: Optional[ArrayLike] = None,
+        solver: str = "auto",
+        ranking: Literal["manipulability", "seed_distance"] = "manipulability",
+        max_solutions: int = 8,
+        mode: Mode = "exact",
+    ) -> list[tuple[NDArray[np.float64], float, float]]:
+        """Collision-free IK of ``arm`` for ``target`` (4x4 TCP pose), with the other arm at ``other_q``
+        (default: home) and the held objects: up to ``max_solutions`` distinct solutions, best first,
+        as (q, manipulability, distance to seed). Raises :class:`twohands.IkError` when there is none."""
+        index, other = self._ik_arguments(arm, other_q)
+        own = self.robot.arms[arm]
+        seed_q = own.home if seed is None else own._q(seed)
+        if max_solutions < 1:
+            raise ValueError(f"max_solutions: must be at least 1, got {max_solutions}")
+        return self._core.ik(own._ik_core(), index, _arrays.transform(target, "target"), other, seed_q, solver, ranking, max_solutions, mode)
+
+    def ik_batch(
+        self,
+        arm: str,
+        targets: ArrayLike,
+        other_q: Optional[ArrayLike] = None,
+        seeds: Optional[ArrayLike] = None,
+        solver: str = "auto",
+        ranking: Literal["manipulability", "seed_distance"] = "manipulability",
+        max_solutions: int = 4,
+        mode: Mode = "exact",
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """The best collision-free solution per target (N, 4, 4): (solutions (N, dof), success (N,))."""
+        index, other = self._ik_arguments(arm, other_q)
+        own = self.robot.arms[arm]
+        poses = np.ascontiguousarray(np.asarray(targets, dtype=np.float64))
+        if poses.ndim != 3 or poses.shape[1:] != (4, 4):
+            raise ValueError(f"targets: expected shape (N, 4, 4), got {poses.shape}")
+        seed_rows = np.tile(own.home, (len(poses), 1)) if seeds is None else own._batch(seeds)
+        return self._core.ik_batch(own._ik_core(), index, poses.reshape(len(poses), 16), other, seed_rows, solver, ranking, max_solutions, mode)
 
     # ---- the model ------------------------------------------------------------------------
     def sphere_report(self) -> list[dict]:

@@ -20,7 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 from . import _arrays, _core
 from .robot import Robot
 
-FORMAT_VERSION = 1
+# 2: samples where an arm hits itself or the torso are left out (self_collision).
+FORMAT_VERSION = 2
 DEFAULT_RESOLUTION = 0.03
 DEFAULT_SAMPLES = 2_000_000
 DEFAULT_SEED = 0
@@ -36,6 +37,8 @@ class ReachSettings:
     resolution: float = DEFAULT_RESOLUTION
     samples: int = DEFAULT_SAMPLES
     seed: int = DEFAULT_SEED
+    #: Leave out samples where the arm collides with itself or the torso (exact geometry).
+    self_collision: bool = True
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.resolution) and self.resolution > 0):
@@ -81,7 +84,12 @@ class ReachabilityMap:
     ) -> "ReachabilityMap":
         """Samples ``settings.samples`` configurations per arm; shows a progress bar unless ``progress=False``."""
         start = time.perf_counter()
-        builder = _core.ReachBuilder(robot._core, settings.resolution, settings.samples, settings.seed)
+        checker = None
+        if settings.self_collision:
+            from .collision import CollisionChecker
+
+            checker = CollisionChecker(robot)._core
+        builder = _core.ReachBuilder(robot._core, settings.resolution, settings.samples, settings.seed, checker)
         total = builder.total_chunks
         step = max(1, total // 25)
 
@@ -117,6 +125,7 @@ class ReachabilityMap:
             "samples_per_arm": settings.samples,
             "seed": settings.seed,
             "sample_filter": sample_filter,
+            "self_collision": settings.self_collision,
             "direction_bins": _core.DIRECTION_BINS,
         }
 
@@ -141,7 +150,8 @@ class ReachabilityMap:
 
     @staticmethod
     def cache_path(robot: Robot, settings: ReachSettings) -> Path:
-        name = f"reach-v{FORMAT_VERSION}-{robot.hash[:16]}-r{settings.resolution:g}-n{settings.samples}-s{settings.seed}.npz"
+        filtered = "c" if settings.self_collision else "a"
+        name = f"reach-v{FORMAT_VERSION}-{robot.hash[:16]}-r{settings.resolution:g}-n{settings.samples}-s{settings.seed}-{filtered}.npz"
         return cache_dir() / "reach" / name
 
     # ---- persistence ----------------------------------------------------------------------
@@ -185,7 +195,7 @@ class ReachabilityMap:
         if robot is not None and metadata.get("robot_hash") != robot.hash:
             raise StaleMapError(f"{path}: built for robot hash {str(metadata.get('robot_hash'))[:16]}…, this robot is {robot.hash[:16]}…")
         if settings is not None:
-            for key, want in (("resolution", settings.resolution), ("samples_per_arm", settings.samples), ("seed", settings.seed)):
+            for key, want in (("resolution", settings.resolution), ("samples_per_arm", settings.samples), ("seed", settings.seed), ("self_collision", settings.self_collision)):
                 if metadata.get(key) != want:
                     raise StaleMapError(f"{path}: {key} is {metadata.get(key)}, wanted {want}")
         grid = data["grid"]
@@ -279,6 +289,6 @@ class ReachabilityMap:
 
 def convergence(robot: Robot, settings: ReachSettings, progress: bool | ProgressCallback = False) -> dict[str, float]:
     """Fraction of reachable voxels that change when the sample count doubles from N/2 to N."""
-    half = ReachabilityMap.build(robot, ReachSettings(settings.resolution, max(1, settings.samples // 2), settings.seed), progress)
+    half = ReachabilityMap.build(robot, ReachSettings(settings.resolution, max(1, settings.samples // 2), settings.seed, settings.self_collision), progress)
     full = ReachabilityMap.build(robot, settings, progress)
     return {arm: full.reachability_change(half, arm) for arm in ARMS}

@@ -139,6 +139,15 @@ class Arm:
         )
         return q
 
+    def ik_all(
+        self, target: ArrayLike, arm_angle: float | None = None, samples: int = 64, seed: ArrayLike | None = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Analytic IK branch solutions within the joint limits (SRS arms only): all branches at the
+        swivel (arm) angle ``arm_angle`` (radians), or at ``samples`` angles around the circle.
+        Returns (solutions (k, dof), their arm angles (k,)); k may be 0."""
+        seed_q = None if seed is None else self._q(seed)
+        return self._ik_core().analytic_solutions(_arrays.transform(target, "target"), arm_angle, samples, seed_q)
+
     def ik_batch(
         self,
         targets: ArrayLike,
@@ -266,6 +275,12 @@ class Robot:
         """World pose of every link for a full configuration (default: both arms at home)."""
         full = self.full_configuration() if q is None else _arrays.vector(q, "q", len(self.joint_names))
         return dict(zip(self.link_names, self._core.link_poses(full)))
+
+    def collision_checker(self, scene: Any = None, **settings: Any) -> Any:
+        """A :class:`twohands.collision.CollisionChecker` for this robot (and the scene's obstacles)."""
+        from .collision import CollisionChecker
+
+        return CollisionChecker(self, scene, **settings)
 
     def link_geometry(self, link: str, kind: str = "collision") -> list[dict[str, Any]]:
         """Shapes of one link (``kind`` 'collision' or 'visual'), each with its origin in the link frame."""

@@ -15,7 +15,9 @@ use twohands_core::Error;
 
 use crate::arrays::{matrix, vector};
 use crate::errors::{detached, guarded};
+use crate::ik::{IkError, PyArmIk};
 use crate::robot::PyRobot;
+use twohands_core::ik::{self, IkSettings, Ranking};
 
 type MeshArrays<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>);
 
@@ -217,6 +219,25 @@ impl PyCollisionChecker {
         })
     }
 
+    /// Whether arm `arm` (0 or 1) at `q_arm` hits itself or the torso, the other arm at home.
+    fn arm_self_collision(&self, arm: usize, q_arm: PyReadonlyArray1<'_, f64>, mode_name: &str) -> PyResult<bool> {
+        let checker = self.read()?;
+        let (own, _) = arm_dofs(&checker, arm)?;
+        let q_arm = vector(&q_arm, "q", own)?;
+        let mode = mode(mode_name)?;
+        guarded(|| {
+            twohands_core::error::check_finite("q", q_arm)?;
+            let robot = &checker.robot;
+            let mut full = robot.arms[0].home.clone();
+            full.extend_from_slice(&robot.arms[1].home);
+            let split = robot.arms[0].chain.dof();
+            let range = if arm == 0 { 0..split } else { split..full.len() };
+            full[range].copy_from_slice(q_arm);
+            let mut data = checker.data();
+            Ok(checker.collision_in_scope(&mut data, &full, mode, collision::Scope::arm_self(arm)).is_some())
+        })
+    }
+
     /// Every colliding pair at `q`, by name.
     fn collisions(&self, q: PyReadonlyArray1<'_, f64>, mode_name: &str) -> PyResult<Vec<(String, String)>> {
         let checker = self.read()?;
@@ -277,6 +298,124 @@ impl PyCollisionChecker {
         let radii: Vec<f64> = spheres.iter().map(|s| s.2).collect();
         let centres = numpy::ndarray::Array2::from_shape_vec((radii.len(), 3), centres).expect("rows of 3");
         Ok((names, centres.into_pyarray(py), radii.into_pyarray(py)))
+    }
+
+    /// The smallest exact distance (m) between any checked pair at `q`, and the pair's names.
+    fn min_distance(&self, q: PyReadonlyArray1<'_, f64>) -> PyResult<(f64, Option<(String, String)>)> {
+        let checker = self.read()?;
+        let q = vector(&q, "q", checker.dof())?;
+        guarded(|| {
+            checker.check_configuration(q)?;
+            let mut data = checker.data();
+            let (d, parts) = checker.min_distance(&mut data, q);
+            Ok((d, parts.map(|(a, b)| (checker.part_name(a), checker.part_name(b)))))
+        })
+    }
+
+    /// Collision-free IK solutions of `arm` (0 or 1) for `target`, best first: (q, manipulability, seed distance).
+    #[pyo3(signature = (arm_ik, arm, target, other_q, seed, solver = "auto", ranking = "manipulability", max_solutions = 8, mode_name = "exact"))]
+    #[allow(clippy::too_many_arguments)]
+    fn ik<'py>(
+        &self,
+        py: Python<'py>,
+        arm_ik: &PyArmIk,
+        arm: usize,
+        target: PyReadonlyArray2<'py, f64>,
+        other_q: PyReadonlyArray1<'py, f64>,
+        seed: PyReadonlyArray1<'py, f64>,
+        solver: &str,
+        ranking: &str,
+        max_solutions: usize,
+        mode_name: &str,
+    ) -> PyResult<Vec<(Bound<'py, PyArray1<f64>>, f64, f64)>> {
+        let checker = self.read()?;
+        let (own, other) = arm_dofs(&checker, arm)?;
+        let (t, rows) = matrix(&target, "target", 4)?;
+        if rows != 4 {
+            return Err(PyValueError::new_err(format!("target: expected a 4x4 transform, got ({rows}, 4)")));
+        }
+        let other_q = vector(&other_q, "other_q", other)?;
+        let seed = vector(&seed, "seed", own)?;
+        let solver = arm_ik.solver(solver, IkSettings::default())?;
+        let ranking = guarded(|| Ranking::parse(ranking))?;
+        let mode = mode(mode_name)?;
+        let result = detached(py, || {
+            let target = Frame::from_matrix_row_major("target", t)?;
+            twohands_core::error::check_finite("other_q", other_q)?;
+            twohands_core::error::check_finite("seed", seed)?;
+            let mut data = checker.data();
+            let mut workspace = solver.workspace();
+            Ok(ik::collision_free_solutions(&*solver, &checker, &mut data, &mut workspace, arm, &target, other_q, seed, ranking, max_solutions, mode, 0)
+                .map_err(|failure| failure.message(&target)))
+        })?;
+        match result {
+            Ok(solutions) => Ok(solutions.into_iter().map(|s| (s.q.into_pyarray(py), s.manipulability, s.seed_distance)).collect()),
+            Err(message) => Err(IkError::new_err(format!("no collision-free IK solution: {message}"))),
+        }
+    }
+
+    /// The best collision-free solution per target (N, 4, 4 flattened to N, 16): (solutions (N, dof), success (N,)).
+    #[pyo3(signature = (arm_ik, arm, targets, other_q, seeds, solver = "auto", ranking = "manipulability", max_solutions = 4, mode_name = "exact"))]
+    #[allow(clippy::too_many_arguments)]
+    fn ik_batch<'py>(
+        &self,
+        py: Python<'py>,
+        arm_ik: &PyArmIk,
+        arm: usize,
+        targets: PyReadonlyArray2<'py, f64>,
+        other_q: PyReadonlyArray1<'py, f64>,
+        seeds: PyReadonlyArray2<'py, f64>,
+        solver: &str,
+        ranking: &str,
+        max_solutions: usize,
+        mode_name: &str,
+    ) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+        use rayon::prelude::*;
+        let checker = self.read()?;
+        let (own, other) = arm_dofs(&checker, arm)?;
+        let (t, rows) = matrix(&targets, "targets", 16)?;
+        let (s, seed_rows) = matrix(&seeds, "seeds", own)?;
+        if seed_rows != rows {
+            return Err(PyValueError::new_err(format!("seeds: expected {rows} rows like targets, got {seed_rows}")));
+        }
+        let other_q = vector(&other_q, "other_q", other)?;
+        let solver = arm_ik.solver(solver, IkSettings::default())?;
+        let ranking = guarded(|| Ranking::parse(ranking))?;
+        let mode = mode(mode_name)?;
+        let mut solutions = vec![f64::NAN; rows * own];
+        let mut success = vec![false; rows];
+        detached(py, || {
+            let frames = (0..rows).map(|i| Frame::from_matrix_row_major(&format!("targets[{i}]"), &t[i * 16..(i + 1) * 16])).collect::<twohands_core::Result<Vec<_>>>()?;
+            twohands_core::error::check_finite("other_q", other_q)?;
+            solutions.par_chunks_mut(own).zip(success.par_iter_mut()).enumerate().for_each_init(
+                    || (checker.data(), solver.workspace()),
+                    |(data, workspace), (i, (out, ok))| {
+                        let seed = &s[i * own..(i + 1) * own];
+                        if let Ok(found) = ik::collision_free_solutions(&*solver, &checker, data, workspace, arm, &frames[i], other_q, seed, ranking, max_solutions, mode, i as u64) {
+                            out.copy_from_slice(&found[0].q);
+                            *ok = true;
+                        }
+                    },
+                );
+            Ok(())
+        })?;
+        let solutions = numpy::ndarray::Array2::from_shape_vec((rows, own), solutions).expect("rows of dof");
+        Ok((solutions.into_pyarray(py), success.into_pyarray(py)))
+    }
+}
+
+fn arm_dofs(checker: &CollisionChecker, arm: usize) -> PyResult<(usize, usize)> {
+    if arm > 1 {
+        return Err(PyValueError::new_err(format!("arm: expected 0 (left) or 1 (right), got {arm}")));
+    }
+    let dofs = [checker.robot.arms[0].chain.dof(), checker.robot.arms[1].chain.dof()];
+    Ok((dofs[arm], dofs[1 - arm]))
+}
+
+impl PyCollisionChecker {
+    /// A snapshot of the checker, for the reachability map's sample filter.
+    pub fn snapshot(&self) -> PyResult<Arc<CollisionChecker>> {
+        Ok(Arc::new(self.read()?.clone()))
     }
 }
 

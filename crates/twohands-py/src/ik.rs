@@ -43,7 +43,7 @@ impl PyArmIk {
     }
 
     /// The solver for `name` with `settings`, borrowed when the settings are the defaults.
-    fn solver(&self, name: &str, settings: IkSettings) -> PyResult<Solver<'_>> {
+    pub(crate) fn solver(&self, name: &str, settings: IkSettings) -> PyResult<Solver<'_>> {
         guarded(|| settings.validate())?;
         let default = settings == IkSettings::default();
         Ok(match name {
@@ -76,7 +76,7 @@ impl PyArmIk {
 }
 
 /// A cached solver, or a copy with other settings.
-enum Solver<'a> {
+pub(crate) enum Solver<'a> {
     Borrowed(&'a (dyn IkSolver + 'static)),
     Owned(Box<dyn IkSolver>),
 }
@@ -147,6 +147,49 @@ impl PyArmIk {
             let (s, w) = a.shoulder_and_wrist();
             (a.wrist_reach(), [s[0], s[1], s[2]], [w[0], w[1], w[2]])
         })
+    }
+
+    /// Every analytic branch solution within the joint limits at swivel (arm) angle `psi` (k, dof);
+    /// with `psi=None`, solutions over `samples` swivel angles spread on the circle, and their angles.
+    #[pyo3(signature = (target, psi = None, samples = 64, seed = None))]
+    fn analytic_solutions<'py>(
+        &self,
+        py: Python<'py>,
+        target: PyReadonlyArray2<'py, f64>,
+        psi: Option<f64>,
+        samples: usize,
+        seed: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+        let analytic = self
+            .analytic
+            .as_ref()
+            .map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
+        let dof = self.chain().dof();
+        let (t, rows) = matrix(&target, "target", 4)?;
+        if rows != 4 {
+            return Err(to_py(Error::shape("target", "a 4x4 transform", format!("({rows}, 4)"))));
+        }
+        let seed = match &seed {
+            Some(s) => vector(s, "seed", dof)?.to_vec(),
+            None => self.home.clone(),
+        };
+        if let Some(p) = psi {
+            if !p.is_finite() {
+                return Err(to_py(Error::invalid("psi", format!("must be finite, got {p}"))));
+            }
+        }
+        let found = guarded(|| {
+            let frame = Frame::from_matrix_row_major("target", t)?;
+            Ok(match psi {
+                Some(p) => analytic.solutions_at_swivel(&frame, p, &seed).map(|v| v.into_iter().map(|q| (p, q)).collect::<Vec<_>>()),
+                None => analytic.enumerate_solutions(&frame, samples, &seed),
+            })
+        })?;
+        let found = found.unwrap_or_default();
+        let angles: Vec<f64> = found.iter().map(|(p, _)| *p).collect();
+        let flat: Vec<f64> = found.iter().flat_map(|(_, q)| q.iter().copied()).collect();
+        let array = numpy::ndarray::Array2::from_shape_vec((found.len(), dof), flat).expect("rows of dof");
+        Ok((numpy::IntoPyArray::into_pyarray(array, py), numpy::IntoPyArray::into_pyarray(angles, py)))
     }
 
     /// One solve; raises IkError when there is no solution. Returns (q, stats dict).

@@ -12,6 +12,7 @@ use twohands_core::reach::{self, ArmReach, KeepAll, ReachBuilder, ReachMap, Reac
 
 use crate::arrays::matrix;
 use crate::errors::{detached, guarded};
+use crate::collision::PyCollisionChecker;
 use crate::robot::PyRobot;
 
 #[pyclass(name = "ReachBuilder", module = "twohands._core", frozen)]
@@ -37,10 +38,16 @@ impl PyReachBuilder {
 
 #[pymethods]
 impl PyReachBuilder {
+    /// With `checker`, samples where an arm hits itself or the torso are left out.
     #[new]
-    fn new(py: Python<'_>, robot: &PyRobot, resolution: f64, samples_per_arm: usize, seed: u64) -> PyResult<Self> {
+    #[pyo3(signature = (robot, resolution, samples_per_arm, seed, checker = None))]
+    fn new(py: Python<'_>, robot: &PyRobot, resolution: f64, samples_per_arm: usize, seed: u64, checker: Option<&PyCollisionChecker>) -> PyResult<Self> {
         let robot = robot.inner.clone();
-        let builder = detached(py, move || ReachBuilder::new(robot, ReachSettings { resolution, samples_per_arm, seed }, Arc::new(KeepAll)))?;
+        let filter: Arc<dyn reach::SampleFilter> = match checker {
+            Some(checker) => Arc::new(reach::SelfCollisionFilter::new(checker.snapshot()?)),
+            None => Arc::new(KeepAll),
+        };
+        let builder = detached(py, move || ReachBuilder::new(robot, ReachSettings { resolution, samples_per_arm, seed }, filter))?;
         Ok(Self { builder: Mutex::new(Some(builder)) })
     }
 

@@ -42,6 +42,23 @@ impl CheckMode {
     }
 }
 
+/// Which checks a query runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Scope {
+    /// Only the bodies of this arm (with the static robot and, if `world`, the obstacles).
+    pub arm: Option<usize>,
+    pub world: bool,
+}
+
+impl Scope {
+    pub const ALL: Scope = Scope { arm: None, world: true };
+
+    /// One arm against itself and the torso: what the reachability map leaves out.
+    pub fn arm_self(arm: usize) -> Scope {
+        Scope { arm: Some(arm), world: false }
+    }
+}
+
 /// One side of a collision.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Part {
@@ -343,7 +360,13 @@ impl CollisionChecker {
 
     /// The first colliding pair found at `q`, or `None`. `q` must be checked by the caller.
     pub fn first_collision(&self, data: &mut CheckerData, q: &[f64], mode: CheckMode) -> Option<(Part, Part)> {
+        self.collision_in_scope(data, q, mode, Scope::ALL)
+    }
+
+    /// As [`Self::first_collision`], restricted to `scope`.
+    pub fn collision_in_scope(&self, data: &mut CheckerData, q: &[f64], mode: CheckMode, scope: Scope) -> Option<(Part, Part)> {
         self.place(data, q);
+        let in_scope = |m: &MovingBody| scope.arm.is_none_or(|a| a == m.arm);
         let exact = mode == CheckMode::Exact;
         let near = [
             self.obstacles.iter().map(|o| o.bounds_overlap(&data.arm_lower[0], &data.arm_upper[0])).fold(0u64, |mask, hit| (mask << 1) | hit as u64),
@@ -351,9 +374,12 @@ impl CollisionChecker {
         ];
         let count = self.obstacles.len();
         for (index, m) in self.moving.iter().enumerate() {
+            if !in_scope(m) {
+                continue;
+            }
             for (o, obstacle) in self.obstacles.iter().enumerate() {
                 // Bit (count − 1 − o) of the arm's mask: the obstacle overlaps the arm's bounds.
-                if count <= 64 && (near[m.arm] >> (count - 1 - o)) & 1 == 0 {
+                if !scope.world || (count <= 64 && (near[m.arm] >> (count - 1 - o)) & 1 == 0) {
                     continue;
                 }
                 if self.body_spheres_hit_obstacle(data, m, index, obstacle) && (!exact || self.exact_body_obstacle(data, m, obstacle)) {
@@ -370,7 +396,7 @@ impl CollisionChecker {
         let arms_apart = (0..3).any(|a| data.arm_lower[0][a] > data.arm_upper[1][a] || data.arm_lower[1][a] > data.arm_upper[0][a]);
         for &(a, b) in &self.self_pairs {
             let same_arm = self.moving[a].arm == self.moving[b].arm;
-            if arms_apart && !same_arm {
+            if (arms_apart && !same_arm) || !in_scope(&self.moving[a]) || !in_scope(&self.moving[b]) {
                 continue;
             }
             // Within one arm, neighbours across a joint have their sphere caps facing each other,
@@ -379,12 +405,121 @@ impl CollisionChecker {
                 return Some((Part::Body(self.moving[a].body), Part::Body(self.moving[b].body)));
             }
         }
-        for arm in 0..2 {
-            if let Some(hit) = self.object_collision(data, arm, exact) {
-                return Some(hit);
+        if scope == Scope::ALL {
+            for arm in 0..2 {
+                if let Some(hit) = self.object_collision(data, arm, exact) {
+                    return Some(hit);
+                }
             }
         }
         None
+    }
+
+    /// The smallest exact distance between any checked pair at `q` (0 when in contact), and the pair.
+    /// Sphere models bound each pair's distance from below, so most pairs are never measured.
+    pub fn min_distance(&self, data: &mut CheckerData, q: &[f64]) -> (f64, Option<(Part, Part)>) {
+        self.place(data, q);
+        // Candidates: (lower bound, pair kind).
+        enum Pair {
+            Obstacle(usize, usize),
+            Static(usize, usize),
+            Bodies(usize, usize),
+            Object(usize),
+        }
+        let sphere_gap = |c: &Vector3<f64>, r: f64, obstacle: &Obstacle| {
+            let d = match &obstacle.shape {
+                Primitive::Mesh(_) => (c - obstacle.centre).norm() - obstacle.radius,
+                shape => shape.signed_distance(&obstacle.inverse.transform_point(c)),
+            };
+            (d - r).max(0.0)
+        };
+        let mut pairs: Vec<(f64, Pair)> = Vec::new();
+        for (index, m) in self.moving.iter().enumerate() {
+            let lower = |obstacle: &Obstacle| m.spheres.clone().map(|i| {
+                let (c, r) = self.sphere(data, i);
+                sphere_gap(&c, r, obstacle)
+            }).fold(f64::INFINITY, f64::min);
+            for (o, obstacle) in self.obstacles.iter().enumerate() {
+                pairs.push((lower(obstacle), Pair::Obstacle(index, o)));
+            }
+            for &s in &self.static_checks[index] {
+                pairs.push((lower(&self.static_parts[s].1), Pair::Static(index, s)));
+            }
+        }
+        for &(a, b) in &self.self_pairs {
+            let ((ca, ra), (cb, rb)) = (data.bounds[a], data.bounds[b]);
+            pairs.push((((ca - cb).norm() - ra - rb).max(0.0), Pair::Bodies(a, b)));
+        }
+        for arm in 0..2 {
+            if self.attached[arm].is_some() {
+                pairs.push((0.0, Pair::Object(arm)));
+            }
+        }
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut best = (f64::INFINITY, None);
+        let distance = |pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape| {
+            parry3d_f64::query::distance(pa, &**a, pb, &**b).map(|d| d.distance).unwrap_or(0.0)
+        };
+        for (bound, pair) in pairs {
+            if bound >= best.0 {
+                break;
+            }
+            let (d, parts) = match pair {
+                Pair::Obstacle(index, o) | Pair::Static(index, o) => {
+                    let m = &self.moving[index];
+                    let (obstacle, other) = match pair {
+                        Pair::Obstacle(..) => (&self.obstacles[o], Part::Obstacle(o)),
+                        _ => (&self.static_parts[o].1, Part::Body(self.static_parts[o].0)),
+                    };
+                    let anchor = self.link_pose(data, m);
+                    let d = m.parry_parts.iter().map(|(shape, local)| distance(&parry_pose(&anchor.compose(local)), shape, &obstacle.parry_pose, &obstacle.parry)).fold(f64::INFINITY, f64::min);
+                    (d, (Part::Body(m.body), other))
+                }
+                Pair::Bodies(a, b) => {
+                    let (ma, mb) = (&self.moving[a], &self.moving[b]);
+                    let (pa, pb) = (self.link_pose(data, ma), self.link_pose(data, mb));
+                    let mut d = f64::INFINITY;
+                    for (sa, la) in &ma.parry_parts {
+                        let pose_a = parry_pose(&pa.compose(la));
+                        for (sb, lb) in &mb.parry_parts {
+                            d = d.min(distance(&pose_a, sa, &parry_pose(&pb.compose(lb)), sb));
+                        }
+                    }
+                    (d, (Part::Body(ma.body), Part::Body(mb.body)))
+                }
+                Pair::Object(arm) => {
+                    let object = self.attached[arm].as_ref().expect("attached");
+                    let pose = self.object_pose(data, arm);
+                    let mut d = f64::INFINITY;
+                    let mut with = Part::Object(arm);
+                    for (o, obstacle) in self.obstacles.iter().enumerate() {
+                        let x = distance(&pose, &object.parry.0, &obstacle.parry_pose, &obstacle.parry);
+                        if x < d {
+                            d = x;
+                            with = Part::Obstacle(o);
+                        }
+                    }
+                    for m in &self.moving {
+                        if m.arm == arm && self.bodies[m.body].is_gripper {
+                            continue;
+                        }
+                        let anchor = self.link_pose(data, m);
+                        for (shape, local) in &m.parry_parts {
+                            let x = distance(&parry_pose(&anchor.compose(local)), shape, &pose, &object.parry.0);
+                            if x < d {
+                                d = x;
+                                with = Part::Body(m.body);
+                            }
+                        }
+                    }
+                    (d, (Part::Object(arm), with))
+                }
+            };
+            if d < best.0 {
+                best = (d, Some(parts));
+            }
+        }
+        best
     }
 
     fn object_collision(&self, data: &CheckerData, arm: usize, exact: bool) -> Option<(Part, Part)> {

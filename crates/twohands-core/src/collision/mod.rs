@@ -15,7 +15,7 @@ mod shapes;
 mod spheres;
 
 pub use acm::{adjacent_pairs, srdf_disabled_pairs, structural, AllowedCollisions, DisableReason};
-pub use checker::{AttachedObject, CheckMode, CheckerData, CollisionChecker, Part, EXACT_MARGIN};
+pub use checker::{AttachedObject, CheckMode, CheckerData, CollisionChecker, Part, Scope, EXACT_MARGIN};
 pub use environment::Obstacle;
 pub use model::{build_collision_model, sample_allowed_collisions, AcmSettings, CollisionModelCache, ALWAYS_FRACTION, CACHE_FORMAT_VERSION};
 pub use queries::{bisection_order, check_batch, check_motion, check_motions};

@@ -15,10 +15,12 @@
 //! See `docs/ik.md`.
 
 mod batch;
+mod collision_free;
 mod numeric;
 mod srs;
 
 pub use batch::{ik_batch, Seeds};
+pub use collision_free::{collision_free_solutions, RankedSolution, Ranking};
 pub use numeric::NumericIk;
 pub use srs::AnalyticSrsIk;
 

@@ -300,6 +300,29 @@ impl AnalyticSrsIk {
         (self.reach_min, self.reach_max)
     }
 
+    /// Every branch solution within the joint limits at swivel (arm) angle `psi`, in radians.
+    /// `seed` only breaks ties between equivalent joint angles (e.g. ±π).
+    pub fn solutions_at_swivel(&self, target: &Frame, psi: f64, seed: &[f64]) -> std::result::Result<Vec<[f64; 7]>, IkFailure> {
+        let setup = self.setup(target, seed)?;
+        let mut out = Vec::new();
+        self.candidates_at(&setup, psi, seed, &mut out);
+        Ok(out)
+    }
+
+    /// Solutions at `samples` swivel angles spread evenly over the circle, with their angle.
+    pub fn enumerate_solutions(&self, target: &Frame, samples: usize, seed: &[f64]) -> std::result::Result<Vec<(f64, [f64; 7])>, IkFailure> {
+        let setup = self.setup(target, seed)?;
+        let mut out = Vec::new();
+        let mut at = Vec::new();
+        for k in 0..samples.max(1) {
+            let psi = -std::f64::consts::PI + std::f64::consts::TAU * k as f64 / samples.max(1) as f64;
+            at.clear();
+            self.candidates_at(&setup, psi, seed, &mut at);
+            out.extend(at.iter().map(|q| (psi, *q)));
+        }
+        Ok(out)
+    }
+
     /// The shoulder and wrist points at q = 0 (world frame).
     pub fn shoulder_and_wrist(&self) -> (Vector3<f64>, Vector3<f64>) {
         (self.shoulder, self.wrist)

@@ -44,17 +44,21 @@ impl Default for ReachSettings {
 
 /// Decides whether a sampled configuration counts, e.g. leaving out self-collisions.
 pub trait SampleFilter: Send + Sync {
+    /// Per-thread scratch space, handed back to every `keep` call of that thread.
+    fn workspace(&self) -> Box<dyn std::any::Any + Send> {
+        Box::new(())
+    }
     /// `data` holds the FK of `q` (frames and TCP) for arm `arm`.
-    fn keep(&self, arm: usize, q: &[f64], data: &ChainData) -> bool;
+    fn keep(&self, workspace: &mut dyn std::any::Any, arm: usize, q: &[f64], data: &ChainData) -> bool;
     /// Short description for reports and the map's metadata.
     fn describe(&self) -> String;
 }
 
-/// Keeps every sample: the filter until a collision checker is plugged in.
+/// Keeps every sample.
 pub struct KeepAll;
 
 impl SampleFilter for KeepAll {
-    fn keep(&self, _: usize, _: &[f64], _: &ChainData) -> bool {
+    fn keep(&self, _: &mut dyn std::any::Any, _: usize, _: &[f64], _: &ChainData) -> bool {
         true
     }
     fn describe(&self) -> String {
@@ -206,13 +210,14 @@ impl ReachBuilder {
         let (grid, bins, filter, settings) = (&self.grid, &self.bins, &*self.filter, self.settings);
         self.accumulators[arm].par_iter_mut().enumerate().for_each(|(worker, acc)| {
             let mut data = ChainData::new(chain);
+            let mut scratch = filter.workspace();
             let mut q = vec![0.0; chain.dof()];
             for chunk in (start + worker..end).step_by(workers) {
                 let mut sampler = ChunkSampler::new(&settings, arm, chunk);
                 for _ in 0..sampler.samples {
                     sampler.next(chain, &mut q);
                     let m = manipulability(chain, &mut data, &q);
-                    if !filter.keep(arm, &q, &data) {
+                    if !filter.keep(&mut *scratch, arm, &q, &data) {
                         acc.rejected += 1;
                         continue;
                     }

@@ -9,8 +9,10 @@ mod builder;
 mod directions;
 mod grid;
 mod map;
+mod self_collision;
 
 pub use builder::{build, KeepAll, ReachBuilder, ReachSettings, SampleFilter, CHUNK_SAMPLES};
 pub use directions::{DirectionBins, DIRECTION_BINS};
 pub use grid::VoxelGrid;
 pub use map::{ArmReach, ReachMap};
+pub use self_collision::SelfCollisionFilter;
