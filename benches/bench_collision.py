@@ -1,0 +1,143 @@
+"""Collision checking throughput: twohands (single calls, batches, motion segments) against coal via Pinocchio.
+
+Run: uv run --extra dev python benches/bench_collision.py [--batch N] [--coal N]
+Everything runs in one process on the same configurations, so the ratios hold on a noisy machine.
+coal checks the same pairs as twohands (the ACM's kept pairs and moving link-obstacle pairs), built
+by the oracle of tests/test_collision_oracle.py; its verdicts are compared too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+import twohands
+from twohands.collision import CollisionChecker
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from conftest import BAXTER_CONFIG, example_robot_data_dir  # noqa: E402
+from test_collision_oracle import BAXTER_SRDF_PAIRS, CoalOracle, baxter_scene, srdf_text  # noqa: E402
+
+
+def best_of(repeats: int, function) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def random_dual(robot: twohands.Robot, count: int, seed: int) -> np.ndarray:
+    return np.hstack([robot.arms["left"].random_configurations(count, seed=seed), robot.arms["right"].random_configurations(count, seed=seed + 1)])
+
+
+def short_segments(checker: CollisionChecker, free: np.ndarray, count: int, length: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Segments from free configurations to free configurations ``length`` rad away (largest joint step)."""
+    rng = np.random.default_rng(seed)
+    lower = np.concatenate([checker.robot.arms[a].lower for a in ("left", "right")])
+    upper = np.concatenate([checker.robot.arms[a].upper for a in ("left", "right")])
+    starts = free[rng.integers(0, len(free), 4 * count)]
+    direction = rng.uniform(-1, 1, starts.shape)
+    direction /= np.abs(direction).max(axis=1, keepdims=True)
+    ends = np.clip(starts + length * direction, lower, upper)
+    keep = ~checker.check_batch(ends, "exact")
+    return starts[keep][:count], ends[keep][:count]
+
+
+def bench_robot(label: str, robot: twohands.Robot, obstacles: list, args, srdf=None) -> list[str]:
+    lines = [f"\n## {label}"]
+    checker = CollisionChecker(robot, srdf=srdf)
+    checker.set_obstacles(obstacles)
+    oracle = CoalOracle(robot, checker, obstacles)
+    q = random_dual(robot, args.batch, seed=1)
+    exact = checker.check_batch(q, "exact")
+    free, colliding = q[~exact], q[exact]
+    lines.append(f"{len(oracle.checked_names)} pairs checked by both, {checker.sphere_count} spheres; uniform samples: {exact.mean():.1%} in collision (exact)")
+
+    # Single calls from Python, on free and on colliding configurations.
+    n = args.single
+    single = {}
+    for mode in ("fast", "exact"):
+        for kind, rows in (("free", free[:n]), ("colliding", colliding[:n])):
+            seconds = best_of(3, lambda: [checker.in_collision(x, mode) for x in rows])
+            single[(mode, kind)] = seconds / len(rows) * 1e6
+    # The same configurations through coal, one computeCollisions call each.
+    m = args.coal
+    coal = {}
+    for kind, rows in (("free", free[:m]), ("colliding", colliding[:m])):
+        seconds = best_of(3, lambda: [oracle.collides(x) for x in rows])
+        coal[kind] = seconds / len(rows) * 1e6
+        verdict = np.array([oracle.collides(x) for x in rows])
+        agree = (verdict == checker.check_batch(rows, "exact")).mean()
+        lines.append(f"coal vs twohands exact on the {len(rows)} {kind} configurations: {agree:.2%} agree")
+    lines.append("\n| single check from Python | free µs/call | colliding µs/call | coal / twohands (free, colliding) |")
+    lines.append("|---|---:|---:|---:|")
+    for mode in ("fast", "exact"):
+        f, c = single[(mode, "free")], single[(mode, "colliding")]
+        lines.append(f"| twohands `in_collision`, {mode} | {f:.2f} | {c:.2f} | {coal['free'] / f:.1f}×, {coal['colliding'] / c:.1f}× |")
+    lines.append(f"| coal `pin.computeCollisions` (stop at first) | {coal['free']:.2f} | {coal['colliding']:.2f} | 1.0× |")
+
+    # Batches: uniform samples (mixed verdicts) and free ones.
+    lines.append("\n| batch `check_batch` | uniform configs/s | free configs/s | free: ns/config | vs coal (free) |")
+    lines.append("|---|---:|---:|---:|---:|")
+    for mode in ("fast", "exact"):
+        for threads in (1, 0):
+            t_all = best_of(args.repeats, lambda: checker.check_batch(q, mode, threads=threads))
+            t_free = best_of(args.repeats, lambda: checker.check_batch(free, mode, threads=threads))
+            per = t_free / len(free) * 1e9
+            name = "1 thread" if threads == 1 else f"all threads ({os.cpu_count()})"
+            lines.append(f"| {mode}, {name} | {len(q) / t_all:,.0f} | {len(free) / t_free:,.0f} | {per:.0f} | {coal['free'] * 1e3 / per:.0f}× |")
+    lines.append(f"| coal from a Python loop | {1e6 / ((coal['free'] + coal['colliding']) / 2):,.0f} (mean of free/colliding) | {1e6 / coal['free']:,.0f} | {coal['free'] * 1e3:.0f} | 1× |")
+
+    # Motion segments at a 0.01 rad step between free configurations.
+    starts, ends = short_segments(checker, free, args.segments, args.segment_length, seed=2)
+    lines.append(f"\n| motions ({len(starts)} segments of {args.segment_length} rad, step 0.01 rad) | states checked | ns/state | segments flagged |")
+    lines.append("|---|---:|---:|---:|")
+    for mode in ("fast", "exact"):
+        for threads in (1, 0):
+            flags, states = checker.check_motions_counted(starts, ends, 0.01, mode, threads)
+            seconds = best_of(args.repeats, lambda: checker.check_motions_counted(starts, ends, 0.01, mode, threads))
+            name = "1 thread" if threads == 1 else "all threads"
+            lines.append(f"| {mode}, {name} | {states:,} | {seconds / states * 1e9:.0f} | {flags.mean():.1%} |")
+    # coal on the same interpolated states (all of them, in order: no early exit), for scale.
+    sample = min(len(starts), max(1, args.coal // 10))
+    states = [a + t * (b - a) for a, b in zip(starts[:sample], ends[:sample]) for t in np.linspace(0, 1, int(np.ceil(np.abs(b - a).max() / 0.01)) + 1)]
+    seconds = best_of(3, lambda: [oracle.collides(x) for x in states])
+    lines.append(f"| coal, every state of {sample} segments | {len(states):,} | {seconds / len(states) * 1e9:.0f} | |")
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--batch", type=int, default=200_000)
+    parser.add_argument("--single", type=int, default=5_000)
+    parser.add_argument("--coal", type=int, default=5_000)
+    parser.add_argument("--segments", type=int, default=2_000)
+    parser.add_argument("--segment-length", type=float, default=0.2)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--no-baxter", action="store_true")
+    args = parser.parse_args()
+    os.environ.setdefault("TWOHANDS_CACHE_DIR", str(Path("/tmp") / f"twohands-bench-cache-{os.getpid()}"))
+
+    lines = [f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, pin {pin.__version__}"]
+    robot = twohands.Robot.default()
+    lines += bench_robot("Default robot, default scene (table + cart)", robot, list(twohands.Scene.default().obstacles), args)
+    if not args.no_baxter:
+        baxter = twohands.Robot.from_urdf(example_robot_data_dir() / "baxter_description" / "urdf" / "baxter.urdf", BAXTER_CONFIG)
+        srdf = Path(os.environ["TWOHANDS_CACHE_DIR"]) / "baxter-bench.srdf"
+        srdf.parent.mkdir(parents=True, exist_ok=True)
+        srdf.write_text(srdf_text(BAXTER_SRDF_PAIRS))
+        lines += bench_robot("Baxter (SRDF pairs of the oracle test disabled), table + post + shelf + bar", baxter, baxter_scene(), args, srdf=srdf)
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

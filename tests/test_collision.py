@@ -1,0 +1,298 @@
+"""CollisionChecker behaviour on the default robot and scene: contacts, held objects, motions, errors.
+
+Configurations are found without IK: by searching random samples for the wanted situation.
+The comparison against coal is in test_collision_oracle.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import twohands
+from twohands.collision import CollisionChecker
+
+BOTTLE = {"type": "cylinder", "radius": 0.035, "length": 0.28}
+# Held along the TCP axis, centred 10 cm out (z -4..+24 cm in the TCP frame): it runs through
+# the closed fingers (z -5..+2 cm) and stops 1 cm short of the palm, clear of the wrist's spheres.
+BOTTLE_IN_TCP = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 1.0, 0.10], [0, 0, 0, 1.0]])
+
+
+@pytest.fixture(scope="module")
+def scene() -> twohands.Scene:
+    return twohands.Scene.default()
+
+
+@pytest.fixture(scope="module")
+def checker(default_robot: twohands.Robot, scene: twohands.Scene) -> CollisionChecker:
+    return CollisionChecker(default_robot, scene)
+
+
+@pytest.fixture(scope="module")
+def home(checker: CollisionChecker, default_robot: twohands.Robot) -> np.ndarray:
+    return checker.configuration(default_robot.arms["left"].home, default_robot.arms["right"].home)
+
+
+def random_dual(robot: twohands.Robot, count: int, seed: int) -> np.ndarray:
+    return np.hstack([robot.arms["left"].random_configurations(count, seed=seed), robot.arms["right"].random_configurations(count, seed=seed + 1)])
+
+
+def box_depth(points: np.ndarray, obstacle) -> np.ndarray:
+    """How far world points lie inside a box obstacle (negative outside)."""
+    pose = obstacle.pose.matrix()
+    local = (points - pose[:3, 3]) @ pose[:3, :3]
+    return (np.asarray(obstacle.shape.size) / 2 - np.abs(local)).min(axis=1)
+
+
+@pytest.fixture(scope="module")
+def left_in_table(checker: CollisionChecker, default_robot: twohands.Robot, scene: twohands.Scene, home: np.ndarray) -> np.ndarray:
+    """Right arm at home, the left arm's TCP 5 cm or more inside the table; the rest free."""
+    left = default_robot.arms["left"]
+    candidates = left.random_configurations(20_000, seed=5)
+    depth = box_depth(left.fk_batch(candidates)[:, :3, 3], scene.obstacle("table"))
+    for arm_q in candidates[np.argsort(-depth)][:200]:
+        q = checker.configuration(arm_q, home[left.dof :])
+        pairs = checker.collisions(q, "exact")
+        if pairs and all("table" in p for p in pairs):
+            return q
+    pytest.fail("no left arm configuration reaches into the table without other contacts")
+
+
+def test_home_is_collision_free(checker: CollisionChecker, home: np.ndarray) -> None:
+    for mode in ("fast", "exact"):
+        assert not checker.in_collision(home, mode)
+        assert checker.collisions(home, mode) == []
+
+
+def test_arm_pushed_into_the_table_collides_with_it(checker: CollisionChecker, left_in_table: np.ndarray) -> None:
+    for mode in ("fast", "exact"):
+        assert checker.in_collision(left_in_table, mode)
+        pairs = checker.collisions(left_in_table, mode)
+        table_pairs = [p for p in pairs if "table" in p]
+        assert table_pairs, f"{mode}: {pairs}"
+        assert all(other.startswith("left_") for p in table_pairs for other in p if other != "table"), pairs
+
+
+def test_grippers_brought_together_collide(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
+    left, right = default_robot.arms["left"], default_robot.arms["right"]
+    q_left, q_right = left.random_configurations(3000, seed=21), right.random_configurations(3000, seed=22)
+    p_left, p_right = left.fk_batch(q_left)[:, :3, 3], right.fk_batch(q_right)[:, :3, 3]
+    distance = np.linalg.norm(p_left[:, None, :] - p_right[None, :, :], axis=2)
+    close = np.argwhere(distance < 0.02)
+    assert len(close) > 10, "no pair of TCPs within 2 cm in the sample"
+    finger_pairs = {p: r for p, r in checker.allowed_pairs().items() if {p[0].split("_")[0], p[1].split("_")[0]} == {"left", "right"} and all(n in left.gripper_links + right.gripper_links for n in p)}
+    found = 0
+    for i, j in close[np.argsort(distance[close[:, 0], close[:, 1]])]:
+        q = checker.configuration(q_left[i], q_right[j])
+        for mode in ("fast", "exact"):
+            # Each TCP has a 1 cm ball of finger around it (closed fingers: 2 x 3 x 7 cm about the TCP
+            # axis, the TCP 2 cm below the tips), so TCPs under 2 cm apart put finger inside finger.
+            assert checker.in_collision(q, mode), (
+                f"TCPs {distance[i, j]:.4f} m apart at q = {q.round(6).tolist()}: {mode} finds no collision "
+                f"(reports {checker.collisions(q, mode)}); ACM: {finger_pairs}"
+            )
+        pairs = checker.collisions(q, "exact")
+        if any({a.split("_")[0], b.split("_")[0]} == {"left", "right"} for a, b in pairs):
+            found += 1
+    # TCPs 2 cm apart put the fingers inside each other: the two arms collide (other contacts may come too).
+    assert found >= len(close) // 2, f"{found} of {len(close)} close pairs report a left-right pair"
+
+
+def test_held_object_collides_with_the_other_arm_not_its_gripper(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
+    left = default_robot.arms["left"]
+    links = default_robot.link_poses(default_robot.full_configuration(left.home))
+    tcp = left.fk(left.home)
+    for finger in ("left_finger_1_link", "left_finger_2_link"):
+        # Each finger box (2 x 1.5 x 7 cm, from its link origin up) lies inside the bottle's radius over z -4..+2 cm.
+        finger_in_tcp = np.linalg.solve(tcp, links[finger])
+        assert abs(finger_in_tcp[2, 3] + 0.05) < 1e-9 and np.allclose(finger_in_tcp[:2, 3], 0)
+    configurations = random_dual(default_robot, 20_000, seed=31)
+    try:
+        free = ~checker.check_batch(configurations, "exact")
+        checker.attach("left", BOTTLE, BOTTLE_IN_TCP, name="bottle")
+        with_bottle = checker.check_batch(configurations, "exact")
+        hits = np.flatnonzero(free & with_bottle)
+        chosen = None
+        for i in hits:
+            pairs = checker.collisions(configurations[i], "exact")
+            assert all(p[0] == "bottle" or p[1] == "bottle" for p in pairs), pairs
+            others = {name for p in pairs for name in p if name != "bottle"}
+            assert not any(name in left.gripper_links for name in others), f"bottle-left gripper contact reported: {pairs}"
+            if others and all(name.startswith("right_") for name in others):
+                chosen = i
+                assert checker.in_collision(configurations[i], "fast")
+                break
+        assert chosen is not None, f"no sampled configuration puts the bottle into the right arm ({len(hits)} bottle contacts)"
+        q = configurations[chosen]
+    finally:
+        checker.detach("left")
+    assert checker.collisions(q, "exact") == []  # detached: the arms alone are free there
+
+
+def test_held_object_at_home_is_free(checker: CollisionChecker, home: np.ndarray) -> None:
+    try:
+        checker.attach("left", BOTTLE, BOTTLE_IN_TCP, name="bottle")
+        for mode in ("fast", "exact"):
+            assert checker.collisions(home, mode) == [], mode
+    finally:
+        checker.detach("left")
+
+
+def test_motion_checks(checker: CollisionChecker, home: np.ndarray, left_in_table: np.ndarray) -> None:
+    for mode in ("fast", "exact"):
+        flags, states = checker.check_motions_counted(home[None], left_in_table[None], 0.01, mode)
+        assert flags.tolist() == [True] and states >= 2
+        flags, states = checker.check_motions_counted(home[None], home[None], 0.01, mode)
+        assert flags.tolist() == [False] and 1 <= states <= 2
+    # The colliding state is the segment's end; a segment that stops short of the table is free
+    # if every state on it is: check it state by state.
+    steps = np.linspace(0, 1, 101)[:, None]
+    states = home + steps * (left_in_table - home)
+    first_hit = int(np.argmax(checker.check_batch(states, "exact")))
+    assert first_hit > 0
+    stop = states[first_hit - 1]
+    fine = home + np.linspace(0, 1, 400)[:, None] * (stop - home)
+    if not checker.check_batch(fine, "exact").any():
+        assert checker.check_motions(home[None], stop[None], 0.0025, "exact").tolist() == [False]
+
+
+def test_batch_matches_single(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
+    configurations = random_dual(default_robot, 600, seed=41)
+    for mode in ("fast", "exact"):
+        single = np.array([checker.in_collision(q, mode) for q in configurations])
+        assert 0 < single.sum() < len(single)
+        assert np.array_equal(checker.check_batch(configurations, mode, threads=1), single)
+        assert np.array_equal(checker.check_batch(configurations, mode, threads=0), single)
+        reported = np.array([bool(checker.collisions(q, mode)) for q in configurations])
+        differ = np.flatnonzero(reported != single)
+        assert not len(differ), (
+            f"{mode}: collisions() and in_collision() disagree on {len(differ)} of {len(single)} configurations; first: "
+            + "; ".join(f"q = {configurations[i].round(6).tolist()}: in_collision {single[i]}, collisions {checker.collisions(configurations[i], mode)}" for i in differ[:2])
+        )
+    # Exact mode only confirms what fast mode finds.
+    assert not (checker.check_batch(configurations, "exact") & ~checker.check_batch(configurations, "fast")).any()
+    # Motions of zero length are single states.
+    assert np.array_equal(checker.check_motions(configurations, configurations, 0.01, "fast"), checker.check_batch(configurations, "fast"))
+
+
+def test_default_mode_is_the_checkers(default_robot: twohands.Robot, scene: twohands.Scene) -> None:
+    configurations = random_dual(default_robot, 300, seed=43)
+    exact = CollisionChecker(default_robot, scene, mode="exact")
+    assert np.array_equal(exact.check_batch(configurations), exact.check_batch(configurations, "exact"))
+    assert [exact.in_collision(q) for q in configurations[:50]] == [exact.in_collision(q, "exact") for q in configurations[:50]]
+
+
+def test_deterministic(checker: CollisionChecker, default_robot: twohands.Robot, scene: twohands.Scene) -> None:
+    configurations = random_dual(default_robot, 400, seed=51)
+    other = CollisionChecker(default_robot, scene, use_cache=False)
+    assert other.allowed_pairs() == checker.allowed_pairs()
+    for mode in ("fast", "exact"):
+        first = checker.check_batch(configurations, mode)
+        assert np.array_equal(first, checker.check_batch(configurations, mode))
+        assert np.array_equal(first, other.check_batch(configurations, mode))
+        assert [checker.collisions(q, mode) for q in configurations[:100]] == [other.collisions(q, mode) for q in configurations[:100]]
+    names, centres, radii = checker.world_spheres(configurations[0])
+    again = checker.world_spheres(configurations[0])
+    assert names == again[0] and np.array_equal(centres, again[1]) and np.array_equal(radii, again[2])
+    # A model read back from the cache may differ from a fresh fit in the last bit (seen: 1.1e-16 m).
+    names2, centres2, radii2 = other.world_spheres(configurations[0])
+    assert names == names2 and np.allclose(centres, centres2, rtol=0, atol=1e-12) and np.allclose(radii, radii2, rtol=0, atol=1e-12)
+
+
+def test_obstacles_can_be_replaced(checker: CollisionChecker, scene: twohands.Scene, left_in_table: np.ndarray) -> None:
+    try:
+        checker.set_obstacles([o for o in scene.obstacles if o.name != "table"])
+        assert "table" not in checker.obstacle_names
+        assert not any("table" in p for p in checker.collisions(left_in_table, "exact"))
+    finally:
+        checker.set_obstacles(scene.obstacles)
+    assert checker.obstacle_names == ["table", "cart"]
+    assert any("table" in p for p in checker.collisions(left_in_table, "exact"))
+
+
+@pytest.mark.parametrize(
+    "call, field",
+    [
+        (lambda c, q: c.in_collision(q[:-1]), "q"),
+        (lambda c, q: c.collisions(np.r_[q[:-1], 1.0, 2.0]), "q"),
+        (lambda c, q: c.in_collision(np.where(np.arange(len(q)) == 3, np.nan, q)), "q[3]"),
+        (lambda c, q: c.collisions(np.where(np.arange(len(q)) == 0, np.inf, q)), "q[0]"),
+        (lambda c, q: c.check_batch(np.vstack([q, np.where(np.arange(len(q)) == 5, np.nan, q)])), "configurations[1, 5]"),
+        (lambda c, q: c.check_batch(q), "configurations"),
+        (lambda c, q: c.in_collision(q, mode="slow"), "mode"),
+        (lambda c, q: c.check_batch(q[None], mode="slow"), "mode"),
+        (lambda c, q: c.check_motions(q[None], q[None], mode="Fast"), "mode"),
+        (lambda c, q: c.check_motions(q[None], np.vstack([q, q])), "ends"),
+        (lambda c, q: c.check_motions(q[None], q[None], max_step=0.0), "max_step"),
+        (lambda c, q: c.attach("middle", BOTTLE, np.eye(4)), "arm"),
+        (lambda c, q: c.detach("both"), "arm"),
+        (lambda c, q: c.attach("left", BOTTLE, np.eye(3)), "object_in_tcp"),
+        (lambda c, q: c.attach("left", {"type": "cylinder", "radius": -0.1, "length": 0.2}, np.eye(4)), "radius"),
+        (lambda c, q: c.attach("left", {"type": "cone"}, np.eye(4)), "shape.type"),
+    ],
+)
+def test_errors_name_the_field(checker: CollisionChecker, home: np.ndarray, call, field: str) -> None:
+    with pytest.raises(ValueError, match=field.replace("[", r"\[").replace("]", r"\]")):
+        call(checker, home)
+    assert checker.collisions(home) == []  # nothing was left attached
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [({"mode": "slow"}, "mode"), ({"max_error": 0.0}, "max_error"), ({"gripper_max_error": float("nan")}, "gripper_max_error"), ({"acm_samples": 0}, "acm_samples")],
+)
+def test_constructor_errors_name_the_field(default_robot: twohands.Robot, kwargs: dict, field: str) -> None:
+    with pytest.raises(ValueError, match=field):
+        CollisionChecker(default_robot, **kwargs)
+
+
+def test_sphere_report(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
+    report = checker.sphere_report()
+    names = [body["name"] for body in report]
+    assert len(names) == len(set(names))
+    gripper_links = set(default_robot.arms["left"].gripper_links) | set(default_robot.arms["right"].gripper_links)
+    assert {body["name"] for body in report if body["gripper"]} == gripper_links
+    arm_links = {link for arm in default_robot.arms.values() for link in arm.link_names}
+    for body in report:
+        if body["moving"]:
+            assert body["spheres"] > 0, body
+            assert body["max_error"] >= 0, body
+        else:
+            assert body["spheres"] == 0, body
+        if body["gripper"]:
+            assert body["moving"] and body["max_error"] <= 0.010, body
+    moving = {body["name"] for body in report if body["moving"]}
+    assert {f"{side}_arm_{k}_link" for side in ("left", "right") for k in range(1, 8)} <= moving
+    assert "torso" not in moving and moving <= arm_links | gripper_links
+    assert sum(body["spheres"] for body in report) == checker.sphere_count == len(checker.world_spheres(np.zeros(checker.dof))[2])
+
+
+def test_spheres_cover_the_links(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
+    """Points sampled inside every moving link's primitives lie inside that link's spheres."""
+    rng = np.random.default_rng(61)
+    report = {body["name"]: body for body in checker.sphere_report()}
+    for q in random_dual(default_robot, 5, seed=63):
+        full = default_robot.full_configuration(q[:7], q[7:])
+        poses = default_robot.link_poses(full)
+        names, centres, radii = checker.world_spheres(q)
+        names = np.array(names)
+        for link, body in report.items():
+            if not body["moving"]:
+                continue
+            mine = names == link
+            for geometry in default_robot.link_geometry(link):
+                n = 400
+                if geometry["type"] == "box":
+                    local = (rng.random((n, 3)) - 0.5) * np.asarray(geometry["size"])
+                elif geometry["type"] == "cylinder":
+                    r = geometry["radius"] * np.sqrt(rng.random(n))
+                    angle = rng.random(n) * 2 * np.pi
+                    local = np.column_stack([r * np.cos(angle), r * np.sin(angle), (rng.random(n) - 0.5) * geometry["length"]])
+                elif geometry["type"] == "sphere":
+                    direction = rng.normal(size=(n, 3))
+                    local = direction / np.linalg.norm(direction, axis=1, keepdims=True) * geometry["radius"] * rng.random((n, 1)) ** (1 / 3)
+                else:
+                    continue
+                world = (poses[link] @ geometry["origin"] @ np.column_stack([local, np.ones(n)]).T).T[:, :3]
+                gap = np.linalg.norm(world[:, None, :] - centres[mine][None], axis=2) - radii[mine][None]
+                assert gap.min(axis=1).max() <= 1e-9, f"{link}: a point {gap.min(axis=1).max():.4f} m outside every sphere"
