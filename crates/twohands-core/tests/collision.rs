@@ -96,3 +96,36 @@ fn probe_check_cost() {
     }
     println!("fast check of a free configuration: {:.0} ns ({hits} fast hits of 200000)", start.elapsed().as_nanos() as f64 / 200_000.0);
 }
+
+#[test]
+fn motion_checks_equal_checking_every_state() {
+    let checker = checker();
+    let robot = checker.robot.clone();
+    let mut data = checker.data();
+    let mut seed = 21u64;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut home = robot.arms[0].home.clone();
+    home.extend_from_slice(&robot.arms[1].home);
+    let (mut hits, mut free, mut scratch) = (0, 0, Vec::new());
+    for case in 0..400 {
+        // Segments from near home outward, of mixed lengths, so that both outcomes occur.
+        let scale = [0.2, 0.6, 1.5][case % 3];
+        let start: Vec<f64> = home.iter().map(|h| h + scale * 0.3 * (next() - 0.5)).collect();
+        let end: Vec<f64> = start.iter().map(|s| s + scale * (next() - 0.5)).collect();
+        let step = 0.01;
+        let (_, swept) = collision::check_motion(&checker, &mut data, &start, &end, step, CheckMode::Fast, &mut scratch);
+        let span = start.iter().zip(&end).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
+        let steps = (span / step).ceil().max(1.0) as usize;
+        let brute = (0..=steps).any(|k| {
+            let t = k as f64 / steps as f64;
+            let q: Vec<f64> = start.iter().zip(&end).map(|(a, b)| a + (b - a) * t).collect();
+            checker.first_collision(&mut data, &q, CheckMode::Fast).is_some()
+        });
+        assert_eq!(swept, brute, "case {case}");
+        if brute { hits += 1 } else { free += 1 }
+    }
+    assert!(hits > 40 && free > 40, "hits {hits} free {free}");
+}

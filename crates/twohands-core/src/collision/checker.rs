@@ -121,12 +121,12 @@ pub struct CheckerData {
     world_y: Vec<f64>,
     world_z: Vec<f64>,
     bounds: Vec<(Vector3<f64>, f64)>,
+    /// Whether a body's spheres are placed for the current query: they are placed on first use,
+    /// so bodies that the bounding-sphere tests rule out never cost a transform.
+    placed: Vec<bool>,
     /// World bounds of all spheres of each arm (held object included).
     arm_lower: [Vector3<f64>; 2],
     arm_upper: [Vector3<f64>; 2],
-    /// Extra radius per moving body (and per held object), for swept checks; zero otherwise.
-    inflation: Vec<f64>,
-    object_inflation: [f64; 2],
     objects: [Vec<Sphere>; 2],
     object_bounds: [(Vector3<f64>, f64); 2],
 }
@@ -247,10 +247,9 @@ impl CollisionChecker {
             world_y: vec![0.0; n],
             world_z: vec![0.0; n],
             bounds: vec![(Vector3::zeros(), 0.0); self.moving.len()],
+            placed: vec![false; self.moving.len()],
             arm_lower: [Vector3::zeros(); 2],
             arm_upper: [Vector3::zeros(); 2],
-            inflation: vec![0.0; self.moving.len()],
-            object_inflation: [0.0; 2],
             objects: [Vec::new(), Vec::new()],
             object_bounds: [(Vector3::zeros(), 0.0); 2],
         }
@@ -271,19 +270,11 @@ impl CollisionChecker {
         forward_kinematics(&self.robot.arms[1].chain, &mut data.chains[1], &q[split..]);
         data.arm_lower = [Vector3::repeat(f64::INFINITY); 2];
         data.arm_upper = [Vector3::repeat(f64::NEG_INFINITY); 2];
+        data.placed.iter_mut().for_each(|p| *p = false);
         for (index, (m, bound)) in self.moving.iter().zip(data.bounds.iter_mut()).enumerate() {
             let frame = &data.chains[m.arm].joint_frames[m.joint];
-            let r = &frame.rotation;
-            let t = &frame.translation;
-            for i in m.spheres.clone() {
-                let (x, y, z) = (self.local_x[i], self.local_y[i], self.local_z[i]);
-                data.world_x[i] = r[(0, 0)] * x + r[(0, 1)] * y + r[(0, 2)] * z + t.x;
-                data.world_y[i] = r[(1, 0)] * x + r[(1, 1)] * y + r[(1, 2)] * z + t.y;
-                data.world_z[i] = r[(2, 0)] * x + r[(2, 1)] * y + r[(2, 2)] * z + t.z;
-            }
             let b = &self.bodies[m.body].bound;
-            let grow = data.inflation[index];
-            *bound = (frame.transform_point(&b.centre), b.radius + grow);
+            *bound = (frame.transform_point(&b.centre), b.radius);
             let reach = Vector3::repeat(bound.1);
             data.arm_lower[m.arm] = data.arm_lower[m.arm].inf(&(bound.0 - reach));
             data.arm_upper[m.arm] = data.arm_upper[m.arm].sup(&(bound.0 + reach));
@@ -293,13 +284,33 @@ impl CollisionChecker {
             if let Some(object) = &self.attached[arm] {
                 let tcp = data.chains[arm].tcp;
                 data.objects[arm].extend(object.spheres.iter().map(|s| Sphere { centre: tcp.transform_point(&s.centre), radius: s.radius }));
-                let grow = data.object_inflation[arm];
-                data.objects[arm].iter_mut().for_each(|s| s.radius += grow);
-                data.object_bounds[arm] = (tcp.transform_point(&object.bound.centre), object.bound.radius + grow);
+                data.object_bounds[arm] = (tcp.transform_point(&object.bound.centre), object.bound.radius);
                 let reach = Vector3::repeat(data.object_bounds[arm].1);
                 data.arm_lower[arm] = data.arm_lower[arm].inf(&(data.object_bounds[arm].0 - reach));
                 data.arm_upper[arm] = data.arm_upper[arm].sup(&(data.object_bounds[arm].0 + reach));
             }
+        }
+    }
+
+    /// Places the spheres of moving body `index` (once per query).
+    #[inline]
+    fn ensure_placed(&self, data: &mut CheckerData, index: usize) {
+        if data.placed[index] {
+            return;
+        }
+        data.placed[index] = true;
+        let m = &self.moving[index];
+        let frame = data.chains[m.arm].joint_frames[m.joint];
+        let r = frame.rotation.as_slice(); // column-major
+        let t = frame.translation;
+        let range = m.spheres.clone();
+        let (lx, ly, lz) = (&self.local_x[range.clone()], &self.local_y[range.clone()], &self.local_z[range.clone()]);
+        let (wx, wy, wz) = (&mut data.world_x[range.clone()], &mut data.world_y[range.clone()], &mut data.world_z[range]);
+        for k in 0..lx.len() {
+            let (x, y, z) = (lx[k], ly[k], lz[k]);
+            wx[k] = r[0] * x + r[3] * y + r[6] * z + t.x;
+            wy[k] = r[1] * x + r[4] * y + r[7] * z + t.y;
+            wz[k] = r[2] * x + r[5] * y + r[8] * z + t.z;
         }
     }
 
@@ -330,27 +341,28 @@ impl CollisionChecker {
         parry_pose(&data.chains[arm].tcp.compose(&object.parry.1))
     }
 
-    fn body_spheres_hit_obstacle(&self, data: &CheckerData, m: &MovingBody, index: usize, obstacle: &Obstacle) -> bool {
+    fn body_spheres_hit_obstacle(&self, data: &mut CheckerData, m: &MovingBody, index: usize, obstacle: &Obstacle) -> bool {
         let (centre, radius) = data.bounds[index];
         if !obstacle.touches_sphere(&centre, radius) {
             return false;
         }
-        let grow = data.inflation[index];
+        self.ensure_placed(data, index);
         m.spheres.clone().any(|i| {
             let (c, r) = self.sphere(data, i);
-            obstacle.touches_sphere(&c, r + grow)
+            obstacle.touches_sphere(&c, r)
         })
     }
 
-    fn body_spheres_hit_body(&self, data: &CheckerData, a: usize, b: usize) -> bool {
+    fn body_spheres_hit_body(&self, data: &mut CheckerData, a: usize, b: usize) -> bool {
         let ((ca, ra), (cb, rb)) = (data.bounds[a], data.bounds[b]);
         if (ca - cb).norm_squared() > (ra + rb) * (ra + rb) {
             return false;
         }
+        self.ensure_placed(data, a);
+        self.ensure_placed(data, b);
         let range_b = self.moving[b].spheres.clone();
-        let grow = data.inflation[a] + data.inflation[b];
         self.moving[a].spheres.clone().any(|i| {
-            let (xi, yi, zi, ri) = (data.world_x[i], data.world_y[i], data.world_z[i], self.radius[i] + grow);
+            let (xi, yi, zi, ri) = (data.world_x[i], data.world_y[i], data.world_z[i], self.radius[i]);
             range_b.clone().any(|j| {
                 let (dx, dy, dz, rr) = (data.world_x[j] - xi, data.world_y[j] - yi, data.world_z[j] - zi, self.radius[j] + ri);
                 dx * dx + dy * dy + dz * dz <= rr * rr
@@ -401,7 +413,8 @@ impl CollisionChecker {
             }
             // Within one arm, neighbours across a joint have their sphere caps facing each other,
             // so sphere hits there are confirmed on the true geometry even in fast mode.
-            if self.body_spheres_hit_body(data, a, b) && (!(exact || same_arm) || self.exact_body_body(data, &self.moving[a], &self.moving[b])) {
+            let confirm = exact || same_arm;
+            if self.body_spheres_hit_body(data, a, b) && (!confirm || self.exact_body_body(data, &self.moving[a], &self.moving[b])) {
                 return Some((Part::Body(self.moving[a].body), Part::Body(self.moving[b].body)));
             }
         }
@@ -419,6 +432,9 @@ impl CollisionChecker {
     /// Sphere models bound each pair's distance from below, so most pairs are never measured.
     pub fn min_distance(&self, data: &mut CheckerData, q: &[f64]) -> (f64, Option<(Part, Part)>) {
         self.place(data, q);
+        for index in 0..self.moving.len() {
+            self.ensure_placed(data, index);
+        }
         // Candidates: (lower bound, pair kind).
         enum Pair {
             Obstacle(usize, usize),
@@ -522,7 +538,18 @@ impl CollisionChecker {
         best
     }
 
-    fn object_collision(&self, data: &CheckerData, arm: usize, exact: bool) -> Option<(Part, Part)> {
+    fn object_collision(&self, data: &mut CheckerData, arm: usize, exact: bool) -> Option<(Part, Part)> {
+        // Spheres of every body near the object, placed up front so the tests below can borrow.
+        if self.attached[arm].is_some() {
+            let (centre, radius) = data.object_bounds[arm];
+            for index in 0..self.moving.len() {
+                let (c, r) = data.bounds[index];
+                if (c - centre).norm_squared() <= (r + radius) * (r + radius) {
+                    self.ensure_placed(data, index);
+                }
+            }
+        }
+        let data: &CheckerData = data;
         let object = self.attached[arm].as_ref()?;
         let spheres = &data.objects[arm];
         let (bound_centre, bound_radius) = data.object_bounds[arm];
@@ -544,8 +571,7 @@ impl CollisionChecker {
             if (c - bound_centre).norm_squared() > (r + bound_radius).powi(2) {
                 continue;
             }
-            let grow = data.inflation[index];
-            let hit = spheres.iter().any(|s| m.spheres.clone().any(|i| (self.sphere(data, i).0 - s.centre).norm() <= self.radius[i] + grow + s.radius));
+            let hit = spheres.iter().any(|s| m.spheres.clone().any(|i| (self.sphere(data, i).0 - s.centre).norm() <= self.radius[i] + s.radius));
             if hit {
                 let confirmed = !exact || {
                     let anchor = self.link_pose(data, m);
@@ -613,6 +639,9 @@ impl CollisionChecker {
     /// World-frame spheres at `q`, for drawing and debugging: (body name, centre, radius).
     pub fn world_spheres(&self, data: &mut CheckerData, q: &[f64]) -> Vec<(String, Vector3<f64>, f64)> {
         self.place(data, q);
+        for index in 0..self.moving.len() {
+            self.ensure_placed(data, index);
+        }
         let mut out = Vec::new();
         for m in &self.moving {
             for i in m.spheres.clone() {

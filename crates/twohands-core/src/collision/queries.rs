@@ -73,8 +73,10 @@ pub fn bisection_order(steps: usize) -> impl Iterator<Item = usize> {
     ends.chain(middle)
 }
 
-/// Interpolated states of one segment, checked in bisection order with early exit.
-/// Returns the number of states checked and whether one collides.
+/// Whether any of the interpolated states `start + (end − start)·k/steps`, k = 0..=steps, collides.
+/// Returns (configurations checked, collides).
+/// States are checked in bisection order (ends, then midpoints), so a collision anywhere on the
+/// segment tends to be found after a few checks.
 pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>) -> (usize, bool) {
     let span = start.iter().zip(end).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
     let steps = (span / max_step).ceil().max(1.0) as usize;
@@ -94,7 +96,8 @@ pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &
 }
 
 /// `out[i]` = the segment from `starts` row i to `ends` row i collides somewhere, with states
-/// every `max_step` radians (or metres) of the largest joint motion. Returns the states checked.
+/// every `max_step` radians (or metres) of the largest joint motion. Returns the states checked
+/// (fewer than the segments hold when early exits cut a colliding segment short).
 pub fn check_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], max_step: f64, mode: CheckMode, threads: Threads, out: &mut [bool]) -> Result<usize> {
     let count = rows(checker, starts, "starts")?;
     if rows(checker, ends, "ends")? != count {
