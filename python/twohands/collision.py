@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 
 Mode = Literal["fast", "exact"]
 ARM_INDEX = {"left": 0, "right": 1}
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 
 @lru_cache(maxsize=64)

@@ -271,7 +271,7 @@ impl CollisionChecker {
         data.arm_lower = [Vector3::repeat(f64::INFINITY); 2];
         data.arm_upper = [Vector3::repeat(f64::NEG_INFINITY); 2];
         data.placed.iter_mut().for_each(|p| *p = false);
-        for (index, (m, bound)) in self.moving.iter().zip(data.bounds.iter_mut()).enumerate() {
+        for (m, bound) in self.moving.iter().zip(data.bounds.iter_mut()) {
             let frame = &data.chains[m.arm].joint_frames[m.joint];
             let b = &self.bodies[m.body].bound;
             *bound = (frame.transform_point(&b.centre), b.radius);
@@ -370,6 +370,14 @@ impl CollisionChecker {
         })
     }
 
+    /// Whether moving bodies `a` and `b` collide. Within one arm, neighbours across a joint face each
+    /// other with their sphere-capped ends, so sphere hits there are confirmed on the true geometry
+    /// even in fast mode.
+    fn self_pair_collides(&self, data: &mut CheckerData, a: usize, b: usize, exact: bool) -> bool {
+        let confirm = exact || self.moving[a].arm == self.moving[b].arm;
+        self.body_spheres_hit_body(data, a, b) && (!confirm || self.exact_body_body(data, &self.moving[a], &self.moving[b]))
+    }
+
     /// The first colliding pair found at `q`, or `None`. `q` must be checked by the caller.
     pub fn first_collision(&self, data: &mut CheckerData, q: &[f64], mode: CheckMode) -> Option<(Part, Part)> {
         self.collision_in_scope(data, q, mode, Scope::ALL)
@@ -411,10 +419,7 @@ impl CollisionChecker {
             if (arms_apart && !same_arm) || !in_scope(&self.moving[a]) || !in_scope(&self.moving[b]) {
                 continue;
             }
-            // Within one arm, neighbours across a joint have their sphere caps facing each other,
-            // so sphere hits there are confirmed on the true geometry even in fast mode.
-            let confirm = exact || same_arm;
-            if self.body_spheres_hit_body(data, a, b) && (!confirm || self.exact_body_body(data, &self.moving[a], &self.moving[b])) {
+            if self.self_pair_collides(data, a, b, exact) {
                 return Some((Part::Body(self.moving[a].body), Part::Body(self.moving[b].body)));
             }
         }
@@ -616,7 +621,7 @@ impl CollisionChecker {
             }
         }
         for &(a, b) in &self.self_pairs {
-            if self.body_spheres_hit_body(data, a, b) && (!exact || self.exact_body_body(data, &self.moving[a], &self.moving[b])) {
+            if self.self_pair_collides(data, a, b, exact) {
                 out.push((Part::Body(self.moving[a].body), Part::Body(self.moving[b].body)));
             }
         }

@@ -42,7 +42,7 @@ pub struct CollisionModelCache {
     pub acm: AllowedCollisions,
 }
 
-pub const CACHE_FORMAT_VERSION: u32 = 1;
+pub const CACHE_FORMAT_VERSION: u32 = 2;
 
 fn uniform_configuration(robot: &Robot, rng: &mut ChaCha8Rng, q: &mut Vec<f64>) {
     q.clear();
@@ -90,7 +90,10 @@ pub fn sample_allowed_collisions(robot: &Arc<Robot>, bodies: &[CollisionBody], s
                 continue;
             }
             let hits = counts.get(&(a, b)).copied().unwrap_or(0);
-            if hits == 0 {
+            // Uniform samples rarely bring the two arms' links together, yet handovers do exactly
+            // that: pairs across the arms are never disabled for want of a sampled collision.
+            let across_arms = matches!((bodies[a].anchor, bodies[b].anchor), (Anchor::Arm { arm: x, .. }, Anchor::Arm { arm: y, .. }) if x != y);
+            if hits == 0 && !across_arms {
                 acm.disable(&bodies[a].name, &bodies[b].name, DisableReason::Never);
             } else if hits as f64 >= ALWAYS_FRACTION * settings.samples as f64 {
                 acm.disable(&bodies[a].name, &bodies[b].name, DisableReason::Always);
