@@ -245,11 +245,52 @@ def demo(seed: int = typer.Option(0, help="Seed of every random process.")) -> N
     console.rule(f"task: {loaded_scene.object.name} from the table to the cart (the paper's Fig. 1)")
     evaluation = evaluate_task(reach_map, loaded_scene.start.matrix(), loaded_scene.goal.matrix())
     print_evaluation(evaluation, top=5)
+    if evaluation.handover_pose is not None:
+        console.rule("collision-free IK at the start, handover and goal (horizontal side grasps)")
+        show_side_grasps(robot, loaded_scene, evaluation)
     console.rule("pipeline")
     console.print(
-        "[yellow]Built so far: robot model, kinematics, reachability map, task evaluation, handover pose selection.[/] "
-        "Not yet built: grasps, collision checking, IK, IK-BiRRT paths, time parameterisation, simulation."
+        "[yellow]Built so far: robot model, kinematics, reachability map, task evaluation, handover pose selection, "
+        "collision checking, analytic and numeric IK, collision-free IK.[/] "
+        "Not yet built: grasp sampling (Algorithms 1 and 2), IK-BiRRT paths, time parameterisation, simulation."
     )
+
+
+def side_grasp(position, yaw: float) -> np.ndarray:
+    """A TCP pose at ``position`` approaching horizontally at heading ``yaw``, fingers closing horizontally."""
+    approach = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    closing = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    pose = np.eye(4)
+    pose[:3, :3] = np.column_stack([np.cross(closing, approach), closing, approach])
+    pose[:3, 3] = position
+    return pose
+
+
+def show_side_grasps(robot: Robot, scene, evaluation) -> None:
+    """Collision-free IK for side grasps of the object at the start (first arm), the handover
+    (both arms) and the goal (second arm): the grasp stage's inputs, before grasp sampling exists."""
+    from ._core import IkError
+    from .collision import CollisionChecker
+
+    checker = CollisionChecker(robot, scene)
+    first, second = ("left", "right") if evaluation.strategy == "handover_left_to_right" else ("right", "left")
+    table = Table()
+    for column in ("pose", "arm", "side grasps with a collision-free IK (of 16 headings)", "best manipulability"):
+        table.add_column(column)
+    for label, position, arm in (
+        ("start", scene.start.position, first),
+        ("handover", evaluation.handover_candidates[0].position, first),
+        ("handover", evaluation.handover_candidates[0].position, second),
+        ("goal", scene.goal.position, second),
+    ):
+        found = []
+        for yaw in np.linspace(-np.pi, np.pi, 16, endpoint=False):
+            try:
+                found.append(checker.ik(arm, side_grasp(position, yaw), max_solutions=1)[0][1])
+            except IkError:
+                pass
+        table.add_row(label, arm, str(len(found)), f"{max(found):.4f}" if found else "-")
+    console.print(table)
 
 
 def main() -> None:

@@ -1,0 +1,133 @@
+"""Collision-free IK, analytic branch enumeration and the minimum-distance query."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import twohands
+from twohands.collision import CollisionChecker
+
+
+@pytest.fixture(scope="module")
+def checker(default_robot: twohands.Robot) -> CollisionChecker:
+    return default_robot.collision_checker(twohands.Scene.default())
+
+
+def test_collision_free_solutions_reach_the_target_and_are_free(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
+    left, right = default_robot.arms["left"], default_robot.arms["right"]
+    rng = np.random.default_rng(4)
+    solved = 0
+    for q in left.random_configurations(60, seed=9):
+        target = left.fk(q)
+        other = right.random_configurations(1, int(rng.integers(1 << 30)))[0]
+        try:
+            solutions = checker.ik("left", target, other_q=other, max_solutions=4)
+        except twohands.IkError:
+            continue
+        solved += 1
+        manipulability = [m for _, m, _ in solutions]
+        assert manipulability == sorted(manipulability, reverse=True)
+        for solution, m, _ in solutions:
+            np.testing.assert_allclose(left.fk(solution), target, atol=1e-8)
+            assert (solution >= left.lower).all() and (solution <= left.upper).all()
+            assert not checker.in_collision(checker.configuration(solution, other), mode="exact")
+            assert m == pytest.approx(left.manipulability(solution))
+        distinct = [s for s, _, _ in solutions]
+        for i in range(len(distinct)):
+            for j in range(i):
+                assert np.linalg.norm(distinct[i] - distinct[j]) > 1e-3
+    assert solved > 15
+
+
+def test_seed_distance_ranking(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
+    left = default_robot.arms["left"]
+    target = left.fk(left.home)
+    solutions = checker.ik("left", target, seed=left.home, ranking="seed_distance", max_solutions=5)
+    distances = [d for _, _, d in solutions]
+    assert distances == sorted(distances)
+    assert distances[0] < 1e-6  # home itself is free, and nothing is closer to home than home
+
+
+def test_the_other_arm_and_held_objects_block_solutions(default_robot: twohands.Robot) -> None:
+    left, right = default_robot.arms["left"], default_robot.arms["right"]
+    checker = CollisionChecker(default_robot)
+    # The right gripper parked exactly where the left one is asked to go: no free solution.
+    target = right.fk(right.home).copy()
+    with pytest.raises(twohands.IkError, match="no collision-free IK solution"):
+        checker.ik("left", target, other_q=right.home, max_solutions=1)
+    # The same target is fine once the right arm is out of the way.
+    away = np.array([-0.74, -0.5, 0.672, 1.9, -0.322, -0.807, 0.245])
+    if not checker.in_collision(checker.configuration(left.home, away)):
+        assert checker.ik("left", target, other_q=away, max_solutions=1)
+
+
+def test_ik_batch_matches_single(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
+    left = default_robot.arms["left"]
+    targets = left.fk_batch(left.random_configurations(40, seed=12))
+    solutions, success = checker.ik_batch("left", targets)
+    assert success.shape == (40,) and success.sum() > 10
+    for target, solution, ok in zip(targets, solutions, success):
+        if ok:
+            np.testing.assert_allclose(left.fk(solution), target, atol=1e-8)
+            assert not checker.in_collision(checker.configuration(solution, default_robot.arms["right"].home), mode="exact")
+        else:
+            assert np.isnan(solution).all()
+    with pytest.raises(ValueError, match=r"targets: expected shape \(N, 4, 4\)"):
+        checker.ik_batch("left", targets[:, :3, :])
+
+
+def test_analytic_branches_at_one_arm_angle(default_robot: twohands.Robot) -> None:
+    arm = default_robot.arms["right"]
+    target = arm.fk(arm.home)
+    solutions, angles = arm.ik_all(target, arm_angle=0.3)
+    assert 1 <= len(solutions) <= 8 and np.all(angles == 0.3)
+    np.testing.assert_allclose(arm.fk_batch(solutions), np.broadcast_to(target, (len(solutions), 4, 4)), atol=1e-9)
+    many, swept = arm.ik_all(target, samples=32)
+    assert len(many) > len(solutions) and len(np.unique(swept)) > 8
+    np.testing.assert_allclose(arm.fk_batch(many), np.broadcast_to(target, (len(many), 4, 4)), atol=1e-9)
+    far = target.copy()
+    far[0, 3] += 3.0
+    assert len(arm.ik_all(far, arm_angle=0.0)[0]) == 0
+
+
+def test_min_distance_matches_coal(default_robot: twohands.Robot, checker: CollisionChecker) -> None:
+    """The closest pair's distance, against Pinocchio + coal on the same pairs (robot vs obstacles here)."""
+    import coal
+
+    scene = twohands.Scene.default()
+    model = pin.buildModelFromUrdf(str(default_robot.urdf_path))
+    geometry = pin.buildGeomFromUrdf(model, str(default_robot.urdf_path), pin.COLLISION)
+    robot_objects = list(enumerate(geometry.geometryObjects))
+    ids = []
+    for obstacle in scene.obstacles:
+        shape = coal.Box(*obstacle.shape.size)
+        ids.append(geometry.addGeometryObject(pin.GeometryObject(obstacle.name, 0, pin.SE3(obstacle.pose.matrix()), shape)))
+    arm_links = {name for arm in default_robot.arms.values() for name in arm.link_names[1:] + arm.gripper_links}
+    for index, obj in robot_objects:
+        if model.frames[obj.parentFrame].name in arm_links:
+            for o in ids:
+                geometry.addCollisionPair(pin.CollisionPair(index, o))
+    data, geometry_data = model.createData(), pin.GeometryData(geometry)
+    rng = np.random.default_rng(2)
+    compared = 0
+    for _ in range(2000):
+        q = checker.configuration(*(a.random_configurations(1, int(rng.integers(1 << 30)))[0] for a in default_robot.arms.values()))
+        if checker.in_collision(q, mode="exact"):
+            continue
+        distance, pair = checker.min_distance(q)
+        full = default_robot.fixed_configuration.copy()
+        full[default_robot.arms["left"].model_q_indices] = q[:7]
+        full[default_robot.arms["right"].model_q_indices] = q[7:]
+        pin_q = pin.neutral(model)
+        for name, value in zip(default_robot.joint_names, full):
+            pin_q[model.joints[model.getJointId(name)].idx_q] = value
+        pin.computeDistances(model, data, geometry, geometry_data, pin_q)
+        obstacle_distance = min(r.min_distance for r in geometry_data.distanceResults)
+        # twohands also measures self pairs and the torso, so it can only be smaller or equal.
+        assert distance <= obstacle_distance + 1e-6
+        if pair is not None and (pair[0] in [o.name for o in scene.obstacles] or pair[1] in [o.name for o in scene.obstacles]):
+            assert distance == pytest.approx(obstacle_distance, abs=1e-6)
+            compared += 1
+    assert compared > 5
