@@ -18,6 +18,15 @@ fn pose(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Frame> {
     guarded(|| Frame::from_matrix_row_major(field, slice))
 }
 
+fn inputs(start: &PyReadonlyArray2<'_, f64>, goal: &PyReadonlyArray2<'_, f64>, criterion: &str, vicinity_voxels: f64, max_candidates: usize) -> PyResult<(Frame, Frame, HandoverSettings)> {
+    let settings = HandoverSettings {
+        criterion: guarded(|| HandoverCriterion::parse(criterion))?,
+        vicinity_voxels,
+        max_candidates,
+    };
+    Ok((pose(start, "start")?, pose(goal, "goal")?, settings))
+}
+
 fn arm_dict<'py>(py: Python<'py>, state: &ArmAtPose) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("samples", state.samples)?;
@@ -42,13 +51,7 @@ pub fn plan_task<'py>(
     vicinity_voxels: f64,
     max_candidates: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let start = pose(&start, "start")?;
-    let goal = pose(&goal, "goal")?;
-    let settings = HandoverSettings {
-        criterion: guarded(|| HandoverCriterion::parse(criterion))?,
-        vicinity_voxels,
-        max_candidates,
-    };
+    let (start, goal, settings) = inputs(&start, &goal, criterion, vicinity_voxels, max_candidates)?;
     let plan = guarded(|| handover::plan_task(&map.inner, &start, &goal, start_usable, goal_usable, &settings))?;
     let names = &map.inner.arm_names;
     let out = PyDict::new(py);
@@ -106,13 +109,7 @@ pub fn handover_candidates<'py>(
     vicinity_voxels: f64,
     max_candidates: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let start = pose(&start, "start")?;
-    let goal = pose(&goal, "goal")?;
-    let settings = HandoverSettings {
-        criterion: guarded(|| HandoverCriterion::parse(criterion))?,
-        vicinity_voxels,
-        max_candidates,
-    };
+    let (start, goal, settings) = inputs(&start, &goal, criterion, vicinity_voxels, max_candidates)?;
     let selection = guarded(|| handover::handover_candidates(&map.inner, &start, &goal, &settings))?;
     selection_dict(py, &selection)
 }

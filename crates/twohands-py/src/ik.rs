@@ -38,6 +38,19 @@ impl PyArmIk {
         Ok(Self { analytic, numeric, home })
     }
 
+    /// A 4x4 target (borrowed) and a seed (given, or home).
+    fn target_and_seed<'a>(&self, target: &'a PyReadonlyArray2<'_, f64>, seed: Option<&PyReadonlyArray1<'_, f64>>) -> PyResult<(&'a [f64], Vec<f64>)> {
+        let (t, rows) = matrix(target, "target", 4)?;
+        if rows != 4 {
+            return Err(to_py(Error::shape("target", "a 4x4 homogeneous transform", format!("shape ({rows}, 4)"))));
+        }
+        let seed = match seed {
+            Some(s) => vector(s, "seed", self.chain().dof())?.to_vec(),
+            None => self.home.clone(),
+        };
+        Ok((t, seed))
+    }
+
     fn chain(&self) -> &ArmChain {
         self.numeric.chain()
     }
@@ -165,14 +178,7 @@ impl PyArmIk {
             .as_ref()
             .map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
         let dof = self.chain().dof();
-        let (t, rows) = matrix(&target, "target", 4)?;
-        if rows != 4 {
-            return Err(to_py(Error::shape("target", "a 4x4 transform", format!("({rows}, 4)"))));
-        }
-        let seed = match &seed {
-            Some(s) => vector(s, "seed", dof)?.to_vec(),
-            None => self.home.clone(),
-        };
+        let (t, seed) = self.target_and_seed(&target, seed.as_ref())?;
         if let Some(p) = psi {
             if !p.is_finite() {
                 return Err(to_py(Error::invalid("psi", format!("must be finite, got {p}"))));
@@ -209,15 +215,7 @@ impl PyArmIk {
         redundancy_steps: Option<usize>,
         random_seed: u64,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, (f64, f64, usize))> {
-        let dof = self.chain().dof();
-        let (t, rows) = matrix(&target, "target", 4)?;
-        if rows != 4 {
-            return Err(to_py(Error::shape("target", "a 4x4 homogeneous transform", format!("shape ({rows}, 4)"))));
-        }
-        let seed = match &seed {
-            Some(s) => vector(s, "seed", dof)?.to_vec(),
-            None => self.home.clone(),
-        };
+        let (t, seed) = self.target_and_seed(&target, seed.as_ref())?;
         let solver = self.solver(solver, settings(position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed))?;
         let (frame, result) = guarded(|| {
             let frame = Frame::from_matrix_row_major("target", t)?;

@@ -3,7 +3,7 @@
 use rayon::prelude::*;
 
 use super::checker::{CheckMode, CheckerData, CollisionChecker};
-use crate::kinematics::Threads;
+use crate::kinematics::{pool, Threads};
 use crate::{Error, Result};
 
 fn rows(checker: &CollisionChecker, values: &[f64], field: &str) -> Result<usize> {
@@ -40,7 +40,7 @@ where
             }
         }
         Threads::All => body(out),
-        Threads::Count(n) => rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|_| ()).map(|pool| pool.install(|| body(out))).unwrap_or_else(|_| body(out)),
+        Threads::Count(n) => pool(n).install(|| body(out)),
     }
 }
 

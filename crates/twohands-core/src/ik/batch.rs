@@ -1,27 +1,14 @@
 //! IK over N target poses, in parallel, with results independent of the thread count.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock};
-
 use rayon::prelude::*;
 
 use super::{IkSolver, IkWorkspace};
-use crate::kinematics::Threads;
+use crate::kinematics::{pool, Threads};
 use crate::math::Frame;
 use crate::{Error, Result};
 
 /// Targets per rayon task: an IK solve takes microseconds, so small tasks balance well.
 const ROWS_PER_TASK: usize = 32;
-
-/// A cached pool of `count` threads (rayon's global pool is used for all cores).
-fn pool(count: usize) -> Arc<rayon::ThreadPool> {
-    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
-    let mut pools = POOLS.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
-    pools
-        .entry(count)
-        .or_insert_with(|| Arc::new(rayon::ThreadPoolBuilder::new().num_threads(count).build().expect("thread pool")))
-        .clone()
-}
 
 /// Seed configurations of a batch.
 #[derive(Clone, Copy, Debug)]

@@ -11,4 +11,4 @@ mod parallel;
 pub use batch::{fk_batch, jacobian_batch, manipulability_batch};
 pub use chain::{forward_kinematics, jacobian, ArmChain, ChainData, ChainJoint, ChainLink};
 pub use manipulability::{manipulability, manipulability_from_jacobian};
-pub use parallel::Threads;
+pub use parallel::{pool, Threads};

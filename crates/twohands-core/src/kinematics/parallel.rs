@@ -27,7 +27,8 @@ impl Threads {
 /// Rows per rayon task: large enough to amortise task overhead, small enough to balance.
 const ROWS_PER_TASK: usize = 512;
 
-fn pool(count: usize) -> Arc<rayon::ThreadPool> {
+/// A cached pool of exactly `count` threads, shared by every batched query.
+pub fn pool(count: usize) -> Arc<rayon::ThreadPool> {
     static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
     let mut pools = POOLS.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
     pools
