@@ -89,6 +89,8 @@ struct MovingBody {
     joint: usize,
     spheres: std::ops::Range<usize>,
     parry_parts: Vec<(SharedShape, Frame)>,
+    /// True geometry, placed in the anchor frame, for sphere-against-shape tests.
+    parts: Vec<(Frame, Primitive)>,
 }
 
 /// The checker: immutable once built (obstacles and held objects are set before queries).
@@ -157,7 +159,8 @@ impl CollisionChecker {
                         let (parry, convention) = shape.to_parry()?;
                         parry_parts.push((parry, body.offset.compose(origin).compose(&convention)));
                     }
-                    moving.push(MovingBody { body: index, arm, joint, spheres: start..radius.len(), parry_parts });
+                    let parts = body.parts.iter().map(|(origin, shape)| (body.offset.compose(origin), shape.clone())).collect();
+                    moving.push(MovingBody { body: index, arm, joint, spheres: start..radius.len(), parry_parts, parts });
                 }
             }
         }
@@ -328,7 +331,24 @@ impl CollisionChecker {
         m.parry_parts.iter().any(|(shape, local)| exact_close(&anchor.compose(local), shape, &obstacle.parry_pose, &obstacle.parry))
     }
 
+    /// Whether any placed sphere of `a` touches the true geometry of `b`. Since `a`'s spheres cover
+    /// `a`, a miss proves the two disjoint, at the cost of a few signed distances.
+    fn spheres_touch_shapes(&self, data: &CheckerData, a: &MovingBody, b: &MovingBody) -> bool {
+        let anchor = self.link_pose(data, b);
+        b.parts.iter().any(|(local, shape)| {
+            let inverse = anchor.compose(local).inverse();
+            a.spheres.clone().any(|i| {
+                let (c, r) = self.sphere(data, i);
+                shape.signed_distance(&inverse.transform_point(&c)) <= r + EXACT_MARGIN
+            })
+        })
+    }
+
     fn exact_body_body(&self, data: &CheckerData, a: &MovingBody, b: &MovingBody) -> bool {
+        // Cheap proofs of separation first: a's spheres miss b's shapes, or b's spheres miss a's.
+        if !self.spheres_touch_shapes(data, a, b) || !self.spheres_touch_shapes(data, b, a) {
+            return false;
+        }
         let (pa, pb) = (self.link_pose(data, a), self.link_pose(data, b));
         a.parry_parts.iter().any(|(sa, la)| {
             let pose_a = parry_pose(&pa.compose(la));
