@@ -22,6 +22,8 @@ use crate::math::Frame;
 use crate::model::Robot;
 use crate::{Error, Result};
 
+const GROUPS_PER_ARM: usize = 3;
+
 /// Exact mode counts geometry closer than this as touching, so that round-off in the distance
 /// query cannot hide a contact that another exact checker reports.
 pub const EXACT_MARGIN: f64 = 1e-6;
@@ -112,6 +114,9 @@ pub struct CollisionChecker {
     self_pairs: Vec<(usize, usize)>,
     /// Per moving body: the static parts it is checked against.
     static_checks: Vec<Vec<usize>>,
+    /// Per moving body: its group, arm × 3 + stage (shoulder, elbow, wrist and hand); pairs across
+    /// the arms are culled group against group before body against body.
+    group_of: Vec<usize>,
     pub attached: [Option<AttachedObject>; 2],
 }
 
@@ -131,6 +136,9 @@ pub struct CheckerData {
     arm_upper: [Vector3<f64>; 2],
     objects: [Vec<Sphere>; 2],
     object_bounds: [(Vector3<f64>, f64); 2],
+    /// World bounds of each body group: lower and upper corners.
+    group_lower: [Vector3<f64>; 2 * GROUPS_PER_ARM],
+    group_upper: [Vector3<f64>; 2 * GROUPS_PER_ARM],
 }
 
 impl CollisionChecker {
@@ -183,7 +191,15 @@ impl CollisionChecker {
                     .collect()
             })
             .collect();
+        let group_of = moving
+            .iter()
+            .map(|m| {
+                let dof = robot.arms[m.arm].chain.dof().max(1);
+                m.arm * GROUPS_PER_ARM + (m.joint * GROUPS_PER_ARM / dof).min(GROUPS_PER_ARM - 1)
+            })
+            .collect();
         Ok(Self {
+            group_of,
             robot,
             bodies,
             acm,
@@ -255,6 +271,8 @@ impl CollisionChecker {
             arm_upper: [Vector3::zeros(); 2],
             objects: [Vec::new(), Vec::new()],
             object_bounds: [(Vector3::zeros(), 0.0); 2],
+            group_lower: [Vector3::zeros(); 2 * GROUPS_PER_ARM],
+            group_upper: [Vector3::zeros(); 2 * GROUPS_PER_ARM],
         }
     }
 
@@ -274,13 +292,18 @@ impl CollisionChecker {
         data.arm_lower = [Vector3::repeat(f64::INFINITY); 2];
         data.arm_upper = [Vector3::repeat(f64::NEG_INFINITY); 2];
         data.placed.iter_mut().for_each(|p| *p = false);
-        for (m, bound) in self.moving.iter().zip(data.bounds.iter_mut()) {
+        data.group_lower = [Vector3::repeat(f64::INFINITY); 2 * GROUPS_PER_ARM];
+        data.group_upper = [Vector3::repeat(f64::NEG_INFINITY); 2 * GROUPS_PER_ARM];
+        for ((m, bound), &group) in self.moving.iter().zip(data.bounds.iter_mut()).zip(&self.group_of) {
             let frame = &data.chains[m.arm].joint_frames[m.joint];
             let b = &self.bodies[m.body].bound;
             *bound = (frame.transform_point(&b.centre), b.radius);
             let reach = Vector3::repeat(bound.1);
-            data.arm_lower[m.arm] = data.arm_lower[m.arm].inf(&(bound.0 - reach));
-            data.arm_upper[m.arm] = data.arm_upper[m.arm].sup(&(bound.0 + reach));
+            let (lower, upper) = (bound.0 - reach, bound.0 + reach);
+            data.arm_lower[m.arm] = data.arm_lower[m.arm].inf(&lower);
+            data.arm_upper[m.arm] = data.arm_upper[m.arm].sup(&upper);
+            data.group_lower[group] = data.group_lower[group].inf(&lower);
+            data.group_upper[group] = data.group_upper[group].sup(&upper);
         }
         for arm in 0..2 {
             data.objects[arm].clear();
@@ -438,6 +461,13 @@ impl CollisionChecker {
             let same_arm = self.moving[a].arm == self.moving[b].arm;
             if (arms_apart && !same_arm) || !in_scope(&self.moving[a]) || !in_scope(&self.moving[b]) {
                 continue;
+            }
+            if !same_arm {
+                let (ga, gb) = (self.group_of[a], self.group_of[b]);
+                let apart = (0..3).any(|k| data.group_lower[ga][k] > data.group_upper[gb][k] || data.group_lower[gb][k] > data.group_upper[ga][k]);
+                if apart {
+                    continue;
+                }
             }
             if self.self_pair_collides(data, a, b, exact) {
                 return Some((Part::Body(self.moving[a].body), Part::Body(self.moving[b].body)));
