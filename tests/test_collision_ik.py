@@ -131,3 +131,28 @@ def test_min_distance_matches_coal(default_robot: twohands.Robot, checker: Colli
             assert distance == pytest.approx(obstacle_distance, abs=1e-6)
             compared += 1
     assert compared > 5
+
+
+def test_mesh_obstacles_from_a_scene_file(tmp_path, default_robot: twohands.Robot) -> None:
+    """A mesh obstacle (STL next to the scene file) blocks like the box it is made of."""
+    import trimesh
+    import yaml
+
+    trimesh.creation.box(extents=(0.3, 0.3, 0.3)).export(tmp_path / "crate.stl")
+    left = default_robot.arms["left"]
+    tcp = left.fk(left.home)[:3, 3]
+    scene_data = {
+        "object": {"shape": {"type": "cylinder", "radius": 0.03, "length": 0.2}},
+        "start": {"position": tcp.tolist()},
+        "goal": {"position": [0.2, -0.6, 0.8]},
+        "obstacles": [{"name": "crate", "shape": {"type": "mesh", "path": "crate.stl"}, "pose": {"position": tcp.tolist()}}],
+    }
+    (tmp_path / "scene.yaml").write_text(yaml.safe_dump(scene_data))
+    scene = twohands.Scene.from_yaml(tmp_path / "scene.yaml")
+    checker = default_robot.collision_checker(scene)
+    home = checker.configuration(left.home, default_robot.arms["right"].home)
+    for mode in ("fast", "exact"):
+        assert any("crate" in pair for pair in checker.collisions(home, mode)), mode
+    moved = scene_data | {"obstacles": [{**scene_data["obstacles"][0], "pose": {"position": [0.9, 0.9, 2.0]}}]}
+    (tmp_path / "far.yaml").write_text(yaml.safe_dump(moved))
+    assert not default_robot.collision_checker(twohands.Scene.from_yaml(tmp_path / "far.yaml")).in_collision(home, mode="exact")
