@@ -388,18 +388,18 @@ def run_oracle(robot: twohands.Robot, obstacles: list[Obstacle], case: str, seed
 SCENES = {"default": lambda: list(twohands.Scene.default().obstacles), "shelf": default_robot_shelf_scene, "baxter": baxter_scene}
 
 # case: (robot fixture, scene, SRDF pairs, documented bound on the fast FP rate near obstacles or None)
-# The target is NEAR_FP_TARGET (5%); no case meets it yet. Measured at commit 681b6fa (10,000
-# samples, the seeds below): default 8.4%, shelf 10.3%, baxter_srdf 20.3% (overall: 3.7%, 4.2%,
-# 11.0%); most of it is link-obstacle and link-torso pairs within a sphere model's error of contact.
-# The bounds document that state so that a regression shows; lower them to NEAR_FP_TARGET as the
-# sphere models improve.
+# The target is NEAR_FP_TARGET (5%). With sphere budgets of 6 mm (arm) and 5 mm (gripper), the
+# default scene meets it: 3.5% (10,000 samples, the seeds below). The shelf scene is at 5.5% and
+# baxter_srdf at 15.4% (overall: 1.9%, 2.9%, 8.1%); what remains is mostly link-obstacle and
+# link-torso pairs within a sphere model's error of contact, and the bulge of Baxter's 6 cm arm
+# cylinders past their caps. The looser bounds document that state so that a regression shows.
 CASES = {
-    "default_robot/default": ("default_robot", "default", None, 0.12),
-    "default_robot/shelf": ("default_robot", "shelf", None, 0.14),
+    "default_robot/default": ("default_robot", "default", None, NEAR_FP_TARGET),
+    "default_robot/shelf": ("default_robot", "shelf", None, 0.07),
     # With the sampled ACM alone, coal finds 99.4% of the samples in collision: too few free ones
     # for a false-positive rate, so this case is checked for false negatives and exact mode only.
     "baxter/baxter": ("baxter", "baxter", None, None),
-    "baxter_srdf/baxter": ("baxter", "baxter", BAXTER_SRDF_PAIRS, 0.26),
+    "baxter_srdf/baxter": ("baxter", "baxter", BAXTER_SRDF_PAIRS, 0.19),
 }
 
 

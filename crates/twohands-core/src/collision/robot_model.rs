@@ -23,8 +23,8 @@ pub struct SphereModelSettings {
 impl Default for SphereModelSettings {
     fn default() -> Self {
         Self {
-            max_error: 0.01,
-            gripper_max_error: 0.008,
+            max_error: 0.006,
+            gripper_max_error: 0.005,
         }
     }
 }
