@@ -79,3 +79,11 @@ def test_console_script_reports_errors_cleanly(tmp_path: Path) -> None:
     assert process.returncode == 2
     assert "missing.urdf" in process.stdout + process.stderr
     assert "Traceback" not in process.stdout + process.stderr
+
+
+def test_collision_report_and_picture(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["collision", "-o", str(tmp_path)], env={"COLUMNS": "200"})
+    assert result.exit_code == 0, result.output
+    assert "left_gripper_palm" in result.output and "pairs never checked" in result.output
+    assert "home configuration: collision-free" in result.output
+    assert (tmp_path / "spheres.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
