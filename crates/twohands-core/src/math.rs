@@ -129,6 +129,7 @@ impl Frame {
 /// Quadrant reduction with a three-part π/2 (Cody–Waite), then the classic minimax
 /// polynomials for sin and cos on [-π/4, π/4] (coefficients as published in Cephes).
 #[inline(always)]
+#[allow(clippy::excessive_precision)] // the published coefficients, digit for digit
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= 1e4) {
         return x.sin_cos();

@@ -8,7 +8,7 @@ use crate::{Error, Result};
 
 fn rows(checker: &CollisionChecker, values: &[f64], field: &str) -> Result<usize> {
     let n = checker.dof();
-    if values.len() % n != 0 {
+    if !values.len().is_multiple_of(n) {
         return Err(Error::shape(field, format!("(N, {n}) values"), format!("{} values", values.len())));
     }
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {

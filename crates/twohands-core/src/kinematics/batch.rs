@@ -7,7 +7,7 @@ use crate::{Error, Result};
 
 fn check_batch(chain: &ArmChain, configurations: &[f64], output: &[f64], per_row: usize, name: &str) -> Result<usize> {
     let n = chain.dof();
-    if configurations.len() % n != 0 {
+    if !configurations.len().is_multiple_of(n) {
         return Err(Error::shape("configurations", format!("(N, {n}) values"), format!("{} values", configurations.len())));
     }
     let rows = configurations.len() / n;
