@@ -43,7 +43,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     robot = twohands.Robot.default()
-    settings = ReachSettings()
+    # Issue 3's comparison: the paper's plain map (no sample filter), 2 M samples per arm, the same
+    # work per sample as the Pinocchio loop below.
+    settings = ReachSettings(samples=2_000_000, self_collision=False)
     times = []
     for _ in range(args.repeats):
         start = time.perf_counter()
@@ -54,12 +56,22 @@ def main() -> None:
     pin_time = pinocchio_build(robot, reach_map, args.pinocchio_samples)
     pin_rate = 2 * args.pinocchio_samples / pin_time
     change = convergence(robot, settings)
-    print(f"default map: {settings.samples:,} samples/arm, {settings.resolution} m voxels, {reach_map.dims} grid, {os.cpu_count()} cores")
+    default = ReachSettings()
+    start = time.perf_counter()
+    default_map = ReachabilityMap.build(robot, default, progress=False)
+    default_seconds = time.perf_counter() - start
+    default_change = convergence(robot, default)
+    print(f"plain map: {settings.samples:,} samples/arm, {settings.resolution} m voxels, {reach_map.dims} grid, {os.cpu_count()} cores")
     print(f"twohands build (both arms, best of {args.repeats}): {best:.3f} s  ->  {twohands_rate:,.0f} samples/s")
     print(f"Pinocchio from Python ({args.pinocchio_samples:,} samples/arm): {pin_rate:,.0f} samples/s  ->  {2 * settings.samples / pin_rate:.1f} s for the default map")
     print(f"ratio: {twohands_rate / pin_rate:.1f}x")
     print(f"reachable voxels: left {reach_map.reachable_voxels('left'):,}, right {reach_map.reachable_voxels('right'):,}, both {reach_map.both_reachable_voxels():,}")
     print("convergence (reachable voxels changed from N/2 to N): " + ", ".join(f"{arm} {100 * v:.2f}%" for arm, v in change.items()))
+    print(
+        f"default map ({default.samples:,} samples/arm, self-collisions left out): {default_seconds:.2f} s, "
+        f"left out {default_map.rejected_samples('left'):,} / {default_map.rejected_samples('right'):,} samples, "
+        "convergence " + ", ".join(f"{arm} {100 * v:.2f}%" for arm, v in default_change.items())
+    )
 
 
 if __name__ == "__main__":

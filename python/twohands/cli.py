@@ -84,7 +84,7 @@ def robot(config: Optional[Path] = ConfigOption, urdf: Optional[Path] = UrdfOpti
 
 
 ResolutionOption = typer.Option(None, "--resolution", "-r", help="Voxel edge in metres (default 0.03).")
-SamplesOption = typer.Option(None, "--samples", "-n", help="Random configurations per arm (default 2,000,000).")
+SamplesOption = typer.Option(None, "--samples", "-n", help="Random configurations per arm (default 4,000,000).")
 SeedOption = typer.Option(None, "--seed", help="Seed of the sampling (default 0).")
 SceneOption = typer.Option(None, "--scene", "-s", help="Scene file (YAML); default: the shipped Fig. 1 scene.")
 

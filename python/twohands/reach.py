@@ -23,7 +23,8 @@ from .robot import Robot
 # 2: samples where an arm hits itself or the torso are left out (self_collision).
 FORMAT_VERSION = 2
 DEFAULT_RESOLUTION = 0.03
-DEFAULT_SAMPLES = 2_000_000
+# Per arm. With self-collisions left out, 4 M changes 3.3% of reachable voxels from N/2 to N.
+DEFAULT_SAMPLES = 4_000_000
 DEFAULT_SEED = 0
 ARMS = ("left", "right")
 

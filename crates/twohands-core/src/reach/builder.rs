@@ -36,7 +36,7 @@ impl Default for ReachSettings {
     fn default() -> Self {
         Self {
             resolution: 0.03,
-            samples_per_arm: 2_000_000,
+            samples_per_arm: 4_000_000,
             seed: 0,
         }
     }
