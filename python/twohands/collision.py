@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _arrays, _core
 from .reach import cache_dir
-from .robot import Robot
+from .robot import Arm, Robot
 
 if TYPE_CHECKING:
     from .scene import Obstacle, Scene
@@ -180,10 +180,11 @@ class CollisionChecker:
         return self._core.min_distance(_arrays.vector(q, "q", self.dof))
 
     # ---- collision-free IK ----------------------------------------------------------------
-    def _ik_arguments(self, arm: str, other_q: Optional[ArrayLike]) -> tuple[int, NDArray[np.float64]]:
+    def _ik_arguments(self, arm: str, other_q: Optional[ArrayLike]) -> tuple[int, Arm, NDArray[np.float64]]:
+        """The arm's index, the arm, and the other arm's joints (default: home)."""
         index = self._arm(arm)
         other = self.robot.arms["right" if arm == "left" else "left"]
-        return index, other.home if other_q is None else other._q(other_q)
+        return index, self.robot.arms[arm], other.home if other_q is None else other._q(other_q)
 
     def ik(
         self,
@@ -199,8 +200,7 @@ class CollisionChecker:
         """Collision-free IK of ``arm`` for ``target`` (4x4 TCP pose), with the other arm at ``other_q``
         (default: home) and the held objects: up to ``max_solutions`` distinct solutions, best first,
         as (q, manipulability, distance to seed). Raises :class:`twohands.IkError` when there is none."""
-        index, other = self._ik_arguments(arm, other_q)
-        own = self.robot.arms[arm]
+        index, own, other = self._ik_arguments(arm, other_q)
         seed_q = own.home if seed is None else own._q(seed)
         if max_solutions < 1:
             raise ValueError(f"max_solutions: must be at least 1, got {max_solutions}")
@@ -218,8 +218,7 @@ class CollisionChecker:
         mode: Mode = "exact",
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """The best collision-free solution per target (N, 4, 4): (solutions (N, dof), success (N,))."""
-        index, other = self._ik_arguments(arm, other_q)
-        own = self.robot.arms[arm]
+        index, own, other = self._ik_arguments(arm, other_q)
         poses = np.ascontiguousarray(np.asarray(targets, dtype=np.float64))
         if poses.ndim != 3 or poses.shape[1:] != (4, 4):
             raise ValueError(f"targets: expected shape (N, 4, 4), got {poses.shape}")

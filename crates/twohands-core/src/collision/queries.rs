@@ -17,26 +17,27 @@ fn rows(checker: &CollisionChecker, values: &[f64], field: &str) -> Result<usize
     Ok(values.len() / n)
 }
 
-fn run<F>(threads: Threads, count: usize, out: &mut [bool], checker: &CollisionChecker, f: F)
+/// Calls `f(workspace, scratch state, row)` for every row of `out`, one workspace per task.
+fn run<F>(threads: Threads, out: &mut [bool], checker: &CollisionChecker, f: F)
 where
-    F: Fn(&mut CheckerData, usize) -> bool + Sync + Send,
+    F: Fn(&mut CheckerData, &mut Vec<f64>, usize) -> bool + Sync + Send,
 {
     let chunk = 64;
     let body = |out: &mut [bool]| {
         out.par_chunks_mut(chunk).enumerate().for_each_init(
-            || checker.data(),
-            |data, (c, slots)| {
+            || (checker.data(), Vec::with_capacity(checker.dof())),
+            |(data, state), (c, slots)| {
                 for (k, slot) in slots.iter_mut().enumerate() {
-                    *slot = f(data, c * chunk + k);
+                    *slot = f(data, state, c * chunk + k);
                 }
             },
         )
     };
     match threads {
         Threads::Count(1) => {
-            let mut data = checker.data();
-            for (i, slot) in out.iter_mut().enumerate().take(count) {
-                *slot = f(&mut data, i);
+            let (mut data, mut state) = (checker.data(), Vec::with_capacity(checker.dof()));
+            for (i, slot) in out.iter_mut().enumerate() {
+                *slot = f(&mut data, &mut state, i);
             }
         }
         Threads::All => body(out),
@@ -51,7 +52,7 @@ pub fn check_batch(checker: &CollisionChecker, configurations: &[f64], mode: Che
         return Err(Error::shape("out", format!("{count} flags"), out.len().to_string()));
     }
     let n = checker.dof();
-    run(threads, count, out, checker, |data, i| checker.first_collision(data, &configurations[i * n..(i + 1) * n], mode).is_some());
+    run(threads, out, checker, |data, _, i| checker.first_collision(data, &configurations[i * n..(i + 1) * n], mode).is_some());
     Ok(())
 }
 
@@ -111,9 +112,8 @@ pub fn check_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], m
     }
     let n = checker.dof();
     let states = std::sync::atomic::AtomicUsize::new(0);
-    run(threads, count, out, checker, |data, i| {
-        let mut scratch = Vec::with_capacity(n);
-        let (checked, hit) = check_motion(checker, data, &starts[i * n..(i + 1) * n], &ends[i * n..(i + 1) * n], max_step, mode, &mut scratch);
+    run(threads, out, checker, |data, state, i| {
+        let (checked, hit) = check_motion(checker, data, &starts[i * n..(i + 1) * n], &ends[i * n..(i + 1) * n], max_step, mode, state);
         states.fetch_add(checked, std::sync::atomic::Ordering::Relaxed);
         hit
     });
