@@ -11,5 +11,6 @@ pub mod kinematics;
 pub mod math;
 pub mod model;
 pub mod reach;
+pub mod vector;
 
 pub use error::{Error, Result};

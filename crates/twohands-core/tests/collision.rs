@@ -129,3 +129,62 @@ fn motion_checks_equal_checking_every_state() {
     }
     assert!(hits > 40 && free > 40, "hits {hits} free {free}");
 }
+
+/// Uniform configurations over the sampling limits: most collide, at every depth, so links sit at
+/// every clearance from the table and from each other.
+fn mixed_configurations(robot: &Robot, count: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut state = seed;
+    let mut next = move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..count)
+        .map(|_| robot.arms.iter().flat_map(|arm| (0..arm.chain.dof()).map(|j| arm.chain.sample_lower[j] + (arm.chain.sample_upper[j] - arm.chain.sample_lower[j]) * next()).collect::<Vec<_>>()).collect())
+        .collect()
+}
+
+#[test]
+fn kernel_never_clears_what_the_f64_checker_flags() {
+    let checker = checker();
+    let robot = checker.robot.clone();
+    let mut data = checker.data();
+    for mode in [CheckMode::Fast, CheckMode::Exact] {
+        let configurations = mixed_configurations(&robot, 20_000, 5);
+        let flat: Vec<f64> = configurations.iter().flatten().copied().collect();
+        let mut batch = vec![false; configurations.len()];
+        collision::check_batch(&checker, &flat, mode, Threads::Count(1), &mut batch).unwrap();
+        let (mut only_kernel, mut colliding) = (0, 0);
+        for (q, &flagged) in configurations.iter().zip(&batch) {
+            let scalar = checker.first_collision(&mut data, q, mode).is_some();
+            assert!(flagged || !scalar, "{mode:?}: the kernel cleared a configuration the f64 checker flags: {q:?}");
+            assert_eq!(checker.in_collision(&mut data, q, mode), flagged, "{mode:?}: single and batch disagree at {q:?}");
+            only_kernel += (flagged && !scalar) as usize;
+            colliding += scalar as usize;
+        }
+        // The kernel may flag a touch more (its f32 radii are 10 µm larger), never much more.
+        assert!(only_kernel * 1000 <= configurations.len(), "{mode:?}: {only_kernel} extra flags");
+        assert!(colliding > 2000 && colliding < 19_000, "{mode:?}: {colliding} colliding");
+    }
+}
+
+#[test]
+fn clearance_tables_only_certify_pairs_apart() {
+    let checker = checker();
+    let robot = checker.robot.clone();
+    assert!(checker.pair_tables().len() >= 6, "tables for the links across elbow and wrist joints");
+    let mut data = checker.data();
+    let (mut certified, mut checked) = (0, 0);
+    for q in mixed_configurations(&robot, 20_000, 9) {
+        let split = robot.arms[0].chain.dof();
+        for table in checker.pair_tables() {
+            let q_arm = if table.arm == 0 { &q[..split] } else { &q[split..] };
+            if table.certifies(q_arm) {
+                certified += 1;
+                let distance = checker.pair_distance(&mut data, &q, table.a, table.b);
+                assert!(distance > 0.0, "certified apart at distance {distance}: {q:?}");
+            }
+            checked += 1;
+        }
+    }
+    assert!(certified * 10 > checked * 7, "tables certify {certified} of {checked}");
+}

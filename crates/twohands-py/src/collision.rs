@@ -215,7 +215,7 @@ impl PyCollisionChecker {
         guarded(|| {
             checker.check_configuration(q)?;
             let data = scratch.get_or_insert_with(|| checker.data());
-            Ok(checker.first_collision(data, q, mode).is_some())
+            Ok(checker.in_collision(data, q, mode))
         })
     }
 

@@ -14,11 +14,14 @@ use parry3d_f64::shape::SharedShape;
 
 use super::acm::AllowedCollisions;
 use super::environment::Obstacle;
+use super::lanes::{LaneData, LaneModel, LaneVerdict};
+use super::pair_table::{body_distance, cached_pair_tables, Extent, PairTable, PairTableSettings};
 use super::robot_model::{bound_of, object_spheres, Anchor, CollisionBody};
 use super::shapes::{parry_pose, Primitive};
 use super::spheres::Sphere;
 use crate::kinematics::{forward_kinematics, ChainData};
 use crate::math::Frame;
+use crate::vector::Lanes;
 use crate::model::Robot;
 use crate::{Error, Result};
 
@@ -85,14 +88,14 @@ pub struct AttachedObject {
 }
 
 #[derive(Clone)]
-struct MovingBody {
-    body: usize,
-    arm: usize,
-    joint: usize,
-    spheres: std::ops::Range<usize>,
-    parry_parts: Vec<(SharedShape, Frame)>,
+pub(super) struct MovingBody {
+    pub(super) body: usize,
+    pub(super) arm: usize,
+    pub(super) joint: usize,
+    pub(super) spheres: std::ops::Range<usize>,
+    pub(super) parry_parts: Vec<(SharedShape, Frame)>,
     /// True geometry, placed in the anchor frame, for sphere-against-shape tests.
-    parts: Vec<(Frame, Primitive)>,
+    pub(super) parts: Vec<(Frame, Primitive)>,
 }
 
 /// The checker: immutable once built (obstacles and held objects are set before queries).
@@ -103,27 +106,36 @@ pub struct CollisionChecker {
     pub acm: AllowedCollisions,
     pub obstacles: Vec<Obstacle>,
     /// Static robot bodies' parts as obstacles, with the body each comes from.
-    static_parts: Vec<(usize, Obstacle)>,
-    moving: Vec<MovingBody>,
+    pub(super) static_parts: Vec<(usize, Obstacle)>,
+    pub(super) moving: Vec<MovingBody>,
     /// Sphere centres in their anchor joint frame, and radii (structure of arrays).
-    local_x: Vec<f64>,
-    local_y: Vec<f64>,
-    local_z: Vec<f64>,
-    radius: Vec<f64>,
+    pub(super) local_x: Vec<f64>,
+    pub(super) local_y: Vec<f64>,
+    pub(super) local_z: Vec<f64>,
+    pub(super) radius: Vec<f64>,
     /// Moving body pairs that are checked (indices into `moving`).
-    self_pairs: Vec<(usize, usize)>,
+    pub(super) self_pairs: Vec<(usize, usize)>,
+    /// Clearance tables of same-arm pairs near each other, and each checked pair's table.
+    pub(super) pair_tables: Arc<Vec<PairTable>>,
+    pub(super) pair_table_of: Vec<Option<usize>>,
     /// Per moving body: the static parts it is checked against.
-    static_checks: Vec<Vec<usize>>,
+    pub(super) static_checks: Vec<Vec<usize>>,
     /// Per moving body: its group, arm × 3 + stage (shoulder, elbow, wrist and hand); pairs across
     /// the arms are culled group against group before body against body.
-    group_of: Vec<usize>,
+    pub(super) group_of: Vec<usize>,
     pub attached: [Option<AttachedObject>; 2],
+    /// The same robot, world and held objects, compiled for the batch kernel; rebuilt whenever
+    /// obstacles or held objects change. Boxed, like the workspace's lane data: their 64-byte
+    /// alignment would not survive being embedded in memory that Python allocates.
+    lanes: Option<Box<LaneModel>>,
 }
 
 /// Workspace for one thread.
 #[derive(Clone, Debug)]
 pub struct CheckerData {
     chains: [ChainData; 2],
+    /// The configuration of the last placement, per arm.
+    q_arms: [Vec<f64>; 2],
     world_x: Vec<f64>,
     world_y: Vec<f64>,
     world_z: Vec<f64>,
@@ -139,10 +151,18 @@ pub struct CheckerData {
     /// World bounds of each body group: lower and upper corners.
     group_lower: [Vector3<f64>; 2 * GROUPS_PER_ARM],
     group_upper: [Vector3<f64>; 2 * GROUPS_PER_ARM],
+    pub lanes: Box<LaneData>,
 }
 
 impl CollisionChecker {
+    /// A checker with clearance tables of the default size (see [`PairTableSettings`]).
     pub fn new(robot: Arc<Robot>, bodies: Vec<CollisionBody>, acm: AllowedCollisions) -> Result<Self> {
+        Self::with_pair_tables(robot, bodies, acm, Some(&PairTableSettings::default()))
+    }
+
+    /// A checker; `tables: None` builds no clearance tables (same-arm pairs then always go to the
+    /// sphere and exact tests), as the ACM sampler does for its throwaway checker.
+    pub fn with_pair_tables(robot: Arc<Robot>, bodies: Vec<CollisionBody>, acm: AllowedCollisions, tables: Option<&PairTableSettings>) -> Result<Self> {
         let mut static_parts = Vec::new();
         let mut moving = Vec::new();
         let (mut local_x, mut local_y, mut local_z, mut radius) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -198,7 +218,25 @@ impl CollisionChecker {
                 m.arm * GROUPS_PER_ARM + (m.joint * GROUPS_PER_ARM / dof).min(GROUPS_PER_ARM - 1)
             })
             .collect();
-        Ok(Self {
+        let extents: Vec<Extent> = moving
+            .iter()
+            .map(|m| {
+                let reach = |f: &dyn Fn(usize) -> f64| m.spheres.clone().map(|i| f(i) + radius[i]).fold(0.0, f64::max);
+                Extent {
+                    radial: reach(&|i| local_x[i].hypot(local_y[i])),
+                    full: reach(&|i| (local_x[i] * local_x[i] + local_y[i] * local_y[i] + local_z[i] * local_z[i]).sqrt()),
+                }
+            })
+            .collect();
+        let pair_tables = tables.map_or_else(|| Arc::new(Vec::new()), |settings| cached_pair_tables(&robot, &moving, &self_pairs, &extents, settings));
+        let pair_table_of = self_pairs
+            .iter()
+            .map(|&(a, b)| pair_tables.iter().position(|t| (t.a, t.b) == (a, b) || (t.a, t.b) == (b, a)))
+            .collect();
+        let mut checker = Self {
+            lanes: None,
+            pair_tables,
+            pair_table_of,
             group_of,
             robot,
             bodies,
@@ -213,7 +251,18 @@ impl CollisionChecker {
             self_pairs,
             static_checks,
             attached: [None, None],
-        })
+        };
+        checker.compile();
+        Ok(checker)
+    }
+
+    fn compile(&mut self) {
+        self.lanes = Some(Box::new(LaneModel::new(self, 2 * GROUPS_PER_ARM)));
+    }
+
+    /// The batch kernel's model (compiled by every constructor and setter).
+    pub fn lane_model(&self) -> &LaneModel {
+        self.lanes.as_ref().expect("compiled by CollisionChecker::new")
     }
 
     pub fn dof(&self) -> usize {
@@ -228,8 +277,21 @@ impl CollisionChecker {
         self.self_pairs.len()
     }
 
+    /// Exact distance between moving bodies `a` and `b` (indices as in [`PairTable`]) at `q`.
+    pub fn pair_distance(&self, data: &mut CheckerData, q: &[f64], a: usize, b: usize) -> f64 {
+        self.place(data, q);
+        let (ma, mb) = (&self.moving[a], &self.moving[b]);
+        body_distance(ma, &self.link_pose(data, ma), mb, &self.link_pose(data, mb))
+    }
+
+    /// The clearance tables of near same-arm pairs.
+    pub fn pair_tables(&self) -> &[PairTable] {
+        &self.pair_tables
+    }
+
     pub fn set_obstacles(&mut self, obstacles: Vec<Obstacle>) {
         self.obstacles = obstacles;
+        self.compile();
     }
 
     /// Attaches `shape` to the gripper of `arm`, placed at `object_in_tcp` in the TCP frame.
@@ -249,12 +311,14 @@ impl CollisionChecker {
             shape,
             object_in_tcp,
         });
+        self.compile();
         Ok(())
     }
 
     pub fn detach(&mut self, arm: usize) {
         if arm < 2 {
             self.attached[arm] = None;
+            self.compile();
         }
     }
 
@@ -262,6 +326,7 @@ impl CollisionChecker {
         let n = self.radius.len();
         CheckerData {
             chains: [ChainData::new(&self.robot.arms[0].chain), ChainData::new(&self.robot.arms[1].chain)],
+            q_arms: [vec![0.0; self.robot.arms[0].chain.dof()], vec![0.0; self.robot.arms[1].chain.dof()]],
             world_x: vec![0.0; n],
             world_y: vec![0.0; n],
             world_z: vec![0.0; n],
@@ -273,7 +338,35 @@ impl CollisionChecker {
             object_bounds: [(Vector3::zeros(), 0.0); 2],
             group_lower: [Vector3::zeros(); 2 * GROUPS_PER_ARM],
             group_upper: [Vector3::zeros(); 2 * GROUPS_PER_ARM],
+            lanes: Box::new(self.lane_model().data()),
         }
+    }
+
+    /// Whether `q` collides (the caller checks `q`): the batch kernel with every lane holding
+    /// `q`, and the f64 checker only where the kernel's hit needs settling.
+    pub fn in_collision(&self, data: &mut CheckerData, q: &[f64], mode: CheckMode) -> bool {
+        for (lanes, &value) in data.lanes.q.iter_mut().zip(q) {
+            *lanes = Lanes::splat(value as f32);
+        }
+        let verdict = self.lane_model().check(&mut data.lanes, mode, true);
+        verdict.definite != 0 || (verdict.suspect | verdict.pairs_open != 0 && self.settle(data, q, &verdict, 0, mode))
+    }
+
+    /// Settles lane `lane` of the kernel's last `verdict` for configuration `q` (that lane's):
+    /// the whole f64 check for a suspect lane, the exact test of the open pairs alone otherwise.
+    pub fn settle(&self, data: &mut CheckerData, q: &[f64], verdict: &LaneVerdict, lane: usize, mode: CheckMode) -> bool {
+        if verdict.suspect >> lane & 1 == 1 {
+            return self.first_collision(data, q, mode).is_some();
+        }
+        if verdict.pairs_open >> lane & 1 == 0 {
+            return false;
+        }
+        self.place(data, q);
+        let exact = mode == CheckMode::Exact;
+        let open = std::mem::take(&mut data.lanes.suspect_pairs);
+        let hit = open.iter().any(|&(pair, lanes)| lanes >> lane & 1 == 1 && self.self_pair_collides(data, pair, exact));
+        data.lanes.suspect_pairs = open;
+        hit
     }
 
     pub fn check_configuration(&self, q: &[f64]) -> Result<()> {
@@ -289,6 +382,8 @@ impl CollisionChecker {
         let split = self.robot.arms[0].chain.dof();
         forward_kinematics(&self.robot.arms[0].chain, &mut data.chains[0], &q[..split]);
         forward_kinematics(&self.robot.arms[1].chain, &mut data.chains[1], &q[split..]);
+        data.q_arms[0].copy_from_slice(&q[..split]);
+        data.q_arms[1].copy_from_slice(&q[split..]);
         data.arm_lower = [Vector3::repeat(f64::INFINITY); 2];
         data.arm_upper = [Vector3::repeat(f64::NEG_INFINITY); 2];
         data.placed.iter_mut().for_each(|p| *p = false);
@@ -413,12 +508,28 @@ impl CollisionChecker {
         })
     }
 
-    /// Whether moving bodies `a` and `b` collide. Within one arm, neighbours across a joint face each
-    /// other with their sphere-capped ends, so sphere hits there are confirmed on the true geometry
-    /// even in fast mode.
-    fn self_pair_collides(&self, data: &mut CheckerData, a: usize, b: usize, exact: bool) -> bool {
+    /// Whether moving bodies `a` and `b` collide. In fast mode, a pair collides where each body's
+    /// spheres touch the other's true shapes and the spheres meet: each test holds wherever the
+    /// true geometry touches. Within one arm, neighbours across a joint face each other with their
+    /// sphere-capped ends, so hits there are confirmed on the true geometry even in fast mode.
+    fn self_pair_collides(&self, data: &mut CheckerData, pair: usize, exact: bool) -> bool {
+        let (a, b) = self.self_pairs[pair];
+        if let Some(table) = self.pair_table_of[pair] {
+            let table = &self.pair_tables[table];
+            if table.certifies(&data.q_arms[table.arm]) {
+                return false;
+            }
+        }
         let confirm = exact || self.moving[a].arm == self.moving[b].arm;
-        self.body_spheres_hit_body(data, a, b) && (!confirm || self.exact_body_body(data, &self.moving[a], &self.moving[b]))
+        if !self.body_spheres_hit_body(data, a, b) {
+            return false;
+        }
+        let (ma, mb) = (&self.moving[a], &self.moving[b]);
+        if confirm {
+            self.exact_body_body(data, ma, mb)
+        } else {
+            self.spheres_touch_shapes(data, ma, mb) && self.spheres_touch_shapes(data, mb, ma)
+        }
     }
 
     /// The first colliding pair found at `q`, or `None`. `q` must be checked by the caller.
@@ -457,7 +568,7 @@ impl CollisionChecker {
             }
         }
         let arms_apart = (0..3).any(|a| data.arm_lower[0][a] > data.arm_upper[1][a] || data.arm_lower[1][a] > data.arm_upper[0][a]);
-        for &(a, b) in &self.self_pairs {
+        for (pair, &(a, b)) in self.self_pairs.iter().enumerate() {
             let same_arm = self.moving[a].arm == self.moving[b].arm;
             if (arms_apart && !same_arm) || !in_scope(&self.moving[a]) || !in_scope(&self.moving[b]) {
                 continue;
@@ -469,7 +580,7 @@ impl CollisionChecker {
                     continue;
                 }
             }
-            if self.self_pair_collides(data, a, b, exact) {
+            if self.self_pair_collides(data, pair, exact) {
                 return Some((Part::Body(self.moving[a].body), Part::Body(self.moving[b].body)));
             }
         }
@@ -670,8 +781,8 @@ impl CollisionChecker {
                 }
             }
         }
-        for &(a, b) in &self.self_pairs {
-            if self.self_pair_collides(data, a, b, exact) {
+        for (pair, &(a, b)) in self.self_pairs.iter().enumerate() {
+            if self.self_pair_collides(data, pair, exact) {
                 out.push((Part::Body(self.moving[a].body), Part::Body(self.moving[b].body)));
             }
         }

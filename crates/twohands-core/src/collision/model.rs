@@ -56,7 +56,7 @@ fn uniform_configuration(robot: &Robot, rng: &mut ChaCha8Rng, q: &mut Vec<f64>) 
 /// Samples configurations and disables the pairs that always or never collide (exact geometry).
 pub fn sample_allowed_collisions(robot: &Arc<Robot>, bodies: &[CollisionBody], settings: &AcmSettings) -> Result<AllowedCollisions> {
     let mut acm = structural(robot, bodies);
-    let checker = CollisionChecker::new(robot.clone(), bodies.to_vec(), acm.clone())?;
+    let checker = CollisionChecker::with_pair_tables(robot.clone(), bodies.to_vec(), acm.clone(), None)?;
     let chunks = settings.samples.div_ceil(256);
     let counts = (0..chunks)
         .into_par_iter()

@@ -4,6 +4,7 @@ use rayon::prelude::*;
 
 use super::checker::{CheckMode, CheckerData, CollisionChecker};
 use crate::kinematics::{pool, Threads};
+use crate::vector::{Lanes, LANES};
 use crate::{Error, Result};
 
 fn rows(checker: &CollisionChecker, values: &[f64], field: &str) -> Result<usize> {
@@ -17,27 +18,23 @@ fn rows(checker: &CollisionChecker, values: &[f64], field: &str) -> Result<usize
     Ok(values.len() / n)
 }
 
-/// Calls `f(workspace, scratch state, row)` for every row of `out`, one workspace per task.
+/// Calls `f(workspace, scratch state, first row, slots)` for chunks of `out`, one workspace per task.
 fn run<F>(threads: Threads, out: &mut [bool], checker: &CollisionChecker, f: F)
 where
-    F: Fn(&mut CheckerData, &mut Vec<f64>, usize) -> bool + Sync + Send,
+    F: Fn(&mut CheckerData, &mut Vec<f64>, usize, &mut [bool]) + Sync + Send,
 {
-    let chunk = 64;
+    let chunk = 4 * LANES;
     let body = |out: &mut [bool]| {
         out.par_chunks_mut(chunk).enumerate().for_each_init(
             || (checker.data(), Vec::with_capacity(checker.dof())),
-            |(data, state), (c, slots)| {
-                for (k, slot) in slots.iter_mut().enumerate() {
-                    *slot = f(data, state, c * chunk + k);
-                }
-            },
+            |(data, state), (c, slots)| f(data, state, c * chunk, slots),
         )
     };
     match threads {
         Threads::Count(1) => {
             let (mut data, mut state) = (checker.data(), Vec::with_capacity(checker.dof()));
-            for (i, slot) in out.iter_mut().enumerate() {
-                *slot = f(&mut data, &mut state, i);
+            for (c, slots) in out.chunks_mut(chunk).enumerate() {
+                f(&mut data, &mut state, c * chunk, slots);
             }
         }
         Threads::All => body(out),
@@ -52,45 +49,59 @@ pub fn check_batch(checker: &CollisionChecker, configurations: &[f64], mode: Che
         return Err(Error::shape("out", format!("{count} flags"), out.len().to_string()));
     }
     let n = checker.dof();
-    run(threads, out, checker, |data, _, i| checker.first_collision(data, &configurations[i * n..(i + 1) * n], mode).is_some());
+    let model = checker.lane_model();
+    run(threads, out, checker, |data, _, first, slots| {
+        for (b, block) in slots.chunks_mut(LANES).enumerate() {
+            let last = block.len() - 1;
+            let row = |l: usize| first + b * LANES + l.min(last);
+            for (j, lanes) in data.lanes.q.iter_mut().enumerate() {
+                *lanes = Lanes(std::array::from_fn(|l| configurations[row(l) * n + j] as f32));
+            }
+            let verdict = model.check(&mut data.lanes, mode, false);
+            for (l, slot) in block.iter_mut().enumerate() {
+                let q = &configurations[row(l) * n..(row(l) + 1) * n];
+                *slot = verdict.definite >> l & 1 == 1 || checker.settle(data, q, &verdict, l, mode);
+            }
+        }
+    });
     Ok(())
 }
 
-/// Interpolation indices 0..=steps in bisection order (ends first, then midpoints),
-/// so that a collision anywhere on the segment tends to be found early.
-pub fn bisection_order(steps: usize) -> impl Iterator<Item = usize> {
-    let ends = [0, steps].into_iter().take(if steps == 0 { 1 } else { 2 });
-    let mut middle = Vec::new();
-    let mut stride = steps.next_power_of_two();
-    while stride > 1 {
-        let half = stride / 2;
-        let mut k = half;
-        while k < steps {
-            middle.push(k);
-            k += stride;
-        }
-        stride = half;
-    }
-    ends.chain(middle)
-}
-
-/// Whether any of the interpolated states `start + (end − start)·k/steps`, k = 0..=steps, collides.
-/// Returns (configurations checked, collides).
-/// States are checked in bisection order (ends, then midpoints), so a collision anywhere on the
-/// segment tends to be found after a few checks.
+/// Whether any of the interpolated states `start + (end − start)·k/steps`, k = 0..=steps, collides,
+/// with `steps` set by `max_step` on the largest joint motion. Returns (states checked, collides).
+///
+/// The states are dealt to the kernel's lanes as a rake (VAMP's order): block b holds states
+/// b, b + B, b + 2B, … for B blocks, so the first block already samples the whole segment and a
+/// collision anywhere on it tends to end the check after one block.
 pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>) -> (usize, bool) {
     let span = start.iter().zip(end).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
     let steps = (span / max_step).ceil().max(1.0) as usize;
+    let blocks = (steps + 1).div_ceil(LANES);
+    let model = checker.lane_model();
+    let state = |l: usize, b: usize| (l * blocks + b).min(steps);
     scratch.resize(start.len(), 0.0);
     let mut checked = 0;
-    for k in bisection_order(steps) {
-        let t = k as f64 / steps as f64;
-        for ((q, a), b) in scratch.iter_mut().zip(start).zip(end) {
-            *q = a + (b - a) * t;
+    for b in 0..blocks {
+        for (j, lanes) in data.lanes.q.iter_mut().enumerate() {
+            let (a, d) = (start[j], end[j] - start[j]);
+            *lanes = Lanes(std::array::from_fn(|l| (a + d * (state(l, b) as f64 / steps as f64)) as f32));
         }
-        checked += 1;
-        if checker.first_collision(data, scratch, mode).is_some() {
+        let verdict = model.check(&mut data.lanes, mode, true);
+        checked += (0..LANES).filter(|&l| l * blocks + b <= steps).count();
+        if verdict.definite != 0 {
             return (checked, true);
+        }
+        let mut open = verdict.suspect | verdict.pairs_open;
+        while open != 0 {
+            let l = open.trailing_zeros() as usize;
+            open &= open - 1;
+            let t = state(l, b) as f64 / steps as f64;
+            for ((q, a), e) in scratch.iter_mut().zip(start).zip(end) {
+                *q = a + (e - a) * t;
+            }
+            if checker.settle(data, scratch, &verdict, l, mode) {
+                return (checked, true);
+            }
         }
     }
     (checked, false)
@@ -112,25 +123,13 @@ pub fn check_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], m
     }
     let n = checker.dof();
     let states = std::sync::atomic::AtomicUsize::new(0);
-    run(threads, out, checker, |data, state, i| {
-        let (checked, hit) = check_motion(checker, data, &starts[i * n..(i + 1) * n], &ends[i * n..(i + 1) * n], max_step, mode, state);
-        states.fetch_add(checked, std::sync::atomic::Ordering::Relaxed);
-        hit
+    run(threads, out, checker, |data, state, first, slots| {
+        for (k, slot) in slots.iter_mut().enumerate() {
+            let i = first + k;
+            let (checked, hit) = check_motion(checker, data, &starts[i * n..(i + 1) * n], &ends[i * n..(i + 1) * n], max_step, mode, state);
+            states.fetch_add(checked, std::sync::atomic::Ordering::Relaxed);
+            *slot = hit;
+        }
     });
     Ok(states.into_inner())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::bisection_order;
-
-    #[test]
-    fn bisection_visits_every_state_once() {
-        for steps in [0usize, 1, 2, 3, 7, 8, 100] {
-            let mut seen: Vec<usize> = bisection_order(steps).collect();
-            assert_eq!(seen[0], 0);
-            seen.sort();
-            assert_eq!(seen, (0..=steps).collect::<Vec<_>>(), "steps {steps}");
-        }
-    }
 }

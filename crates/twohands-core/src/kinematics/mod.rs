@@ -5,10 +5,12 @@
 
 mod batch;
 mod chain;
+mod lanes;
 mod manipulability;
 mod parallel;
 
 pub use batch::{fk_batch, jacobian_batch, manipulability_batch};
 pub use chain::{forward_kinematics, jacobian, ArmChain, ChainData, ChainJoint, ChainLink};
+pub use lanes::{FixedTransform, LaneChain, LaneFrame};
 pub use manipulability::{manipulability, manipulability_from_jacobian};
 pub use parallel::{pool, Threads};

@@ -1,0 +1,579 @@
+//! The batch kernel: `LANES` configurations checked at once, one per SIMD lane, in f32 (after
+//! VAMP). Batches and motion segments go through it; single checks use it too, with every lane
+//! holding the same configuration.
+//!
+//! It answers in two masks. *Definite* lanes collide as the fast mode defines it: a sphere of a
+//! link touches an obstacle primitive or the torso, or two links of different arms pass the
+//! pair test below. *Suspect* lanes have a hit that the f64 checker must settle: pairs within one
+//! arm (confirmed on the true geometry), mesh obstacles (tested here by their bounding box), held
+//! objects (tested here by their bounding sphere), and every hit in exact mode. Lanes in neither
+//! mask are free.
+//!
+//! A link pair collides in fast mode only where all three conservative tests hit: A's spheres
+//! against B's true shapes, B's spheres against A's shapes, and sphere against sphere. Each test
+//! contains the true contact, so their conjunction does too, and it drops most of the sphere
+//! covers' overlap at the joints.
+//!
+//! The work is culled top down, per lane: each of the six link groups (shoulder, elbow, wrist and
+//! hand of each arm) has a box around its links' bounding spheres; a group meets an obstacle or
+//! another group only where the boxes overlap, a link only where its bounding sphere does, and
+//! only then are its spheres placed and tested. Every radius is inflated by [`LANE_MARGIN`] so
+//! that f32 round-off (about 1e-6 m over a chain) never clears what the f64 checker would flag.
+
+// Lane loops index several arrays in step on purpose: that is the form LLVM vectorises.
+#![allow(clippy::needless_range_loop)]
+
+use std::ops::Range;
+use std::sync::Arc;
+
+use super::checker::{CheckMode, CollisionChecker};
+use super::environment::Obstacle;
+use super::pair_table::PairTable;
+use super::shapes::Primitive;
+use crate::kinematics::{FixedTransform, LaneChain, LaneFrame};
+use crate::math::Frame;
+use crate::vector::{LaneMask, Lanes, Mask, LANES};
+
+/// Inflation of every radius and box in the kernel, in metres.
+pub const LANE_MARGIN: f32 = 1e-5;
+
+type Point = [Lanes; 3];
+
+/// A primitive in its own frame, in f32. Meshes are replaced by their bounding box, so a hit on
+/// one must be settled by the f64 checker.
+#[derive(Clone, Debug)]
+enum LaneShape {
+    Sphere { radius: f32 },
+    Box { half: [f32; 3] },
+    Cylinder { radius: f32, half_length: f32 },
+    Capsule { radius: f32, half_length: f32 },
+}
+
+impl LaneShape {
+    /// The shape, and the offset of its frame from the primitive's (non-zero for a mesh's box).
+    fn new(primitive: &Primitive) -> (LaneShape, [f64; 3]) {
+        let f = |x: f64| x as f32;
+        match primitive {
+            Primitive::Sphere { radius } => (LaneShape::Sphere { radius: f(*radius) }, [0.0; 3]),
+            Primitive::Box { half } => (LaneShape::Box { half: half.map(f) }, [0.0; 3]),
+            Primitive::Cylinder { radius, half_length } => (LaneShape::Cylinder { radius: f(*radius), half_length: f(*half_length) }, [0.0; 3]),
+            Primitive::Capsule { radius, half_length } => (LaneShape::Capsule { radius: f(*radius), half_length: f(*half_length) }, [0.0; 3]),
+            Primitive::Mesh(_) => {
+                let (lower, upper) = primitive.local_bounds();
+                let centre = (lower + upper) * 0.5;
+                (LaneShape::Box { half: std::array::from_fn(|i| f((upper[i] - lower[i]) * 0.5)) }, [centre.x, centre.y, centre.z])
+            }
+        }
+    }
+
+    /// Lanes where the sphere at `local` (in the shape's frame) of radius `r` touches the shape.
+    #[inline(always)]
+    fn hits(&self, local: &Point, r: f32) -> LaneMask {
+        let (px, py, pz) = (&local[0].0, &local[1].0, &local[2].0);
+        let mut out = [0u32; LANES];
+        let flag = |hit: bool| if hit { u32::MAX } else { 0 };
+        match self {
+            LaneShape::Sphere { radius } => {
+                let reach = (radius + r) * (radius + r);
+                for (l, slot) in out.iter_mut().enumerate() {
+                    *slot = flag(px[l].mul_add(px[l], py[l].mul_add(py[l], pz[l] * pz[l])) <= reach);
+                }
+            }
+            LaneShape::Box { half } => {
+                for (l, slot) in out.iter_mut().enumerate() {
+                    let (qx, qy, qz) = (px[l].abs() - half[0], py[l].abs() - half[1], pz[l].abs() - half[2]);
+                    let (ox, oy, oz) = (qx.max(0.0), qy.max(0.0), qz.max(0.0));
+                    // Outside, the distance to the box is below r; inside, it is always a hit.
+                    *slot = flag(ox.mul_add(ox, oy.mul_add(oy, oz * oz)) <= r * r);
+                }
+            }
+            LaneShape::Cylinder { radius, half_length } => {
+                for (l, slot) in out.iter_mut().enumerate() {
+                    let radial = (px[l].mul_add(px[l], py[l] * py[l]).sqrt() - radius).max(0.0);
+                    let axial = (pz[l].abs() - half_length).max(0.0);
+                    *slot = flag(radial.mul_add(radial, axial * axial) <= r * r);
+                }
+            }
+            LaneShape::Capsule { radius, half_length } => {
+                let reach = (radius + r) * (radius + r);
+                for (l, slot) in out.iter_mut().enumerate() {
+                    let dz = pz[l] - pz[l].max(-half_length).min(*half_length);
+                    *slot = flag(px[l].mul_add(px[l], py[l].mul_add(py[l], dz * dz)) <= reach);
+                }
+            }
+        }
+        LaneMask(out)
+    }
+}
+
+/// An obstacle or a torso part in f32: the world-to-local transform, the shape, and world bounds.
+#[derive(Clone, Debug)]
+struct LanePrimitive {
+    /// Rows of the world-to-local rotation, and its translation.
+    rows: [[f32; 3]; 3],
+    shift: [f32; 3],
+    shape: LaneShape,
+    lower: [f32; 3],
+    upper: [f32; 3],
+    /// Only bounded here (a mesh, by its box): the f64 checker settles any hit.
+    confirm: bool,
+}
+
+impl LanePrimitive {
+    fn new(obstacle: &Obstacle) -> LanePrimitive {
+        let (shape, centre) = LaneShape::new(&obstacle.shape);
+        let inverse = &obstacle.inverse;
+        let f = |x: f64| x as f32;
+        LanePrimitive {
+            rows: std::array::from_fn(|i| std::array::from_fn(|k| f(inverse.rotation[(i, k)]))),
+            shift: std::array::from_fn(|i| f(inverse.translation[i] - centre[i])),
+            shape,
+            lower: std::array::from_fn(|i| f(obstacle.lower[i]) - LANE_MARGIN),
+            upper: std::array::from_fn(|i| f(obstacle.upper[i]) + LANE_MARGIN),
+            confirm: matches!(obstacle.shape, Primitive::Mesh(_)),
+        }
+    }
+
+    /// Lanes where the sphere (world centre `p`, radius `r` already inflated) touches the shape.
+    #[inline(always)]
+    fn hits(&self, p: &Point, r: f32) -> LaneMask {
+        let mut local = [Lanes::ZERO; 3];
+        for (i, out) in local.iter_mut().enumerate() {
+            let (row, shift) = (&self.rows[i], self.shift[i]);
+            for l in 0..LANES {
+                out.0[l] = row[0].mul_add(p[0].0[l], row[1].mul_add(p[1].0[l], row[2].mul_add(p[2].0[l], shift)));
+            }
+        }
+        self.shape.hits(&local, r)
+    }
+}
+
+/// A part of a link's true geometry, placed in the frame of the joint that moves the link.
+#[derive(Clone, Debug)]
+struct LanePart {
+    offset: FixedTransform,
+    shape: LaneShape,
+}
+
+#[derive(Clone, Debug)]
+struct LaneBody {
+    arm: usize,
+    joint: usize,
+    group: usize,
+    is_gripper: bool,
+    bound: [f32; 3],
+    bound_radius: f32,
+    spheres: Range<usize>,
+    parts: Vec<LanePart>,
+}
+
+#[derive(Clone, Debug)]
+struct LaneObject {
+    bound: [f32; 3],
+    radius: f32,
+}
+
+/// How a body pair is tested.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PairKind {
+    /// Across the arms: the three sphere tests, definite in fast mode.
+    Cross,
+    /// Within one arm: the sphere tests, settled by the f64 checker.
+    SameArm,
+    /// Within one arm, with a clearance table: lanes it cannot certify are settled by the exact
+    /// test of this pair alone (`pair` indexes the checker's pairs).
+    Table { table: usize, pair: usize },
+}
+
+/// Bodies of one group pair, with how each pair is tested.
+#[derive(Clone, Debug)]
+struct GroupPairs {
+    groups: (usize, usize),
+    pairs: Vec<(usize, usize, PairKind)>,
+}
+
+/// The checker's robot, obstacles and pairs, compiled for the kernel.
+#[derive(Clone, Debug)]
+pub struct LaneModel {
+    chains: [LaneChain; 2],
+    split: usize,
+    bodies: Vec<LaneBody>,
+    sphere_local: Vec<[f32; 3]>,
+    sphere_radius: Vec<f32>,
+    groups: usize,
+    primitives: Vec<LanePrimitive>,
+    /// Index `group × primitives + primitive`: the group's bodies that are checked against it.
+    group_primitive_bodies: Vec<Vec<usize>>,
+    group_pairs: Vec<GroupPairs>,
+    pair_tables: Arc<Vec<PairTable>>,
+    objects: [Option<LaneObject>; 2],
+}
+
+/// Workspace for the kernel; `q[j]` holds joint j (left arm, then right) of every lane.
+#[derive(Clone, Debug)]
+pub struct LaneData {
+    pub q: Vec<Lanes>,
+    frames: [Vec<LaneFrame>; 2],
+    bound_centre: Vec<Point>,
+    group_lower: Vec<Point>,
+    group_upper: Vec<Point>,
+    world: Vec<Point>,
+    placed: Vec<bool>,
+    object_centre: [Point; 2],
+    /// After a check: pairs (indices into the checker's pairs) that some lanes must settle with
+    /// that pair's exact test alone.
+    pub suspect_pairs: Vec<(usize, Mask)>,
+}
+
+/// The kernel's verdict for a block: a bit per lane.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LaneVerdict {
+    pub definite: Mask,
+    /// Lanes the whole f64 check must settle.
+    pub suspect: Mask,
+    /// Lanes that only `LaneData::suspect_pairs` leave open.
+    pub pairs_open: Mask,
+}
+
+impl LaneModel {
+    pub(super) fn new(checker: &CollisionChecker, groups: usize) -> LaneModel {
+        let robot = &checker.robot;
+        let chains = [LaneChain::new(&robot.arms[0].chain), LaneChain::new(&robot.arms[1].chain)];
+        let f = |x: f64| x as f32;
+        let bodies: Vec<LaneBody> = checker
+            .moving
+            .iter()
+            .zip(&checker.group_of)
+            .map(|(m, &group)| {
+                let body = &checker.bodies[m.body];
+                let parts = m
+                    .parts
+                    .iter()
+                    .map(|(offset, primitive)| {
+                        let (shape, centre) = LaneShape::new(primitive);
+                        LanePart { offset: FixedTransform::new(&offset.compose(&Frame::from_translation(centre))), shape }
+                    })
+                    .collect();
+                LaneBody {
+                    arm: m.arm,
+                    joint: m.joint,
+                    group,
+                    is_gripper: body.is_gripper,
+                    bound: std::array::from_fn(|i| f(body.bound.centre[i])),
+                    bound_radius: f(body.bound.radius) + LANE_MARGIN,
+                    spheres: m.spheres.clone(),
+                    parts,
+                }
+            })
+            .collect();
+        let sphere_local = (0..checker.radius.len()).map(|i| [f(checker.local_x[i]), f(checker.local_y[i]), f(checker.local_z[i])]).collect();
+        let sphere_radius = checker.radius.iter().map(|&r| f(r) + LANE_MARGIN).collect();
+        // World obstacles first, then the torso's parts.
+        let mut primitives: Vec<LanePrimitive> = checker.obstacles.iter().map(LanePrimitive::new).collect();
+        primitives.extend(checker.static_parts.iter().map(|(_, part)| LanePrimitive::new(part)));
+        let world = checker.obstacles.len();
+        let mut group_primitive_bodies = vec![Vec::new(); groups * primitives.len()];
+        for (index, body) in bodies.iter().enumerate() {
+            for p in 0..world {
+                group_primitive_bodies[body.group * primitives.len() + p].push(index);
+            }
+            for &s in &checker.static_checks[index] {
+                group_primitive_bodies[body.group * primitives.len() + world + s].push(index);
+            }
+        }
+        let mut group_pairs: Vec<GroupPairs> = Vec::new();
+        for (pair, &(a, b)) in checker.self_pairs.iter().enumerate() {
+            let key = (bodies[a].group.min(bodies[b].group), bodies[a].group.max(bodies[b].group));
+            let kind = match checker.pair_table_of[pair] {
+                Some(table) => PairKind::Table { table, pair },
+                None if bodies[a].arm == bodies[b].arm => PairKind::SameArm,
+                None => PairKind::Cross,
+            };
+            match group_pairs.iter_mut().find(|g| g.groups == key) {
+                Some(g) => g.pairs.push((a, b, kind)),
+                None => group_pairs.push(GroupPairs { groups: key, pairs: vec![(a, b, kind)] }),
+            }
+        }
+        let objects = std::array::from_fn(|arm| {
+            checker.attached[arm].as_ref().map(|object| LaneObject {
+                bound: std::array::from_fn(|i| f(object.bound.centre[i])),
+                radius: f(object.bound.radius) + LANE_MARGIN,
+            })
+        });
+        LaneModel {
+            split: robot.arms[0].chain.dof(),
+            chains,
+            bodies,
+            sphere_local,
+            sphere_radius,
+            groups,
+            primitives,
+            group_primitive_bodies,
+            group_pairs,
+            pair_tables: checker.pair_tables.clone(),
+            objects,
+        }
+    }
+
+    pub fn data(&self) -> LaneData {
+        let point = [Lanes::ZERO; 3];
+        LaneData {
+            q: vec![Lanes::ZERO; self.dof()],
+            frames: [vec![LaneFrame::ZERO; self.chains[0].dof()], vec![LaneFrame::ZERO; self.chains[1].dof()]],
+            bound_centre: vec![point; self.bodies.len()],
+            group_lower: vec![point; self.groups],
+            group_upper: vec![point; self.groups],
+            world: vec![point; self.sphere_radius.len()],
+            placed: vec![false; self.bodies.len()],
+            object_centre: [point; 2],
+            suspect_pairs: Vec::new(),
+        }
+    }
+
+    pub fn dof(&self) -> usize {
+        self.split + self.chains[1].dof()
+    }
+
+    /// Checks the configurations in `data.q`. With `stop_at_first`, returns as soon as one lane
+    /// is definitely in collision (the other lanes' verdicts are then incomplete).
+    pub fn check(&self, data: &mut LaneData, mode: CheckMode, stop_at_first: bool) -> LaneVerdict {
+        self.place_bounds(data);
+        data.suspect_pairs.clear();
+        let exact = mode == CheckMode::Exact;
+        let (mut definite, mut suspect) = (LaneMask::NONE, LaneMask::NONE);
+        // Files `hits` as definite or to be settled; true when the caller may stop.
+        let mut record = |hits: LaneMask, settle: bool| {
+            if settle || exact {
+                suspect |= hits;
+                false
+            } else {
+                definite |= hits;
+                stop_at_first
+            }
+        };
+        let count = self.primitives.len();
+        'checks: {
+            for group in 0..self.groups {
+                for (p, primitive) in self.primitives.iter().enumerate() {
+                    let members = &self.group_primitive_bodies[group * count + p];
+                    if members.is_empty() {
+                        continue;
+                    }
+                    let near = boxes_overlap(&data.group_lower[group], &data.group_upper[group], &primitive.lower, &primitive.upper);
+                    if !near.any() {
+                        continue;
+                    }
+                    for &b in members {
+                        let body = &self.bodies[b];
+                        let candidates = primitive.hits(&data.bound_centre[b], body.bound_radius) & near;
+                        if !candidates.any() {
+                            continue;
+                        }
+                        self.place_spheres(data, b);
+                        let mut hits = LaneMask::NONE;
+                        for s in body.spheres.clone() {
+                            hits |= primitive.hits(&data.world[s], self.sphere_radius[s]) & candidates;
+                            if candidates.within(hits) {
+                                break;
+                            }
+                        }
+                        if hits.any() && record(hits, primitive.confirm) {
+                            break 'checks;
+                        }
+                    }
+                }
+            }
+            for group_pair in &self.group_pairs {
+                let (ga, gb) = group_pair.groups;
+                let near = if ga == gb { LaneMask::ALL } else { lane_boxes_overlap(&data.group_lower[ga], &data.group_upper[ga], &data.group_lower[gb], &data.group_upper[gb]) };
+                if !near.any() {
+                    continue;
+                }
+                for &(a, b, kind) in &group_pair.pairs {
+                    let candidates = spheres_overlap(&data.bound_centre[a], self.bodies[a].bound_radius, &data.bound_centre[b], self.bodies[b].bound_radius) & near;
+                    if !candidates.any() {
+                        continue;
+                    }
+                    let hits = match kind {
+                        PairKind::Table { table, pair } => {
+                            let table = &self.pair_tables[table];
+                            let q_arm = if table.arm == 0 { &data.q[..self.split] } else { &data.q[self.split..] };
+                            let open = candidates & !table.certifies_lanes(q_arm);
+                            if open.any() {
+                                data.suspect_pairs.push((pair, open.bits()));
+                            }
+                            continue;
+                        }
+                        _ => self.pair_hits(data, a, b, candidates),
+                    };
+                    if hits.any() && record(hits, kind == PairKind::SameArm) {
+                        break 'checks;
+                    }
+                }
+            }
+            for arm in 0..2 {
+                if let Some(object) = &self.objects[arm] {
+                    suspect |= self.object_near(data, arm, object);
+                }
+            }
+        }
+        data.placed.iter_mut().for_each(|p| *p = false);
+        let (definite, suspect) = (definite.bits(), (suspect & !definite).bits());
+        let pairs_open = data.suspect_pairs.iter().fold(0, |mask, (_, lanes)| mask | lanes) & !definite & !suspect;
+        LaneVerdict { definite, suspect, pairs_open }
+    }
+
+    /// Joint frames of both arms, links' bounding spheres and the groups' boxes.
+    fn place_bounds(&self, data: &mut LaneData) {
+        let (left, right) = data.q.split_at(self.split);
+        self.chains[0].forward_kinematics(left, &mut data.frames[0]);
+        self.chains[1].forward_kinematics(right, &mut data.frames[1]);
+        data.group_lower.iter_mut().for_each(|p| *p = [Lanes::splat(f32::INFINITY); 3]);
+        data.group_upper.iter_mut().for_each(|p| *p = [Lanes::splat(f32::NEG_INFINITY); 3]);
+        for (b, body) in self.bodies.iter().enumerate() {
+            let centre = data.frames[body.arm][body.joint].transform_point(body.bound);
+            let r = Lanes::splat(body.bound_radius);
+            let (lower, upper) = (&mut data.group_lower[body.group], &mut data.group_upper[body.group]);
+            for i in 0..3 {
+                lower[i] = lower[i].min(centre[i] - r);
+                upper[i] = upper[i].max(centre[i] + r);
+            }
+            data.bound_centre[b] = centre;
+        }
+        for arm in 0..2 {
+            if let Some(object) = &self.objects[arm] {
+                let last = &data.frames[arm][self.chains[arm].dof() - 1];
+                data.object_centre[arm] = self.chains[arm].tcp(last).transform_point(object.bound);
+            }
+        }
+    }
+
+    #[inline]
+    fn place_spheres(&self, data: &mut LaneData, b: usize) {
+        if data.placed[b] {
+            return;
+        }
+        data.placed[b] = true;
+        let body = &self.bodies[b];
+        let frame = &data.frames[body.arm][body.joint];
+        for s in body.spheres.clone() {
+            data.world[s] = frame.transform_point(self.sphere_local[s]);
+        }
+    }
+
+    /// Lanes among `candidates` where bodies `a` and `b` pass all three pair tests.
+    fn pair_hits(&self, data: &mut LaneData, a: usize, b: usize, candidates: LaneMask) -> LaneMask {
+        self.place_spheres(data, a);
+        self.place_spheres(data, b);
+        let hits = self.spheres_touch_parts(data, b, a, candidates);
+        if !hits.any() {
+            return hits;
+        }
+        let hits = self.spheres_touch_parts(data, a, b, hits);
+        if !hits.any() {
+            return hits;
+        }
+        self.spheres_touch_spheres(data, a, b, hits)
+    }
+
+    /// Lanes among `candidates` where a sphere of `body` touches a part of `other`'s geometry.
+    fn spheres_touch_parts(&self, data: &LaneData, body: usize, other: usize, candidates: LaneMask) -> LaneMask {
+        let target = &self.bodies[other];
+        let anchor = &data.frames[target.arm][target.joint];
+        let mut hits = LaneMask::NONE;
+        for part in &target.parts {
+            let frame = anchor.then(&part.offset);
+            for s in self.bodies[body].spheres.clone() {
+                hits |= part.shape.hits(&to_local(&frame, &data.world[s]), self.sphere_radius[s]) & candidates;
+                if candidates.within(hits) {
+                    return hits;
+                }
+            }
+        }
+        hits
+    }
+
+    /// Lanes among `candidates` where a sphere of body `a` meets a sphere of body `b`.
+    fn spheres_touch_spheres(&self, data: &LaneData, a: usize, b: usize, candidates: LaneMask) -> LaneMask {
+        let (bound_b, radius_b) = (data.bound_centre[b], self.bodies[b].bound_radius);
+        let mut hits = LaneMask::NONE;
+        for i in self.bodies[a].spheres.clone() {
+            let near = spheres_overlap(&data.world[i], self.sphere_radius[i], &bound_b, radius_b) & candidates & !hits;
+            if !near.any() {
+                continue;
+            }
+            for j in self.bodies[b].spheres.clone() {
+                hits |= spheres_overlap(&data.world[i], self.sphere_radius[i], &data.world[j], self.sphere_radius[j]) & near;
+            }
+            if candidates.within(hits) {
+                break;
+            }
+        }
+        hits
+    }
+
+    /// Lanes where the held object's bounding sphere comes near anything it may not touch.
+    fn object_near(&self, data: &LaneData, arm: usize, object: &LaneObject) -> LaneMask {
+        let centre = &data.object_centre[arm];
+        let mut near = LaneMask::NONE;
+        for primitive in &self.primitives {
+            near |= primitive.hits(centre, object.radius);
+        }
+        for (b, body) in self.bodies.iter().enumerate() {
+            if !(body.arm == arm && body.is_gripper) {
+                near |= spheres_overlap(centre, object.radius, &data.bound_centre[b], body.bound_radius);
+            }
+        }
+        if let Some(other) = &self.objects[1 - arm] {
+            near |= spheres_overlap(centre, object.radius, &data.object_centre[1 - arm], other.radius);
+        }
+        near
+    }
+}
+
+/// `p` in the frame `frame`: Rᵀ (p − t), lane by lane.
+#[inline(always)]
+fn to_local(frame: &LaneFrame, p: &Point) -> Point {
+    let mut local = [Lanes::ZERO; 3];
+    for (i, out) in local.iter_mut().enumerate() {
+        let axis = &frame.axes[i];
+        for l in 0..LANES {
+            let (dx, dy, dz) = (p[0].0[l] - frame.t[0].0[l], p[1].0[l] - frame.t[1].0[l], p[2].0[l] - frame.t[2].0[l]);
+            out.0[l] = axis[0].0[l].mul_add(dx, axis[1].0[l].mul_add(dy, axis[2].0[l] * dz));
+        }
+    }
+    local
+}
+
+#[inline(always)]
+fn spheres_overlap(a: &Point, ra: f32, b: &Point, rb: f32) -> LaneMask {
+    let reach = (ra + rb) * (ra + rb);
+    let mut out = [0u32; LANES];
+    for (l, slot) in out.iter_mut().enumerate() {
+        let (dx, dy, dz) = (a[0].0[l] - b[0].0[l], a[1].0[l] - b[1].0[l], a[2].0[l] - b[2].0[l]);
+        *slot = if dx.mul_add(dx, dy.mul_add(dy, dz * dz)) <= reach { u32::MAX } else { 0 };
+    }
+    LaneMask(out)
+}
+
+/// Lanes where the lane box [lower, upper] overlaps the fixed box [p_lower, p_upper].
+#[inline(always)]
+fn boxes_overlap(lower: &Point, upper: &Point, p_lower: &[f32; 3], p_upper: &[f32; 3]) -> LaneMask {
+    let mut out = [0u32; LANES];
+    for (l, slot) in out.iter_mut().enumerate() {
+        // Bitwise, not short-circuit, so that the loop stays one vector compare per axis.
+        let inside = (lower[0].0[l] <= p_upper[0]) & (lower[1].0[l] <= p_upper[1]) & (lower[2].0[l] <= p_upper[2]) & (upper[0].0[l] >= p_lower[0]) & (upper[1].0[l] >= p_lower[1]) & (upper[2].0[l] >= p_lower[2]);
+        *slot = if inside { u32::MAX } else { 0 };
+    }
+    LaneMask(out)
+}
+
+#[inline(always)]
+fn lane_boxes_overlap(lower_a: &Point, upper_a: &Point, lower_b: &Point, upper_b: &Point) -> LaneMask {
+    let mut out = [0u32; LANES];
+    for (l, slot) in out.iter_mut().enumerate() {
+        let overlap = |i: usize| (lower_a[i].0[l] <= upper_b[i].0[l]) & (lower_b[i].0[l] <= upper_a[i].0[l]);
+        *slot = if overlap(0) & overlap(1) & overlap(2) { u32::MAX } else { 0 };
+    }
+    LaneMask(out)
+}
