@@ -146,10 +146,12 @@ class CollisionChecker:
         return self.mode if mode is None else mode
 
     def in_collision(self, q: ArrayLike, mode: Optional[Mode] = None) -> bool:
-        # The common case, a float64 vector, goes straight to the core, which checks its shape.
-        if type(q) is not np.ndarray or q.dtype != np.float64:
-            q = _arrays.vector(q, "q", self.dof)
-        return self._core.in_collision(q, self.mode if mode is None else mode)
+        # The common case, a float64 vector, goes straight to the core, which checks its shape and
+        # values; anything else (lists, other dtypes) is converted, with a clear error, on the way back.
+        try:
+            return self._core.in_collision(q, self.mode if mode is None else mode)
+        except TypeError:
+            return self._core.in_collision(_arrays.vector(q, "q", self.dof), self.mode if mode is None else mode)
 
     def arm_self_collision(self, arm: str, q_arm: ArrayLike, mode: Mode = "exact") -> bool:
         """Whether ``arm`` at ``q_arm`` hits itself or the torso (the other arm and the world ignored):

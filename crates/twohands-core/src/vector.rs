@@ -11,8 +11,9 @@
 
 use std::ops::{Add, Mul, Neg, Sub};
 
-/// Lanes per bundle: 16 f32 fill one AVX-512 register or two AVX2 registers.
-pub const LANES: usize = 16;
+/// Lanes per bundle: 8 f32 fill one AVX2 register. 16 lanes (one AVX-512 register) measured no
+/// faster per configuration on batches, and doubled the cost of a single check.
+pub const LANES: usize = 8;
 
 /// A bit per lane, bit `l` for lane `l`.
 pub type Mask = u32;

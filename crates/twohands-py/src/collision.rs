@@ -13,7 +13,7 @@ use twohands_core::kinematics::Threads;
 use twohands_core::math::Frame;
 use twohands_core::Error;
 
-use crate::arrays::{matrix, vector};
+use crate::arrays::{copy_vector, matrix, vector, MAX_DOF};
 use crate::errors::{detached, guarded};
 use crate::ik::{IkError, PyArmIk};
 use crate::robot::PyRobot;
@@ -207,9 +207,10 @@ impl PyCollisionChecker {
         Ok(())
     }
 
-    fn in_collision(&self, q: PyReadonlyArray1<'_, f64>, mode_name: &str) -> PyResult<bool> {
+    fn in_collision(&self, q: &Bound<'_, PyArray1<f64>>, mode_name: &str) -> PyResult<bool> {
         let checker = self.read()?;
-        let q = vector(&q, "q", checker.dof())?;
+        let q = copy_vector::<MAX_DOF>(q, "q", checker.dof())?;
+        let q = &q[..checker.dof()];
         let mode = mode(mode_name)?;
         let mut scratch = self.scratch.lock().map_err(|_| PyRuntimeError::new_err("collision workspace poisoned"))?;
         guarded(|| {

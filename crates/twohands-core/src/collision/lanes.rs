@@ -300,6 +300,7 @@ impl LaneModel {
                 radius: f(object.bound.radius) + LANE_MARGIN,
             })
         });
+        if std::env::var("LANEDEBUG").is_ok() { eprintln!("prims {} bodies {} group_pairs {:?} gp_bodies {:?}", primitives.len(), bodies.len(), group_pairs.iter().map(|g| (g.groups, g.pairs.len())).collect::<Vec<_>>(), group_primitive_bodies.iter().map(|v| v.len()).collect::<Vec<_>>()); }
         LaneModel {
             split: robot.arms[0].chain.dof(),
             chains,
@@ -337,6 +338,13 @@ impl LaneModel {
     /// Checks the configurations in `data.q`. With `stop_at_first`, returns as soon as one lane
     /// is definitely in collision (the other lanes' verdicts are then incomplete).
     pub fn check(&self, data: &mut LaneData, mode: CheckMode, stop_at_first: bool) -> LaneVerdict {
+        let (left, right) = data.q.split_at(self.split);
+        self.chains[0].forward_kinematics(left, &mut data.frames[0]);
+        self.chains[1].forward_kinematics(right, &mut data.frames[1]);
+        self.check_placed(data, mode, stop_at_first)
+    }
+
+    fn check_placed(&self, data: &mut LaneData, mode: CheckMode, stop_at_first: bool) -> LaneVerdict {
         self.place_bounds(data);
         data.suspect_pairs.clear();
         let exact = mode == CheckMode::Exact;
@@ -423,11 +431,8 @@ impl LaneModel {
         LaneVerdict { definite, suspect, pairs_open }
     }
 
-    /// Joint frames of both arms, links' bounding spheres and the groups' boxes.
+    /// Links' bounding spheres and the groups' boxes, from the joint frames.
     fn place_bounds(&self, data: &mut LaneData) {
-        let (left, right) = data.q.split_at(self.split);
-        self.chains[0].forward_kinematics(left, &mut data.frames[0]);
-        self.chains[1].forward_kinematics(right, &mut data.frames[1]);
         data.group_lower.iter_mut().for_each(|p| *p = [Lanes::splat(f32::INFINITY); 3]);
         data.group_upper.iter_mut().for_each(|p| *p = [Lanes::splat(f32::NEG_INFINITY); 3]);
         for (b, body) in self.bodies.iter().enumerate() {

@@ -22,7 +22,8 @@ pub struct LaneFrame {
 impl LaneFrame {
     pub const ZERO: LaneFrame = LaneFrame { axes: [[Lanes::ZERO; 3]; 3], t: [Lanes::ZERO; 3] };
 
-    fn constant(frame: &Frame) -> LaneFrame {
+    /// The same frame in every lane.
+    pub fn constant(frame: &Frame) -> LaneFrame {
         let r = &frame.rotation;
         LaneFrame {
             axes: std::array::from_fn(|c| std::array::from_fn(|i| Lanes::splat(r[(i, c)] as f32))),
