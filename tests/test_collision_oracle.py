@@ -387,19 +387,19 @@ def run_oracle(robot: twohands.Robot, obstacles: list[Obstacle], case: str, seed
 
 SCENES = {"default": lambda: list(twohands.Scene.default().obstacles), "shelf": default_robot_shelf_scene, "baxter": baxter_scene}
 
-# case: (robot fixture, scene, SRDF pairs, documented bound on the fast FP rate near obstacles or None)
-# The target is NEAR_FP_TARGET (5%). With sphere budgets of 6 mm (arm) and 5 mm (gripper), the
-# default scene meets it: 3.5% (10,000 samples, the seeds below). The shelf scene is at 5.5% and
-# baxter_srdf at 15.4% (overall: 1.9%, 2.9%, 8.1%); what remains is mostly link-obstacle and
-# link-torso pairs within a sphere model's error of contact, and the bulge of Baxter's 6 cm arm
-# cylinders past their caps. The looser bounds document that state so that a regression shows.
+# case: (robot fixture, scene, SRDF pairs, bound on the fast FP rate near obstacles, or None).
+# The target is NEAR_FP_TARGET (5%) in every case. Fast mode takes a sphere sunk into an obstacle
+# deeper than its link's cover error as a contact (the cover is within that error of the link) and
+# confirms shallower hits on the true geometry, so what false positives remain come from pairs of
+# links (measured at the seeds below: 0.0% near obstacles in all three cases; 0.0%, 0.3% and 0.5%
+# of all coal-free samples). Before that confirmation the shelf scene was at 5.5% and Baxter at 15.4%.
 CASES = {
     "default_robot/default": ("default_robot", "default", None, NEAR_FP_TARGET),
-    "default_robot/shelf": ("default_robot", "shelf", None, 0.07),
+    "default_robot/shelf": ("default_robot", "shelf", None, NEAR_FP_TARGET),
     # With the sampled ACM alone, coal finds 99.4% of the samples in collision: too few free ones
     # for a false-positive rate, so this case is checked for false negatives and exact mode only.
     "baxter/baxter": ("baxter", "baxter", None, None),
-    "baxter_srdf/baxter": ("baxter", "baxter", BAXTER_SRDF_PAIRS, 0.19),
+    "baxter_srdf/baxter": ("baxter", "baxter", BAXTER_SRDF_PAIRS, NEAR_FP_TARGET),
 }
 
 
@@ -442,10 +442,8 @@ def test_exact_mode_flags_only_contacts(request: pytest.FixtureRequest, results:
 def test_fast_mode_false_positive_rate(request: pytest.FixtureRequest, results: dict, case: str) -> None:
     result = result_for(request, results, case)
     assert result.coal_free > 500 and result.near_free > 100, f"too few coal-free samples near obstacles: {result.summary()}"
-    bound = CASES[case][3]
-    if result.near_fp_rate >= NEAR_FP_TARGET:
-        print(f"\n[{case}] fast FP rate near obstacles {result.near_fp_rate:.1%} misses the {NEAR_FP_TARGET:.0%} target; documented bound {bound:.0%}")
-    assert result.near_fp_rate < bound, result.summary()
+    assert result.near_fp_rate < CASES[case][3], result.summary()
+    assert result.fast_fp_rate < NEAR_FP_TARGET, result.summary()
 
 
 @pytest.mark.parametrize("case", list(CASES))

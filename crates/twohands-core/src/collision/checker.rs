@@ -363,6 +363,14 @@ impl CollisionChecker {
         }
         self.place(data, q);
         let exact = mode == CheckMode::Exact;
+        let world = self.obstacles.len();
+        let primitive_hit = data.lanes.suspect_primitives.iter().any(|&(body, p, lanes)| {
+            let obstacle = if p < world { &self.obstacles[p] } else { &self.static_parts[p - world].1 };
+            lanes >> lane & 1 == 1 && self.exact_body_obstacle(data, &self.moving[body], obstacle)
+        });
+        if primitive_hit {
+            return true;
+        }
         let open = std::mem::take(&mut data.lanes.suspect_pairs);
         let hit = open.iter().any(|&(pair, lanes)| lanes >> lane & 1 == 1 && self.self_pair_collides(data, pair, exact));
         data.lanes.suspect_pairs = open;
@@ -479,16 +487,26 @@ impl CollisionChecker {
         parry_pose(&data.chains[arm].tcp.compose(&object.parry.1))
     }
 
-    fn body_spheres_hit_obstacle(&self, data: &mut CheckerData, m: &MovingBody, index: usize, obstacle: &Obstacle) -> bool {
+    /// Whether body `m` collides with `obstacle`. A sphere that sinks into the obstacle deeper than
+    /// the body's cover error proves a contact of the true geometry (the cover is within that
+    /// error of it), so fast mode takes it as is; shallower sphere hits are confirmed exactly.
+    fn body_obstacle_collides(&self, data: &mut CheckerData, m: &MovingBody, index: usize, obstacle: &Obstacle, exact: bool) -> bool {
         let (centre, radius) = data.bounds[index];
         if !obstacle.touches_sphere(&centre, radius) {
             return false;
         }
         self.ensure_placed(data, index);
-        m.spheres.clone().any(|i| {
+        let error = self.bodies[m.body].sphere_error;
+        let mut touched = false;
+        for i in m.spheres.clone() {
             let (c, r) = self.sphere(data, i);
-            obstacle.touches_sphere(&c, r)
-        })
+            match obstacle.sphere_depth(&c, r) {
+                Some(depth) if depth > error && !exact => return true,
+                Some(_) => touched = true,
+                None => {}
+            }
+        }
+        touched && self.exact_body_obstacle(data, m, obstacle)
     }
 
     fn body_spheres_hit_body(&self, data: &mut CheckerData, a: usize, b: usize) -> bool {
@@ -556,13 +574,13 @@ impl CollisionChecker {
                 if !scope.world || (count <= 64 && (near[m.arm] >> (count - 1 - o)) & 1 == 0) {
                     continue;
                 }
-                if self.body_spheres_hit_obstacle(data, m, index, obstacle) && (!exact || self.exact_body_obstacle(data, m, obstacle)) {
+                if self.body_obstacle_collides(data, m, index, obstacle, exact) {
                     return Some((Part::Body(m.body), Part::Obstacle(o)));
                 }
             }
             for &s in &self.static_checks[index] {
                 let (owner, part) = &self.static_parts[s];
-                if self.body_spheres_hit_obstacle(data, m, index, part) && (!exact || self.exact_body_obstacle(data, m, part)) {
+                if self.body_obstacle_collides(data, m, index, part, exact) {
                     return Some((Part::Body(m.body), Part::Body(*owner)));
                 }
             }
@@ -768,14 +786,14 @@ impl CollisionChecker {
         let mut out = Vec::new();
         for (index, m) in self.moving.iter().enumerate() {
             for (o, obstacle) in self.obstacles.iter().enumerate() {
-                if self.body_spheres_hit_obstacle(data, m, index, obstacle) && (!exact || self.exact_body_obstacle(data, m, obstacle)) {
+                if self.body_obstacle_collides(data, m, index, obstacle, exact) {
                     out.push((Part::Body(m.body), Part::Obstacle(o)));
                 }
             }
             let mut owners = Vec::new();
             for &s in &self.static_checks[index] {
                 let (owner, part) = &self.static_parts[s];
-                if !owners.contains(owner) && self.body_spheres_hit_obstacle(data, m, index, part) && (!exact || self.exact_body_obstacle(data, m, part)) {
+                if !owners.contains(owner) && self.body_obstacle_collides(data, m, index, part, exact) {
                     owners.push(*owner);
                     out.push((Part::Body(m.body), Part::Body(*owner)));
                 }

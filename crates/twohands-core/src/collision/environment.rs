@@ -72,17 +72,36 @@ impl Obstacle {
         self.lower.x <= upper.x && lower.x <= self.upper.x && self.lower.y <= upper.y && lower.y <= self.upper.y && self.lower.z <= upper.z && lower.z <= self.upper.z
     }
 
-    /// Whether a world-frame sphere touches the obstacle (exact for every primitive).
-    #[inline]
-    pub fn touches_sphere(&self, centre: &Vector3<f64>, radius: f64) -> bool {
-        if (centre - self.centre).norm_squared() > (radius + self.radius) * (radius + self.radius)
+    /// The quick rejects: the sphere misses the obstacle's bounding sphere or its world bounds.
+    #[inline(always)]
+    fn far_from(&self, centre: &Vector3<f64>, radius: f64) -> bool {
+        (centre - self.centre).norm_squared() > (radius + self.radius) * (radius + self.radius)
             || centre.x + radius < self.lower.x
             || centre.x - radius > self.upper.x
             || centre.y + radius < self.lower.y
             || centre.y - radius > self.upper.y
             || centre.z + radius < self.lower.z
             || centre.z - radius > self.upper.z
-        {
+    }
+
+    /// How deep a touching world-frame sphere sinks into the obstacle (radius less signed
+    /// distance, ≥ 0), or `None` where it does not touch. A mesh reports 0 for any touch.
+    #[inline]
+    pub fn sphere_depth(&self, centre: &Vector3<f64>, radius: f64) -> Option<f64> {
+        match &self.shape {
+            Primitive::Mesh(_) => self.touches_sphere(centre, radius).then_some(0.0),
+            _ if self.far_from(centre, radius) => None,
+            shape => {
+                let depth = radius - shape.signed_distance(&self.inverse.transform_point(centre));
+                (depth >= 0.0).then_some(depth)
+            }
+        }
+    }
+
+    /// Whether a world-frame sphere touches the obstacle (exact for every primitive).
+    #[inline]
+    pub fn touches_sphere(&self, centre: &Vector3<f64>, radius: f64) -> bool {
+        if self.far_from(centre, radius) {
             return false;
         }
         match &self.shape {

@@ -66,6 +66,42 @@ impl LaneShape {
         }
     }
 
+    /// Signed distance from `local` (in the shape's frame) to the shape, lane by lane.
+    #[inline(always)]
+    fn distance(&self, local: &Point) -> Lanes {
+        let (px, py, pz) = (&local[0].0, &local[1].0, &local[2].0);
+        let mut out = [0f32; LANES];
+        match self {
+            LaneShape::Sphere { radius } => {
+                for (l, slot) in out.iter_mut().enumerate() {
+                    *slot = px[l].mul_add(px[l], py[l].mul_add(py[l], pz[l] * pz[l])).sqrt() - radius;
+                }
+            }
+            LaneShape::Box { half } => {
+                for (l, slot) in out.iter_mut().enumerate() {
+                    let (qx, qy, qz) = (px[l].abs() - half[0], py[l].abs() - half[1], pz[l].abs() - half[2]);
+                    let (ox, oy, oz) = (qx.max(0.0), qy.max(0.0), qz.max(0.0));
+                    *slot = ox.mul_add(ox, oy.mul_add(oy, oz * oz)).sqrt() + qx.max(qy).max(qz).min(0.0);
+                }
+            }
+            LaneShape::Cylinder { radius, half_length } => {
+                for (l, slot) in out.iter_mut().enumerate() {
+                    let radial = px[l].mul_add(px[l], py[l] * py[l]).sqrt() - radius;
+                    let axial = pz[l].abs() - half_length;
+                    let (ra, ax) = (radial.max(0.0), axial.max(0.0));
+                    *slot = ra.mul_add(ra, ax * ax).sqrt() + radial.max(axial).min(0.0);
+                }
+            }
+            LaneShape::Capsule { radius, half_length } => {
+                for (l, slot) in out.iter_mut().enumerate() {
+                    let dz = pz[l] - pz[l].max(-half_length).min(*half_length);
+                    *slot = px[l].mul_add(px[l], py[l].mul_add(py[l], dz * dz)).sqrt() - radius;
+                }
+            }
+        }
+        Lanes(out)
+    }
+
     /// Lanes where the sphere at `local` (in the shape's frame) of radius `r` touches the shape.
     #[inline(always)]
     fn hits(&self, local: &Point, r: f32) -> LaneMask {
@@ -134,9 +170,9 @@ impl LanePrimitive {
         }
     }
 
-    /// Lanes where the sphere (world centre `p`, radius `r` already inflated) touches the shape.
+    /// `p` in the primitive's frame.
     #[inline(always)]
-    fn hits(&self, p: &Point, r: f32) -> LaneMask {
+    fn local(&self, p: &Point) -> Point {
         let mut local = [Lanes::ZERO; 3];
         for (i, out) in local.iter_mut().enumerate() {
             let (row, shift) = (&self.rows[i], self.shift[i]);
@@ -144,7 +180,13 @@ impl LanePrimitive {
                 out.0[l] = row[0].mul_add(p[0].0[l], row[1].mul_add(p[1].0[l], row[2].mul_add(p[2].0[l], shift)));
             }
         }
-        self.shape.hits(&local, r)
+        local
+    }
+
+    /// Lanes where the sphere (world centre `p`, radius `r` already inflated) touches the shape.
+    #[inline(always)]
+    fn hits(&self, p: &Point, r: f32) -> LaneMask {
+        self.shape.hits(&self.local(p), r)
     }
 }
 
@@ -163,6 +205,9 @@ struct LaneBody {
     is_gripper: bool,
     bound: [f32; 3],
     bound_radius: f32,
+    /// A sphere sunk deeper than this into an obstacle proves a contact: the cover's error, plus
+    /// the f32 margins.
+    deep: f32,
     spheres: Range<usize>,
     parts: Vec<LanePart>,
 }
@@ -223,6 +268,9 @@ pub struct LaneData {
     /// After a check: pairs (indices into the checker's pairs) that some lanes must settle with
     /// that pair's exact test alone.
     pub suspect_pairs: Vec<(usize, Mask)>,
+    /// After a check: (moving body, primitive) hits that some lanes must settle exactly; primitives
+    /// are the obstacles, then the torso's parts.
+    pub suspect_primitives: Vec<(usize, usize, Mask)>,
 }
 
 /// The kernel's verdict for a block: a bit per lane.
@@ -231,7 +279,7 @@ pub struct LaneVerdict {
     pub definite: Mask,
     /// Lanes the whole f64 check must settle.
     pub suspect: Mask,
-    /// Lanes that only `LaneData::suspect_pairs` leave open.
+    /// Lanes that only `LaneData::suspect_pairs` and `suspect_primitives` leave open.
     pub pairs_open: Mask,
 }
 
@@ -261,6 +309,7 @@ impl LaneModel {
                     is_gripper: body.is_gripper,
                     bound: std::array::from_fn(|i| f(body.bound.centre[i])),
                     bound_radius: f(body.bound.radius) + LANE_MARGIN,
+                    deep: f(body.sphere_error) + 3.0 * LANE_MARGIN,
                     spheres: m.spheres.clone(),
                     parts,
                 }
@@ -328,6 +377,7 @@ impl LaneModel {
             placed: vec![false; self.bodies.len()],
             object_centre: [point; 2],
             suspect_pairs: Vec::new(),
+            suspect_primitives: Vec::new(),
         }
     }
 
@@ -347,6 +397,7 @@ impl LaneModel {
     fn check_placed(&self, data: &mut LaneData, mode: CheckMode, stop_at_first: bool) -> LaneVerdict {
         self.place_bounds(data);
         data.suspect_pairs.clear();
+        data.suspect_primitives.clear();
         let exact = mode == CheckMode::Exact;
         let (mut definite, mut suspect) = (LaneMask::NONE, LaneMask::NONE);
         // Files `hits` as definite or to be settled; true when the caller may stop.
@@ -378,14 +429,31 @@ impl LaneModel {
                             continue;
                         }
                         self.place_spheres(data, b);
-                        let mut hits = LaneMask::NONE;
+                        let (mut hits, mut deep) = (LaneMask::NONE, LaneMask::NONE);
                         for s in body.spheres.clone() {
-                            hits |= primitive.hits(&data.world[s], self.sphere_radius[s]) & candidates;
-                            if candidates.within(hits) {
+                            let distance = primitive.shape.distance(&primitive.local(&data.world[s]));
+                            let r = Lanes::splat(self.sphere_radius[s]);
+                            hits |= distance.le(r) & candidates;
+                            deep |= distance.le(r - Lanes::splat(body.deep)) & candidates;
+                            if candidates.within(deep) {
                                 break;
                             }
                         }
-                        if hits.any() && record(hits, primitive.confirm) {
+                        if !hits.any() {
+                            continue;
+                        }
+                        if primitive.confirm {
+                            record(hits, true);
+                            continue;
+                        }
+                        // Deep hits are contacts; shallow ones (all hits, in exact mode) are settled
+                        // by this body and primitive's exact test alone.
+                        let proven = if exact { LaneMask::NONE } else { deep };
+                        let open = hits & !proven;
+                        if open.any() {
+                            data.suspect_primitives.push((b, p, open.bits()));
+                        }
+                        if proven.any() && record(proven, false) {
                             break 'checks;
                         }
                     }
@@ -427,7 +495,7 @@ impl LaneModel {
         }
         data.placed.iter_mut().for_each(|p| *p = false);
         let (definite, suspect) = (definite.bits(), (suspect & !definite).bits());
-        let pairs_open = data.suspect_pairs.iter().fold(0, |mask, (_, lanes)| mask | lanes) & !definite & !suspect;
+        let pairs_open = data.suspect_pairs.iter().map(|(_, lanes)| lanes).chain(data.suspect_primitives.iter().map(|(_, _, lanes)| lanes)).fold(0, |mask, lanes| mask | lanes) & !definite & !suspect;
         LaneVerdict { definite, suspect, pairs_open }
     }
 
