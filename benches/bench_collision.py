@@ -124,12 +124,14 @@ def main() -> None:
     parser.add_argument("--segment-length", type=float, default=0.2)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--no-baxter", action="store_true")
+    parser.add_argument("--no-default", action="store_true", help="skip the default robot (Baxter only)")
     args = parser.parse_args()
     os.environ.setdefault("TWOHANDS_CACHE_DIR", str(Path("/tmp") / f"twohands-bench-cache-{os.getpid()}"))
 
     lines = [f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, pin {pin.__version__}"]
     robot = twohands.Robot.default()
-    lines += bench_robot("Default robot, default scene (table + cart)", robot, list(twohands.Scene.default().obstacles), args)
+    if not args.no_default:
+        lines += bench_robot("Default robot, default scene (table + cart)", robot, list(twohands.Scene.default().obstacles), args)
     if not args.no_baxter:
         baxter = twohands.Robot.from_urdf(example_robot_data_dir() / "baxter_description" / "urdf" / "baxter.urdf", BAXTER_CONFIG)
         srdf = Path(os.environ["TWOHANDS_CACHE_DIR"]) / "baxter-bench.srdf"

@@ -364,10 +364,12 @@ impl CollisionChecker {
         self.place(data, q);
         let exact = mode == CheckMode::Exact;
         let world = self.obstacles.len();
-        let primitive_hit = data.lanes.suspect_primitives.iter().any(|&(body, p, lanes)| {
+        let open = std::mem::take(&mut data.lanes.suspect_primitives);
+        let primitive_hit = open.iter().any(|&(body, p, lanes)| {
             let obstacle = if p < world { &self.obstacles[p] } else { &self.static_parts[p - world].1 };
-            lanes >> lane & 1 == 1 && self.exact_body_obstacle(data, &self.moving[body], obstacle)
+            lanes >> lane & 1 == 1 && self.body_obstacle_collides(data, &self.moving[body], body, obstacle, exact)
         });
+        data.lanes.suspect_primitives = open;
         if primitive_hit {
             return true;
         }

@@ -4,10 +4,10 @@
 //!
 //! It answers in two masks. *Definite* lanes collide as the fast mode defines it: a sphere of a
 //! link touches an obstacle primitive or the torso, or two links of different arms pass the
-//! pair test below. *Suspect* lanes have a hit that the f64 checker must settle: pairs within one
-//! arm (confirmed on the true geometry), mesh obstacles (tested here by their bounding box), held
-//! objects (tested here by their bounding sphere), and every hit in exact mode. Lanes in neither
-//! mask are free.
+//! pair test below. Other hits leave a lane *open*, to be settled in f64 by the test of just the
+//! pair involved: shallow obstacle hits, mesh obstacles (tested here by their bounding box), pairs
+//! within one arm, and every hit in exact mode. *Suspect* lanes need the whole f64 check: held
+//! objects (tested here by their bounding sphere). Lanes in none of these are free.
 //!
 //! A link pair collides in fast mode only where all three conservative tests hit: A's spheres
 //! against B's true shapes, B's spheres against A's shapes, and sphere against sphere. Each test
@@ -151,7 +151,7 @@ struct LanePrimitive {
     shape: LaneShape,
     lower: [f32; 3],
     upper: [f32; 3],
-    /// Only bounded here (a mesh, by its box): the f64 checker settles any hit.
+    /// Only bounded here (a mesh, by its box): the f64 test of the body against it settles any hit.
     confirm: bool,
 }
 
@@ -442,13 +442,9 @@ impl LaneModel {
                         if !hits.any() {
                             continue;
                         }
-                        if primitive.confirm {
-                            record(hits, true);
-                            continue;
-                        }
-                        // Deep hits are contacts; shallow ones (all hits, in exact mode) are settled
-                        // by this body and primitive's exact test alone.
-                        let proven = if exact { LaneMask::NONE } else { deep };
+                        // Deep hits are contacts; shallow ones (all hits, in exact mode, and every
+                        // hit on a mesh's box) are settled by this body and primitive's test alone.
+                        let proven = if exact || primitive.confirm { LaneMask::NONE } else { deep };
                         let open = hits & !proven;
                         if open.any() {
                             data.suspect_primitives.push((b, p, open.bits()));

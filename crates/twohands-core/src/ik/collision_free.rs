@@ -66,7 +66,7 @@ pub fn collision_free_solutions(
             return false;
         }
         full[own.clone()].copy_from_slice(q);
-        if checker.first_collision(data, &full, mode).is_none() {
+        if !checker.in_collision(data, &full, mode) {
             found.push(q.to_vec());
         }
         // Keep searching until enough distinct collision-free solutions are in hand.
