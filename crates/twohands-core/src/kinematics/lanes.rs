@@ -55,11 +55,18 @@ impl LaneFrame {
     /// `out = self · fixed`, written in place (frames are 768 bytes: copies cost).
     #[inline(always)]
     pub fn then_into(&self, fixed: &FixedTransform, out: &mut LaneFrame) {
+        // URDF offsets are mostly along one axis: skip the zero components (the branches depend
+        // on the constant only, so they predict perfectly).
         let p = fixed.translation;
-        for i in 0..3 {
-            let (x, y, z, t) = (&self.axes[0][i].0, &self.axes[1][i].0, &self.axes[2][i].0, &self.t[i].0);
-            for l in 0..LANES {
-                out.t[i].0[l] = x[l].mul_add(p[0], y[l].mul_add(p[1], z[l].mul_add(p[2], t[l])));
+        out.t = self.t;
+        for (k, &offset) in p.iter().enumerate() {
+            if offset != 0.0 {
+                for i in 0..3 {
+                    let axis = &self.axes[k][i].0;
+                    for l in 0..LANES {
+                        out.t[i].0[l] = axis[l].mul_add(offset, out.t[i].0[l]);
+                    }
+                }
             }
         }
         match &fixed.rotation {
