@@ -105,40 +105,7 @@ impl LaneShape {
     /// Lanes where the sphere at `local` (in the shape's frame) of radius `r` touches the shape.
     #[inline(always)]
     fn hits(&self, local: &Point, r: f32) -> LaneMask {
-        let (px, py, pz) = (&local[0].0, &local[1].0, &local[2].0);
-        let mut out = [0u32; LANES];
-        let flag = |hit: bool| if hit { u32::MAX } else { 0 };
-        match self {
-            LaneShape::Sphere { radius } => {
-                let reach = (radius + r) * (radius + r);
-                for (l, slot) in out.iter_mut().enumerate() {
-                    *slot = flag(px[l].mul_add(px[l], py[l].mul_add(py[l], pz[l] * pz[l])) <= reach);
-                }
-            }
-            LaneShape::Box { half } => {
-                for (l, slot) in out.iter_mut().enumerate() {
-                    let (qx, qy, qz) = (px[l].abs() - half[0], py[l].abs() - half[1], pz[l].abs() - half[2]);
-                    let (ox, oy, oz) = (qx.max(0.0), qy.max(0.0), qz.max(0.0));
-                    // Outside, the distance to the box is below r; inside, it is always a hit.
-                    *slot = flag(ox.mul_add(ox, oy.mul_add(oy, oz * oz)) <= r * r);
-                }
-            }
-            LaneShape::Cylinder { radius, half_length } => {
-                for (l, slot) in out.iter_mut().enumerate() {
-                    let radial = (px[l].mul_add(px[l], py[l] * py[l]).sqrt() - radius).max(0.0);
-                    let axial = (pz[l].abs() - half_length).max(0.0);
-                    *slot = flag(radial.mul_add(radial, axial * axial) <= r * r);
-                }
-            }
-            LaneShape::Capsule { radius, half_length } => {
-                let reach = (radius + r) * (radius + r);
-                for (l, slot) in out.iter_mut().enumerate() {
-                    let dz = pz[l] - pz[l].max(-half_length).min(*half_length);
-                    *slot = flag(px[l].mul_add(px[l], py[l].mul_add(py[l], dz * dz)) <= reach);
-                }
-            }
-        }
-        LaneMask(out)
+        self.distance(local).le(Lanes::splat(r))
     }
 }
 
