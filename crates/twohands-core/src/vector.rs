@@ -9,7 +9,7 @@
 // Lane loops index several arrays in step on purpose: that is the form LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
 
-use std::ops::{Add, Mul, Neg, Sub};
+use std::ops::{Add, Sub};
 
 /// Lanes per bundle: 8 f32 fill one AVX2 register. 16 lanes (one AVX-512 register) measured no
 /// faster per configuration on batches, and doubled the cost of a single check.
@@ -17,9 +17,6 @@ pub const LANES: usize = 8;
 
 /// A bit per lane, bit `l` for lane `l`.
 pub type Mask = u32;
-
-/// Every lane set.
-pub const ALL_LANES: Mask = if LANES == 32 { u32::MAX } else { (1u32 << LANES) - 1 };
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
@@ -41,15 +38,6 @@ impl Lanes {
     #[inline(always)]
     pub fn splat(value: f32) -> Lanes {
         Lanes([value; LANES])
-    }
-
-    #[inline(always)]
-    pub fn map(self, f: impl Fn(f32) -> f32) -> Lanes {
-        let mut out = [0.0f32; LANES];
-        for l in 0..LANES {
-            out[l] = f(self.0[l]);
-        }
-        Lanes(out)
     }
 
     /// `self · a + b`, fused where the CPU has FMA.
@@ -81,37 +69,12 @@ impl Lanes {
         Lanes(out)
     }
 
-    #[inline(always)]
-    pub fn abs(self) -> Lanes {
-        self.map(f32::abs)
-    }
-
-    #[inline(always)]
-    pub fn sqrt(self) -> Lanes {
-        self.map(f32::sqrt)
-    }
-
-    #[inline(always)]
-    pub fn clamp(self, lower: f32, upper: f32) -> Lanes {
-        self.max(Lanes::splat(lower)).min(Lanes::splat(upper))
-    }
-
     /// Lanes where `self <= other`.
     #[inline(always)]
     pub fn le(self, other: Lanes) -> LaneMask {
         let mut out = [0u32; LANES];
         for l in 0..LANES {
             out[l] = if self.0[l] <= other.0[l] { u32::MAX } else { 0 };
-        }
-        LaneMask(out)
-    }
-
-    /// Lanes where `self < other`.
-    #[inline(always)]
-    pub fn lt(self, other: Lanes) -> LaneMask {
-        let mut out = [0u32; LANES];
-        for l in 0..LANES {
-            out[l] = if self.0[l] < other.0[l] { u32::MAX } else { 0 };
         }
         LaneMask(out)
     }
@@ -160,38 +123,6 @@ impl Sub for Lanes {
     }
 }
 
-impl Mul for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn mul(self, other: Lanes) -> Lanes {
-        lanewise!(self, other, *)
-    }
-}
-
-impl Mul<f32> for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn mul(self, other: f32) -> Lanes {
-        self * Lanes::splat(other)
-    }
-}
-
-impl Add<f32> for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn add(self, other: f32) -> Lanes {
-        self + Lanes::splat(other)
-    }
-}
-
-impl Neg for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn neg(self) -> Lanes {
-        self.map(|x| -x)
-    }
-}
-
 /// A lane mask: `u32::MAX` in lanes that are set, 0 elsewhere.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(C, align(64))]
@@ -200,15 +131,6 @@ pub struct LaneMask(pub [u32; LANES]);
 impl LaneMask {
     pub const NONE: LaneMask = LaneMask([0; LANES]);
     pub const ALL: LaneMask = LaneMask([u32::MAX; LANES]);
-
-    #[inline(always)]
-    pub fn from_bits(bits: Mask) -> LaneMask {
-        let mut out = [0u32; LANES];
-        for (l, lane) in out.iter_mut().enumerate() {
-            *lane = if bits >> l & 1 == 1 { u32::MAX } else { 0 };
-        }
-        LaneMask(out)
-    }
 
     /// Whether any lane is set (an OR reduction, no per-lane branches).
     #[inline(always)]
@@ -282,12 +204,6 @@ impl std::ops::Not for LaneMask {
     }
 }
 
-/// Squared length of (x, y, z), lane by lane.
-#[inline(always)]
-pub fn norm_squared(x: Lanes, y: Lanes, z: Lanes) -> Lanes {
-    x.mul_add(x, y.mul_add(y, z * z))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -311,13 +227,12 @@ mod tests {
     fn masks_and_minmax() {
         let a = Lanes(std::array::from_fn(|l| l as f32));
         let b = Lanes::splat(3.0);
-        assert_eq!(a.le(b).bits(), 0b1111);
-        assert_eq!(a.lt(b).bits(), 0b111);
-        assert!(a.lt(b).any() && !a.lt(Lanes::ZERO).any());
-        assert_eq!(LaneMask::from_bits(0b1010).bits(), 0b1010);
-        assert!(a.lt(b).within(a.le(b)) && !a.le(b).within(a.lt(b)));
+        let (up_to_3, up_to_2) = (a.le(b), a.le(Lanes::splat(2.0)));
+        assert_eq!(up_to_3.bits(), 0b1111);
+        assert!(up_to_3.any() && !a.le(Lanes::splat(-1.0)).any());
+        assert!(up_to_2.within(up_to_3) && !up_to_3.within(up_to_2));
+        assert_eq!((up_to_3 & !up_to_2).bits(), 0b1000);
         assert_eq!(a.min(b).0[5], 3.0);
         assert_eq!(a.max(b).0[1], 3.0);
-        assert_eq!(ALL_LANES.count_ones() as usize, LANES);
     }
 }

@@ -53,20 +53,6 @@ pub struct PairTable {
 }
 
 impl PairTable {
-    pub fn nodes(&self) -> usize {
-        self.clearance.len()
-    }
-
-    /// Share of the table's nodes where the pair is apart at all.
-    pub fn apart_share(&self) -> f64 {
-        self.clearance.iter().filter(|&&c| c as f64 > -self.slack).count() as f64 / self.clearance.len().max(1) as f64
-    }
-
-    /// Share of the table's nodes that certify the pair apart.
-    pub fn certified_share(&self) -> f64 {
-        self.clearance.iter().filter(|&&c| c > 0.0).count() as f64 / self.clearance.len().max(1) as f64
-    }
-
     /// Whether the table proves the pair apart at the arm configuration `q_arm`.
     #[inline]
     pub fn certifies(&self, q_arm: &[f64]) -> bool {
