@@ -507,6 +507,10 @@ impl CollisionChecker {
                 Some(_) => touched = true,
                 None => {}
             }
+            // Exact mode confirms any touch, so the other spheres cannot change the answer.
+            if touched && exact {
+                break;
+            }
         }
         touched && self.exact_body_obstacle(data, m, obstacle)
     }

@@ -2,12 +2,13 @@
 //! VAMP). Batches and motion segments go through it; single checks use it too, with every lane
 //! holding the same configuration.
 //!
-//! It answers in two masks. *Definite* lanes collide as the fast mode defines it: a sphere of a
-//! link touches an obstacle primitive or the torso, or two links of different arms pass the
-//! pair test below. Other hits leave a lane *open*, to be settled in f64 by the test of just the
-//! pair involved: shallow obstacle hits, mesh obstacles (tested here by their bounding box), pairs
-//! within one arm, and every hit in exact mode. *Suspect* lanes need the whole f64 check: held
-//! objects (tested here by their bounding sphere). Lanes in none of these are free.
+//! It answers in three masks. *Definite* lanes collide as the fast mode defines it: a sphere of a
+//! link sinks into an obstacle primitive or the torso deeper than the link's cover error, or two
+//! links of different arms pass the pair test below. *Open* lanes have hits to be settled in f64
+//! by the test of just the body or pair involved, listed in [`LaneData`]: shallow obstacle hits,
+//! mesh obstacles (tested here by their bounding box), pairs within one arm, and every hit in
+//! exact mode. *Suspect* lanes need the whole f64 check: held objects (tested here by their
+//! bounding sphere). Lanes in none of these are free.
 //!
 //! A link pair collides in fast mode only where all three conservative tests hit: A's spheres
 //! against B's true shapes, B's spheres against A's shapes, and sphere against sphere. Each test
@@ -190,18 +191,18 @@ struct LaneObject {
 enum PairKind {
     /// Across the arms: the three sphere tests, definite in fast mode.
     Cross,
-    /// Within one arm: the sphere tests, settled by the f64 checker.
+    /// Within one arm: the sphere tests; hits are settled by the exact test of the pair.
     SameArm,
-    /// Within one arm, with a clearance table: lanes it cannot certify are settled by the exact
-    /// test of this pair alone (`pair` indexes the checker's pairs).
-    Table { table: usize, pair: usize },
+    /// Within one arm, with a clearance table (index): lanes it cannot certify are settled by the
+    /// exact test of the pair.
+    Table(usize),
 }
 
-/// Bodies of one group pair, with how each pair is tested.
+/// Bodies of one group pair: (body a, body b, index among the checker's pairs, how it is tested).
 #[derive(Clone, Debug)]
 struct GroupPairs {
     groups: (usize, usize),
-    pairs: Vec<(usize, usize, PairKind)>,
+    pairs: Vec<(usize, usize, usize, PairKind)>,
 }
 
 /// The checker's robot, obstacles and pairs, compiled for the kernel.
@@ -301,13 +302,13 @@ impl LaneModel {
         for (pair, &(a, b)) in checker.self_pairs.iter().enumerate() {
             let key = (bodies[a].group.min(bodies[b].group), bodies[a].group.max(bodies[b].group));
             let kind = match checker.pair_table_of[pair] {
-                Some(table) => PairKind::Table { table, pair },
+                Some(table) => PairKind::Table(table),
                 None if bodies[a].arm == bodies[b].arm => PairKind::SameArm,
                 None => PairKind::Cross,
             };
             match group_pairs.iter_mut().find(|g| g.groups == key) {
-                Some(g) => g.pairs.push((a, b, kind)),
-                None => group_pairs.push(GroupPairs { groups: key, pairs: vec![(a, b, kind)] }),
+                Some(g) => g.pairs.push((a, b, pair, kind)),
+                None => group_pairs.push(GroupPairs { groups: key, pairs: vec![(a, b, pair, kind)] }),
             }
         }
         let objects = std::array::from_fn(|arm| {
@@ -358,25 +359,11 @@ impl LaneModel {
         let (left, right) = data.q.split_at(self.split);
         self.chains[0].forward_kinematics(left, &mut data.frames[0]);
         self.chains[1].forward_kinematics(right, &mut data.frames[1]);
-        self.check_placed(data, mode, stop_at_first)
-    }
-
-    fn check_placed(&self, data: &mut LaneData, mode: CheckMode, stop_at_first: bool) -> LaneVerdict {
         self.place_bounds(data);
         data.suspect_pairs.clear();
         data.suspect_primitives.clear();
         let exact = mode == CheckMode::Exact;
         let (mut definite, mut suspect) = (LaneMask::NONE, LaneMask::NONE);
-        // Files `hits` as definite or to be settled; true when the caller may stop.
-        let mut record = |hits: LaneMask, settle: bool| {
-            if settle || exact {
-                suspect |= hits;
-                false
-            } else {
-                definite |= hits;
-                stop_at_first
-            }
-        };
         let count = self.primitives.len();
         'checks: {
             for group in 0..self.groups {
@@ -416,7 +403,8 @@ impl LaneModel {
                         if open.any() {
                             data.suspect_primitives.push((b, p, open.bits()));
                         }
-                        if proven.any() && record(proven, false) {
+                        definite |= proven;
+                        if stop_at_first && definite.any() {
                             break 'checks;
                         }
                     }
@@ -428,25 +416,31 @@ impl LaneModel {
                 if !near.any() {
                     continue;
                 }
-                for &(a, b, kind) in &group_pair.pairs {
+                for &(a, b, pair, kind) in &group_pair.pairs {
                     let candidates = spheres_overlap(&data.bound_centre[a], self.bodies[a].bound_radius, &data.bound_centre[b], self.bodies[b].bound_radius) & near;
                     if !candidates.any() {
                         continue;
                     }
                     let hits = match kind {
-                        PairKind::Table { table, pair } => {
+                        PairKind::Table(table) => {
                             let table = &self.pair_tables[table];
                             let q_arm = if table.arm == 0 { &data.q[..self.split] } else { &data.q[self.split..] };
-                            let open = candidates & !table.certifies_lanes(q_arm);
-                            if open.any() {
-                                data.suspect_pairs.push((pair, open.bits()));
-                            }
-                            continue;
+                            candidates & !table.certifies_lanes(q_arm)
                         }
                         _ => self.pair_hits(data, a, b, candidates),
                     };
-                    if hits.any() && record(hits, kind == PairKind::SameArm) {
-                        break 'checks;
+                    if !hits.any() {
+                        continue;
+                    }
+                    // Cross-arm hits are collisions in fast mode; the rest are settled by the exact
+                    // test of this pair alone.
+                    if kind == PairKind::Cross && !exact {
+                        definite |= hits;
+                        if stop_at_first {
+                            break 'checks;
+                        }
+                    } else {
+                        data.suspect_pairs.push((pair, hits.bits()));
                     }
                 }
             }
