@@ -9,7 +9,7 @@
 // Lane loops index several arrays in step on purpose: that is the form LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
 
-use std::ops::{Add, Sub};
+use std::ops::{Add, Mul, Sub};
 
 /// Lanes per bundle: 8 f32 fill one AVX2 register. 16 lanes (one AVX-512 register) measured no
 /// faster per configuration on batches, and doubled the cost of a single check.
@@ -112,6 +112,14 @@ impl Add for Lanes {
     #[inline(always)]
     fn add(self, other: Lanes) -> Lanes {
         lanewise!(self, other, +)
+    }
+}
+
+impl Mul for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn mul(self, other: Lanes) -> Lanes {
+        lanewise!(self, other, *)
     }
 }
 

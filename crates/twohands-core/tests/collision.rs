@@ -97,37 +97,111 @@ fn probe_check_cost() {
     println!("fast check of a free configuration: {:.0} ns ({hits} fast hits of 200000)", start.elapsed().as_nanos() as f64 / 200_000.0);
 }
 
-#[test]
-fn motion_checks_equal_checking_every_state() {
-    let checker = checker();
-    let robot = checker.robot.clone();
-    let mut data = checker.data();
-    let mut seed = 21u64;
-    let mut next = || {
+/// The checker of [`checker`], with the default scene's cart as well, and optionally a bottle in
+/// the left hand, so that held objects take part in the motion checks.
+fn scene_checker(holding: bool) -> CollisionChecker {
+    let mut checker = checker();
+    let mut obstacles = checker.obstacles.clone();
+    obstacles.push(Obstacle::new("cart", Primitive::Box { half: [0.3, 0.3, 0.3] }, Frame::from_translation([0.2, -0.8, 0.3])).unwrap());
+    checker.set_obstacles(obstacles);
+    if holding {
+        checker.attach(0, "bottle", Primitive::Cylinder { radius: 0.035, half_length: 0.1 }, Frame::from_translation([0.0, 0.0, 0.05]), 0.005).unwrap();
+    }
+    checker
+}
+
+fn lcg(seed: u64) -> impl FnMut() -> f64 {
+    let mut seed = seed;
+    move || {
         seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    }
+}
+
+#[test]
+fn motion_checks_equal_checking_every_state() {
+    for holding in [false, true] {
+        let checker = scene_checker(holding);
+        let robot = checker.robot.clone();
+        let mut data = checker.data();
+        let mut next = lcg(21);
+        let mut home = robot.arms[0].home.clone();
+        home.extend_from_slice(&robot.arms[1].home);
+        for mode in [CheckMode::Fast, CheckMode::Exact] {
+            let (mut hits, mut free, mut scratch) = (0, 0, Vec::new());
+            for case in 0..300 {
+                // Segments from near home outward, of mixed lengths, so that both outcomes occur.
+                let scale = [0.2, 0.6, 1.5][case % 3];
+                let start: Vec<f64> = home.iter().map(|h| h + scale * 0.3 * (next() - 0.5)).collect();
+                let end: Vec<f64> = start.iter().map(|s| s + scale * (next() - 0.5)).collect();
+                let step = 0.01;
+                let (checked, swept) = collision::check_motion(&checker, &mut data, &start, &end, step, mode, &mut scratch);
+                let span = start.iter().zip(&end).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
+                let steps = (span / step).ceil().max(1.0) as usize;
+                let brute = (0..=steps).any(|k| {
+                    let t = k as f64 / steps as f64;
+                    let q: Vec<f64> = start.iter().zip(&end).map(|(a, b)| a + (b - a) * t).collect();
+                    checker.first_collision(&mut data, &q, mode).is_some()
+                });
+                assert_eq!(swept, brute, "holding {holding}, {mode:?}, case {case}");
+                assert!(checked <= steps + 1 && (swept || checked == steps + 1), "{checked} of {} states", steps + 1);
+                if brute { hits += 1 } else { free += 1 }
+            }
+            assert!(hits > 40 && free > 40, "holding {holding}, {mode:?}: hits {hits} free {free}");
+        }
+    }
+}
+
+/// A lane that a sweep leaves free proves every configuration of its stretch free, including
+/// configurations between the segment's states (the bound is on the whole joint box).
+#[test]
+fn swept_lanes_only_clear_stretches_without_collisions() {
+    for holding in [false, true] {
+        let checker = scene_checker(holding);
+        let (cleared, mean_half_width) = check_swept_lanes(&checker);
+        println!("holding {holding}: {cleared} lanes cleared, mean half-width {mean_half_width:.3}");
+        if !holding {
+            assert!(cleared > 600, "only {cleared} lanes cleared");
+            assert!(mean_half_width > 0.01, "cleared stretches are too narrow to test the bound");
+        }
+    }
+}
+
+/// Sweeps random stretches and checks every cleared one at random configurations of its joint
+/// box; returns the lanes cleared and their mean half-width.
+fn check_swept_lanes(checker: &CollisionChecker) -> (usize, f64) {
+    let robot = checker.robot.clone();
+    let model = checker.lane_model();
+    let mut data = checker.data();
+    let mut next = lcg(5);
     let mut home = robot.arms[0].home.clone();
     home.extend_from_slice(&robot.arms[1].home);
-    let (mut hits, mut free, mut scratch) = (0, 0, Vec::new());
-    for case in 0..400 {
-        // Segments from near home outward, of mixed lengths, so that both outcomes occur.
-        let scale = [0.2, 0.6, 1.5][case % 3];
-        let start: Vec<f64> = home.iter().map(|h| h + scale * 0.3 * (next() - 0.5)).collect();
-        let end: Vec<f64> = start.iter().map(|s| s + scale * (next() - 0.5)).collect();
-        let step = 0.01;
-        let (_, swept) = collision::check_motion(&checker, &mut data, &start, &end, step, CheckMode::Fast, &mut scratch);
-        let span = start.iter().zip(&end).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
-        let steps = (span / step).ceil().max(1.0) as usize;
-        let brute = (0..=steps).any(|k| {
-            let t = k as f64 / steps as f64;
-            let q: Vec<f64> = start.iter().zip(&end).map(|(a, b)| a + (b - a) * t).collect();
-            checker.first_collision(&mut data, &q, CheckMode::Fast).is_some()
-        });
-        assert_eq!(swept, brute, "case {case}");
-        if brute { hits += 1 } else { free += 1 }
+    let (mut cleared, mut widths) = (0, 0.0);
+    for _ in 0..1000 {
+        let start: Vec<f64> = home.iter().map(|h| h + 0.8 * (next() - 0.5)).collect();
+        let end: Vec<f64> = start.iter().map(|s| s + 0.4 * (next() - 0.5)).collect();
+        model.begin_sweep(&mut data.lanes, &start, &end);
+        let middles: Vec<f64> = (0..8).map(|_| next()).collect();
+        let halves: Vec<f64> = (0..8).map(|_| 0.3 * next() * next()).collect();
+        data.lanes.half_width = twohands_core::vector::Lanes(std::array::from_fn(|l| halves[l] as f32));
+        for j in 0..checker.dof() {
+            data.lanes.q[j] = twohands_core::vector::Lanes(std::array::from_fn(|l| (start[j] + (end[j] - start[j]) * middles[l]) as f32));
+        }
+        let verdict = model.check(&mut data.lanes, CheckMode::Fast, false);
+        model.end_sweep(&mut data.lanes);
+        let open = verdict.definite | verdict.suspect | verdict.pairs_open;
+        for l in (0..8).filter(|l| open >> l & 1 == 0) {
+            cleared += 1;
+            widths += halves[l];
+            for _ in 0..20 {
+                // Any point of the joint box around the middle, not only on the segment.
+                // Mostly corners of the box, where the links move farthest.
+                let q: Vec<f64> = (0..checker.dof()).map(|j| start[j] + (end[j] - start[j]) * middles[l] + (end[j] - start[j]).abs() * halves[l] * if next() < 0.5 { -1.0 } else { 1.0 }).collect();
+                assert!(checker.first_collision(&mut data, &q, CheckMode::Fast).is_none(), "cleared lane collides at {q:?}");
+            }
+        }
     }
-    assert!(hits > 40 && free > 40, "hits {hits} free {free}");
+    (cleared, widths / cleared.max(1) as f64)
 }
 
 /// Uniform configurations over the sampling limits: most collide, at every depth, so links sit at
@@ -187,4 +261,45 @@ fn clearance_tables_only_certify_pairs_apart() {
         }
     }
     assert!(certified * 10 > checked * 7, "tables certify {certified} of {checked}");
+}
+
+/// In a sweep, a table certifies a lane only if the pair is apart over the lane's whole joint box;
+/// without one, the lane path agrees with the scalar lookup.
+#[test]
+fn swept_clearance_tables_only_certify_pairs_apart_over_the_box() {
+    use twohands_core::vector::{Lanes, LANES};
+    let checker = checker();
+    let robot = checker.robot.clone();
+    let split = robot.arms[0].chain.dof();
+    let mut data = checker.data();
+    let mut next = lcg(17);
+    let (mut swept, mut boxes) = (0, 0);
+    let configurations = mixed_configurations(&robot, 4000, 3);
+    for block in configurations.chunks(LANES) {
+        let rates: Vec<f32> = (0..checker.dof()).map(|_| (0.5 * next()) as f32).collect();
+        let half_width = Lanes(std::array::from_fn(|_| (0.4 * next() * next()) as f32));
+        for table in checker.pair_tables() {
+            let range = if table.arm == 0 { 0..split } else { split..checker.dof() };
+            let q_arm: Vec<Lanes> = range.clone().map(|j| Lanes(std::array::from_fn(|l| block[l % block.len()][j] as f32))).collect();
+            let single = table.certifies_lanes(&q_arm, None).bits();
+            let sweep = table.certifies_lanes(&q_arm, Some((&half_width, &rates[range.clone()]))).bits();
+            for l in 0..LANES {
+                let q = &block[l % block.len()];
+                let q32: Vec<f64> = q.iter().map(|&x| x as f32 as f64).collect();
+                assert_eq!(single >> l & 1 == 1, table.certifies(&q32[range.clone()]), "lane and scalar lookups disagree");
+                boxes += 1;
+                if sweep >> l & 1 == 0 {
+                    continue;
+                }
+                swept += 1;
+                for _ in 0..10 {
+                    // Corners of the box, where the links move farthest.
+                    let p: Vec<f64> = q32.iter().zip(&rates).map(|(x, r)| x + (*r as f64) * half_width.0[l] as f64 * if next() < 0.5 { -1.0 } else { 1.0 }).collect();
+                    let distance = checker.pair_distance(&mut data, &p, table.a, table.b);
+                    assert!(distance > 0.0, "swept certification of a pair at distance {distance}");
+                }
+            }
+        }
+    }
+    assert!(swept * 2 > boxes, "sweeps certify {swept} of {boxes}");
 }

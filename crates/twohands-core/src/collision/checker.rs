@@ -152,6 +152,8 @@ pub struct CheckerData {
     group_lower: [Vector3<f64>; 2 * GROUPS_PER_ARM],
     group_upper: [Vector3<f64>; 2 * GROUPS_PER_ARM],
     pub lanes: Box<LaneData>,
+    /// Motion checks' queue of segment stretches still to certify.
+    pub(super) stretches: Vec<(usize, usize)>,
 }
 
 impl CollisionChecker {
@@ -339,6 +341,7 @@ impl CollisionChecker {
             group_lower: [Vector3::zeros(); 2 * GROUPS_PER_ARM],
             group_upper: [Vector3::zeros(); 2 * GROUPS_PER_ARM],
             lanes: Box::new(self.lane_model().data()),
+            stretches: Vec::new(),
         }
     }
 

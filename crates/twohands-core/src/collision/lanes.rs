@@ -29,7 +29,7 @@ use std::sync::Arc;
 
 use super::checker::{CheckMode, CollisionChecker};
 use super::environment::Obstacle;
-use super::pair_table::PairTable;
+use super::pair_table::{lever, Extent, PairTable};
 use super::shapes::Primitive;
 use crate::kinematics::{FixedTransform, LaneChain, LaneFrame};
 use crate::math::Frame;
@@ -105,8 +105,8 @@ impl LaneShape {
 
     /// Lanes where the sphere at `local` (in the shape's frame) of radius `r` touches the shape.
     #[inline(always)]
-    fn hits(&self, local: &Point, r: f32) -> LaneMask {
-        self.distance(local).le(Lanes::splat(r))
+    fn hits(&self, local: &Point, r: Lanes) -> LaneMask {
+        self.distance(local).le(r)
     }
 }
 
@@ -153,7 +153,7 @@ impl LanePrimitive {
 
     /// Lanes where the sphere (world centre `p`, radius `r` already inflated) touches the shape.
     #[inline(always)]
-    fn hits(&self, p: &Point, r: f32) -> LaneMask {
+    fn hits(&self, p: &Point, r: Lanes) -> LaneMask {
         self.shape.hits(&self.local(p), r)
     }
 }
@@ -178,12 +178,16 @@ struct LaneBody {
     deep: f32,
     spheres: Range<usize>,
     parts: Vec<LanePart>,
+    /// Per joint of its arm: how far any point of the body's bounding sphere moves per radian
+    /// (or metre) of that joint, for motion sweeps.
+    levers: Vec<f32>,
 }
 
 #[derive(Clone, Debug)]
 struct LaneObject {
     bound: [f32; 3],
     radius: f32,
+    levers: Vec<f32>,
 }
 
 /// How a body pair is tested.
@@ -233,6 +237,19 @@ pub struct LaneData {
     world: Vec<Point>,
     placed: Vec<bool>,
     object_centre: [Point; 2],
+    /// In a motion sweep (between [`LaneModel::begin_sweep`] and [`LaneModel::end_sweep`]), lane
+    /// l stands for every configuration within `half_width[l]` · |end − start| of its own, joint
+    /// by joint: each body's tests are widened by the most it can move over that range.
+    pub half_width: Lanes,
+    sweeping: bool,
+    /// |end − start| per joint (left arm, then right), and per body and held object the most it
+    /// moves per unit of half-width.
+    sweep_rates: Vec<f32>,
+    body_rates: Vec<f32>,
+    object_rates: [f32; 2],
+    /// This check's widening per body and held object (zero outside sweeps).
+    margin: Vec<Lanes>,
+    object_margin: [Lanes; 2],
     /// After a check: pairs (indices into the checker's pairs) that some lanes must settle with
     /// that pair's exact test alone.
     pub suspect_pairs: Vec<(usize, Mask)>,
@@ -270,7 +287,12 @@ impl LaneModel {
                         LanePart { offset: FixedTransform::new(&offset.compose(&Frame::from_translation(centre))), shape }
                     })
                     .collect();
+                let chain = &robot.arms[m.arm].chain;
+                let centre = body.bound.centre;
+                let extent = Extent { radial: centre.x.hypot(centre.y) + body.bound.radius, full: centre.norm() + body.bound.radius };
+                let levers = (0..chain.dof()).map(|k| if k <= m.joint { f(lever(chain, k, m.joint, extent)) } else { 0.0 }).collect();
                 LaneBody {
+                    levers,
                     arm: m.arm,
                     joint: m.joint,
                     group,
@@ -312,12 +334,19 @@ impl LaneModel {
             }
         }
         let objects = std::array::from_fn(|arm| {
-            checker.attached[arm].as_ref().map(|object| LaneObject {
-                bound: std::array::from_fn(|i| f(object.bound.centre[i])),
-                radius: f(object.bound.radius) + LANE_MARGIN,
+            checker.attached[arm].as_ref().map(|object| {
+                let chain = &robot.arms[arm].chain;
+                let last = chain.dof() - 1;
+                // The bound's centre in the last joint's frame, where the levers are measured.
+                let centre = chain.tcp_offset.transform_point(&object.bound.centre);
+                let extent = Extent { radial: centre.x.hypot(centre.y) + object.bound.radius, full: centre.norm() + object.bound.radius };
+                LaneObject {
+                    bound: std::array::from_fn(|i| f(object.bound.centre[i])),
+                    radius: f(object.bound.radius) + LANE_MARGIN,
+                    levers: (0..chain.dof()).map(|k| f(lever(chain, k, last, extent))).collect(),
+                }
             })
         });
-        if std::env::var("LANEDEBUG").is_ok() { eprintln!("prims {} bodies {} group_pairs {:?} gp_bodies {:?}", primitives.len(), bodies.len(), group_pairs.iter().map(|g| (g.groups, g.pairs.len())).collect::<Vec<_>>(), group_primitive_bodies.iter().map(|v| v.len()).collect::<Vec<_>>()); }
         LaneModel {
             split: robot.arms[0].chain.dof(),
             chains,
@@ -344,6 +373,13 @@ impl LaneModel {
             world: vec![point; self.sphere_radius.len()],
             placed: vec![false; self.bodies.len()],
             object_centre: [point; 2],
+            half_width: Lanes::ZERO,
+            sweeping: false,
+            sweep_rates: vec![0.0; self.dof()],
+            body_rates: vec![0.0; self.bodies.len()],
+            object_rates: [0.0; 2],
+            margin: vec![Lanes::ZERO; self.bodies.len()],
+            object_margin: [Lanes::ZERO; 2],
             suspect_pairs: Vec::new(),
             suspect_primitives: Vec::new(),
         }
@@ -353,12 +389,48 @@ impl LaneModel {
         self.split + self.chains[1].dof()
     }
 
+    /// Starts a sweep of the segment from `start` to `end`: until [`LaneModel::end_sweep`], each
+    /// check widens every test by the most the bodies move within `data.half_width` of the lanes'
+    /// configurations, so that a free lane proves that whole stretch of the segment free.
+    pub fn begin_sweep(&self, data: &mut LaneData, start: &[f64], end: &[f64]) {
+        for ((rate, a), b) in data.sweep_rates.iter_mut().zip(start).zip(end) {
+            // Rounded up, so that f32 never shrinks the motion.
+            *rate = ((b - a).abs() * (1.0 + 1e-6)) as f32;
+        }
+        let offset = |arm: usize| if arm == 0 { 0 } else { self.split };
+        for (rate, body) in data.body_rates.iter_mut().zip(&self.bodies) {
+            let rates = &data.sweep_rates[offset(body.arm)..];
+            *rate = body.levers.iter().zip(rates).map(|(lever, rate)| lever * rate).sum();
+        }
+        for arm in 0..2 {
+            let rates = &data.sweep_rates[offset(arm)..];
+            data.object_rates[arm] = self.objects[arm].as_ref().map_or(0.0, |object| object.levers.iter().zip(rates).map(|(lever, rate)| lever * rate).sum());
+        }
+        data.sweeping = true;
+    }
+
+    /// Ends a sweep: checks are of the lanes' configurations alone again.
+    pub fn end_sweep(&self, data: &mut LaneData) {
+        data.sweeping = false;
+        data.half_width = Lanes::ZERO;
+        data.margin.iter_mut().for_each(|m| *m = Lanes::ZERO);
+        data.object_margin = [Lanes::ZERO; 2];
+    }
+
     /// Checks the configurations in `data.q`. With `stop_at_first`, returns as soon as one lane
     /// is definitely in collision (the other lanes' verdicts are then incomplete).
     pub fn check(&self, data: &mut LaneData, mode: CheckMode, stop_at_first: bool) -> LaneVerdict {
         let (left, right) = data.q.split_at(self.split);
         self.chains[0].forward_kinematics(left, &mut data.frames[0]);
         self.chains[1].forward_kinematics(right, &mut data.frames[1]);
+        if data.sweeping {
+            for (margin, &rate) in data.margin.iter_mut().zip(&data.body_rates) {
+                *margin = data.half_width * Lanes::splat(rate);
+            }
+            for arm in 0..2 {
+                data.object_margin[arm] = data.half_width * Lanes::splat(data.object_rates[arm]);
+            }
+        }
         self.place_bounds(data);
         data.suspect_pairs.clear();
         data.suspect_primitives.clear();
@@ -378,7 +450,7 @@ impl LaneModel {
                     }
                     for &b in members {
                         let body = &self.bodies[b];
-                        let candidates = primitive.hits(&data.bound_centre[b], body.bound_radius) & near;
+                        let candidates = primitive.hits(&data.bound_centre[b], Lanes::splat(body.bound_radius) + data.margin[b]) & near;
                         if !candidates.any() {
                             continue;
                         }
@@ -386,7 +458,7 @@ impl LaneModel {
                         let (mut hits, mut deep) = (LaneMask::NONE, LaneMask::NONE);
                         for s in body.spheres.clone() {
                             let distance = primitive.shape.distance(&primitive.local(&data.world[s]));
-                            let r = Lanes::splat(self.sphere_radius[s]);
+                            let r = Lanes::splat(self.sphere_radius[s]) + data.margin[b];
                             hits |= distance.le(r) & candidates;
                             deep |= distance.le(r - Lanes::splat(body.deep)) & candidates;
                             if candidates.within(deep) {
@@ -417,15 +489,17 @@ impl LaneModel {
                     continue;
                 }
                 for &(a, b, pair, kind) in &group_pair.pairs {
-                    let candidates = spheres_overlap(&data.bound_centre[a], self.bodies[a].bound_radius, &data.bound_centre[b], self.bodies[b].bound_radius) & near;
+                    let reach = Lanes::splat(self.bodies[a].bound_radius + self.bodies[b].bound_radius) + data.margin[a] + data.margin[b];
+                    let candidates = spheres_overlap(&data.bound_centre[a], &data.bound_centre[b], reach) & near;
                     if !candidates.any() {
                         continue;
                     }
                     let hits = match kind {
                         PairKind::Table(table) => {
                             let table = &self.pair_tables[table];
-                            let q_arm = if table.arm == 0 { &data.q[..self.split] } else { &data.q[self.split..] };
-                            candidates & !table.certifies_lanes(q_arm)
+                            let range = if table.arm == 0 { 0..self.split } else { self.split..self.dof() };
+                            let sweep = data.sweeping.then(|| (&data.half_width, &data.sweep_rates[range.clone()]));
+                            candidates & !table.certifies_lanes(&data.q[range], sweep)
                         }
                         _ => self.pair_hits(data, a, b, candidates),
                     };
@@ -462,7 +536,7 @@ impl LaneModel {
         data.group_upper.iter_mut().for_each(|p| *p = [Lanes::splat(f32::NEG_INFINITY); 3]);
         for (b, body) in self.bodies.iter().enumerate() {
             let centre = data.frames[body.arm][body.joint].transform_point(body.bound);
-            let r = Lanes::splat(body.bound_radius);
+            let r = Lanes::splat(body.bound_radius) + data.margin[b];
             let (lower, upper) = (&mut data.group_lower[body.group], &mut data.group_upper[body.group]);
             for i in 0..3 {
                 lower[i] = lower[i].min(centre[i] - r);
@@ -510,11 +584,13 @@ impl LaneModel {
     fn spheres_touch_parts(&self, data: &LaneData, body: usize, other: usize, candidates: LaneMask) -> LaneMask {
         let target = &self.bodies[other];
         let anchor = &data.frames[target.arm][target.joint];
+        // Both bodies move within a sweep, the part as well as the spheres.
+        let margin = data.margin[body] + data.margin[other];
         let mut hits = LaneMask::NONE;
         for part in &target.parts {
             let frame = anchor.then(&part.offset);
             for s in self.bodies[body].spheres.clone() {
-                hits |= part.shape.hits(&to_local(&frame, &data.world[s]), self.sphere_radius[s]) & candidates;
+                hits |= part.shape.hits(&to_local(&frame, &data.world[s]), Lanes::splat(self.sphere_radius[s]) + margin) & candidates;
                 if candidates.within(hits) {
                     return hits;
                 }
@@ -526,14 +602,16 @@ impl LaneModel {
     /// Lanes among `candidates` where a sphere of body `a` meets a sphere of body `b`.
     fn spheres_touch_spheres(&self, data: &LaneData, a: usize, b: usize, candidates: LaneMask) -> LaneMask {
         let (bound_b, radius_b) = (data.bound_centre[b], self.bodies[b].bound_radius);
+        let margin = data.margin[a] + data.margin[b];
         let mut hits = LaneMask::NONE;
         for i in self.bodies[a].spheres.clone() {
-            let near = spheres_overlap(&data.world[i], self.sphere_radius[i], &bound_b, radius_b) & candidates & !hits;
+            let reach_i = Lanes::splat(self.sphere_radius[i]) + margin;
+            let near = spheres_overlap(&data.world[i], &bound_b, reach_i + Lanes::splat(radius_b)) & candidates & !hits;
             if !near.any() {
                 continue;
             }
             for j in self.bodies[b].spheres.clone() {
-                hits |= spheres_overlap(&data.world[i], self.sphere_radius[i], &data.world[j], self.sphere_radius[j]) & near;
+                hits |= spheres_overlap(&data.world[i], &data.world[j], reach_i + Lanes::splat(self.sphere_radius[j])) & near;
             }
             if candidates.within(hits) {
                 break;
@@ -545,17 +623,18 @@ impl LaneModel {
     /// Lanes where the held object's bounding sphere comes near anything it may not touch.
     fn object_near(&self, data: &LaneData, arm: usize, object: &LaneObject) -> LaneMask {
         let centre = &data.object_centre[arm];
+        let radius = Lanes::splat(object.radius) + data.object_margin[arm];
         let mut near = LaneMask::NONE;
         for primitive in &self.primitives {
-            near |= primitive.hits(centre, object.radius);
+            near |= primitive.hits(centre, radius);
         }
         for (b, body) in self.bodies.iter().enumerate() {
             if !(body.arm == arm && body.is_gripper) {
-                near |= spheres_overlap(centre, object.radius, &data.bound_centre[b], body.bound_radius);
+                near |= spheres_overlap(centre, &data.bound_centre[b], radius + Lanes::splat(body.bound_radius) + data.margin[b]);
             }
         }
         if let Some(other) = &self.objects[1 - arm] {
-            near |= spheres_overlap(centre, object.radius, &data.object_centre[1 - arm], other.radius);
+            near |= spheres_overlap(centre, &data.object_centre[1 - arm], radius + Lanes::splat(other.radius) + data.object_margin[1 - arm]);
         }
         near
     }
@@ -575,13 +654,13 @@ fn to_local(frame: &LaneFrame, p: &Point) -> Point {
     local
 }
 
+/// Lanes where spheres centred at `a` and `b` touch, `reach` being the sum of their radii.
 #[inline(always)]
-fn spheres_overlap(a: &Point, ra: f32, b: &Point, rb: f32) -> LaneMask {
-    let reach = (ra + rb) * (ra + rb);
+fn spheres_overlap(a: &Point, b: &Point, reach: Lanes) -> LaneMask {
     let mut out = [0u32; LANES];
     for (l, slot) in out.iter_mut().enumerate() {
         let (dx, dy, dz) = (a[0].0[l] - b[0].0[l], a[1].0[l] - b[1].0[l], a[2].0[l] - b[2].0[l]);
-        *slot = if dx.mul_add(dx, dy.mul_add(dy, dz * dz)) <= reach { u32::MAX } else { 0 };
+        *slot = if dx.mul_add(dx, dy.mul_add(dy, dz * dz)) <= reach.0[l] * reach.0[l] { u32::MAX } else { 0 };
     }
     LaneMask(out)
 }

@@ -6,8 +6,13 @@
 //! once over those joints' ranges. A query takes the nearest grid node: the clearance there,
 //! less the most the geometry can move within half a grid step (a Lipschitz bound: each joint k
 //! moves the far link by at most its lever arm L_k per radian), is a certified lower bound on the
-//! clearance at the query. Where that bound is positive the pair is free; elsewhere the exact
-//! test decides.
+//! clearance at the query. Where that bound is positive the pair is free. Cells in the band
+//! where it is not, but the pair may still be apart, are refined into sub-cells with a smaller
+//! slack; where neither decides, the exact test does.
+//!
+//! Motion sweeps ask more: that the pair is apart over a whole box of joint values around the
+//! query. The nearest node's clearance, stored rounded down, answers that with the same
+//! Lipschitz bound over half a step plus the box.
 
 // Lane loops index several arrays in step on purpose: that is the form LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
@@ -47,16 +52,34 @@ pub struct PairTable {
     lower: Vec<f64>,
     inverse_step: Vec<f64>,
     counts: Vec<usize>,
-    /// Certified clearance of each node's half-step neighbourhood (row-major over `joints`).
-    clearance: Vec<f32>,
+    /// A bit per node (row-major over `joints`): whether the node's half-step neighbourhood is
+    /// certified clear. Bits, so that a two-joint table stays 32 KiB and in cache.
+    certified: Vec<u32>,
+    /// Per node, the exact clearance at the node rounded down to a multiple of [`CLEARANCE_UNIT`]
+    /// of the slack (saturating), for sweeps, which certify a wider neighbourhood.
+    clearance: Vec<u32>,
+    /// Per joint: the most the link moves per grid step of that joint (lever × step), in metres.
+    step_motion: Vec<f32>,
+    /// Per node, for nodes whose cell is neither certified nor surely in contact: a bit per
+    /// sub-cell of a grid `REFINE` times finer along each joint (row-major), whose slack is
+    /// `REFINE` times smaller. Empty for a table over no joints.
+    refined: Vec<u16>,
     pub slack: f64,
 }
+
+/// Clearances are stored in units of this share of the slack.
+const CLEARANCE_UNIT: f64 = 1.0 / 8.0;
+
+/// Sub-cells per joint in a refined cell: the band of clearances that no lookup decides shrinks
+/// by this factor. 3 settles 4% of free configurations of the default robot in f64 (2: 6%,
+/// 4: 3.4%, none: 10%) and builds its tables in 0.4 s (2: 0.3 s, 4: 0.7 s).
+const REFINE: usize = 3;
 
 impl PairTable {
     /// Whether the table proves the pair apart at the arm configuration `q_arm`.
     #[inline]
     pub fn certifies(&self, q_arm: &[f64]) -> bool {
-        let mut index = 0;
+        let (mut index, mut sub) = (0, 0);
         for (k, &joint) in self.joints.iter().enumerate() {
             let t = (q_arm[joint] - self.lower[k]) * self.inverse_step[k];
             let node = t.round();
@@ -64,31 +87,86 @@ impl PairTable {
                 return false;
             }
             index = index * self.counts[k] + node as usize;
+            sub = sub * REFINE + sub_cell((t - node) as f32);
         }
-        self.clearance[index] > 0.0
+        self.certified[index / 32] >> (index % 32) & 1 == 1 || self.refined.get(index).is_some_and(|bits| bits >> sub & 1 == 1)
     }
 
-    /// Lanes the table proves apart; `q_arm[j]` holds the arm's joint j of every lane.
+    /// Lanes the table proves apart; `q_arm[j]` holds the arm's joint j of every lane. With a
+    /// `sweep` (per-lane half-widths h and the arm's joint rates), lane l is proven apart over every
+    /// configuration within h_l · rate_j of `q_arm` in each joint j: the clearance at the nearest
+    /// node must exceed the most the link can move from there, half a step plus that range.
     #[inline]
-    pub fn certifies_lanes(&self, q_arm: &[Lanes]) -> LaneMask {
+    pub fn certifies_lanes(&self, q_arm: &[Lanes], sweep: Option<(&Lanes, &[f32])>) -> LaneMask {
         let mut index = [0u32; LANES];
         let mut inside = [true; LANES];
+        let mut reach = [0f32; LANES];
+        let mut sub = [0u32; LANES];
         for (k, &joint) in self.joints.iter().enumerate() {
             let (lower, inverse_step, count) = (self.lower[k] as f32, self.inverse_step[k] as f32, self.counts[k] as f32);
             for l in 0..LANES {
-                let node = ((q_arm[joint].0[l] - lower) * inverse_step).round_ties_even();
+                let t = (q_arm[joint].0[l] - lower) * inverse_step;
+                let node = t.round_ties_even();
                 inside[l] &= (node >= 0.0) & (node < count);
+                sub[l] = sub[l] * REFINE as u32 + sub_cell(t - node) as u32;
                 // Clamped into [0, count − 1], so the cast is exact; out-of-grid lanes are not certified.
                 let node = node.max(0.0).min(count - 1.0) as u32;
                 index[l] = index[l] * self.counts[k] as u32 + node;
             }
+            if let Some((half_width, rates)) = sweep {
+                let per_radian = self.step_motion[k] * inverse_step * rates[joint];
+                for l in 0..LANES {
+                    reach[l] += half_width.0[l] * per_radian;
+                }
+            }
         }
+        // Gathers, written so that they vectorise: indices are clamped into the tables, which
+        // lets LLVM drop the bounds checks.
+        let last_word = self.certified.len() - 1;
         let mut out = [0u32; LANES];
         for l in 0..LANES {
-            out[l] = if inside[l] && self.clearance[index[l] as usize] > 0.0 { u32::MAX } else { 0 };
+            let word = self.certified[((index[l] >> 5) as usize).min(last_word)];
+            out[l] = if inside[l] & (reach[l] <= 0.0) & ((word >> (index[l] & 31)) & 1 == 1) { u32::MAX } else { 0 };
+        }
+        if sweep.is_some() {
+            let (unit, slack) = ((self.slack * CLEARANCE_UNIT) as f32, self.slack as f32);
+            let last_word = self.clearance.len() - 1;
+            for l in 0..LANES {
+                let byte = (self.clearance[((index[l] >> 2) as usize).min(last_word)] >> ((index[l] & 3) * 8)) & 0xff;
+                if inside[l] & (reach[l] > 0.0) & (byte as f32 * unit > slack + reach[l]) {
+                    out[l] = u32::MAX;
+                }
+            }
+        }
+        // Single configurations that the coarse cell leaves open fall back on its refinement.
+        if !self.refined.is_empty() {
+            for l in 0..LANES {
+                if out[l] == 0 && inside[l] && reach[l] <= 0.0 && self.refined[index[l] as usize] >> sub[l] & 1 == 1 {
+                    out[l] = u32::MAX;
+                }
+            }
         }
         LaneMask(out)
     }
+}
+
+/// The sub-cell, 0..REFINE, of an offset in [−½, ½] from the nearest node (in grid steps).
+#[inline(always)]
+fn sub_cell(offset: f32) -> usize {
+    (((offset + 0.5) * REFINE as f32) as usize).min(REFINE - 1)
+}
+
+
+fn pack_bits(flags: &[bool]) -> Vec<u32> {
+    let mut words = vec![0u32; flags.len().div_ceil(32)];
+    for (i, _) in flags.iter().enumerate().filter(|(_, &f)| f) {
+        words[i / 32] |= 1 << (i % 32);
+    }
+    words
+}
+
+fn pack_bytes(bytes: &[u8]) -> Vec<u32> {
+    bytes.chunks(4).map(|chunk| chunk.iter().rev().fold(0, |word, &b| word << 8 | b as u32)).collect()
 }
 
 /// Exact distance between two moving bodies with the given anchor frames.
@@ -116,7 +194,7 @@ pub(super) struct Extent {
 /// moves per radian of joint k. The body's own joint turns it about its z axis, so only the
 /// radial extent counts; an earlier joint's axis passes through that joint's origin, which is at
 /// most the links in between away.
-fn lever(chain: &ArmChain, k: usize, jb: usize, extent: Extent) -> f64 {
+pub(super) fn lever(chain: &ArmChain, k: usize, jb: usize, extent: Extent) -> f64 {
     if chain.joints[k].prismatic {
         return 1.0;
     }
@@ -188,23 +266,51 @@ pub(super) fn build_pair_tables(robot: &Robot, moving: &[MovingBody], pairs: &[(
             let slack: f64 = levers.iter().zip(&steps).map(|(l, h)| l * h / 2.0).sum();
             let nodes: usize = counts.iter().product();
             let reference: Vec<f64> = (0..chain.dof()).map(|j| 0.0f64.clamp(chain.sample_lower[j], chain.sample_upper[j])).collect();
-            let clearance: Vec<f32> = (0..nodes)
+            // The exact clearance at `offsets` (in grid steps, per joint) from a node.
+            let clearance_at = |data: &mut ChainData, q: &mut Vec<f64>, node: usize, offsets: &[f64]| {
+                let mut rest = node;
+                for k in (0..joints.len()).rev() {
+                    q[joints[k]] = ranges[k].0 + ((rest % counts[k]) as f64 + offsets[k]) * steps[k];
+                    rest /= counts[k];
+                }
+                forward_kinematics(chain, data, q);
+                body_distance(&moving[a], &data.joint_frames[ja], &moving[b], &data.joint_frames[jb])
+            };
+            let zero = vec![0.0; joints.len()];
+            let sub_cells = REFINE.pow(joints.len() as u32);
+            let unit = slack * CLEARANCE_UNIT;
+            let cells: Vec<(bool, u8, u16)> = (0..nodes)
                 .into_par_iter()
                 .map_init(
-                    || (ChainData::new(chain), reference.clone()),
-                    |(data, q), node| {
-                        let mut rest = node;
-                        for k in (0..joints.len()).rev() {
-                            q[joints[k]] = ranges[k].0 + (rest % counts[k]) as f64 * steps[k];
-                            rest /= counts[k];
+                    || (ChainData::new(chain), reference.clone(), vec![0.0; joints.len()]),
+                    |(data, q, offsets), node| {
+                        // Kept clear of the f32 kernel's own round-off.
+                        let d = clearance_at(data, q, node, &zero) - 2e-5;
+                        let stored = (d / unit).floor().clamp(0.0, 255.0) as u8;
+                        if d - slack > 0.0 {
+                            return (true, stored, 0);
                         }
-                        forward_kinematics(chain, data, q);
-                        let d = body_distance(&moving[a], &data.joint_frames[ja], &moving[b], &data.joint_frames[jb]);
-                        // Round down in f32, and keep clear of the f32 kernel's own round-off.
-                        (d - slack - 2e-5) as f32
+                        if joints.is_empty() || d + slack <= 0.0 {
+                            return (false, stored, 0);
+                        }
+                        let mut bits = 0u16;
+                        for cell in 0..sub_cells {
+                            let mut rest = cell;
+                            for k in (0..joints.len()).rev() {
+                                offsets[k] = ((rest % REFINE) as f64 + 0.5) / REFINE as f64 - 0.5;
+                                rest /= REFINE;
+                            }
+                            if clearance_at(data, q, node, offsets) - slack / REFINE as f64 - 2e-5 > 0.0 {
+                                bits |= 1 << cell;
+                            }
+                        }
+                        (false, stored, bits)
                     },
                 )
                 .collect();
+            let certified: Vec<bool> = cells.iter().map(|c| c.0).collect();
+            let clearance = pack_bytes(&cells.iter().map(|c| c.1).collect::<Vec<u8>>());
+            let refined = if joints.is_empty() { Vec::new() } else { cells.iter().map(|c| c.2).collect() };
             PairTable {
                 a,
                 b,
@@ -213,7 +319,10 @@ pub(super) fn build_pair_tables(robot: &Robot, moving: &[MovingBody], pairs: &[(
                 inverse_step: steps.iter().map(|h| 1.0 / h).collect(),
                 counts,
                 joints,
+                certified: pack_bits(&certified),
                 clearance,
+                step_motion: levers.iter().zip(&steps).map(|(l, h)| (l * h * (1.0 + 1e-6)) as f32).collect(),
+                refined,
                 slack,
             }
         })

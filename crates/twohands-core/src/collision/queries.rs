@@ -67,44 +67,93 @@ pub fn check_batch(checker: &CollisionChecker, configurations: &[f64], mode: Che
     Ok(())
 }
 
+/// Stretches of a segment this long (in states) or shorter are checked state by state when a
+/// sweep over them cannot be certified; longer ones are halved.
+const SWEEP_SINGLES: usize = 3;
+
 /// Whether any of the interpolated states `start + (end − start)·k/steps`, k = 0..=steps, collides,
 /// with `steps` set by `max_step` on the largest joint motion. Returns (states checked, collides).
 ///
-/// The states are dealt to the kernel's lanes as a rake (VAMP's order): block b holds states
-/// b, b + B, b + 2B, … for B blocks, so the first block already samples the whole segment and a
-/// collision anywhere on it tends to end the check after one block.
+/// The states are certified in stretches (conservative advancement): a lane holds a stretch's
+/// middle state with every test widened by the most the bodies move within the stretch (a
+/// Lipschitz bound from each joint's lever arm, as the clearance tables use), so a free lane
+/// proves every state of the stretch free. The first block splits the whole segment over the
+/// lanes, so a collision anywhere tends to show at once; stretches that are not certified are
+/// halved, down to single states, which are checked exactly as `in_collision` checks them. The
+/// verdict is therefore the same as checking every state, and most states cost a fraction of a
+/// check.
 pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>) -> (usize, bool) {
+    let model = checker.lane_model();
+    model.begin_sweep(&mut data.lanes, start, end);
+    let result = sweep_motion(checker, data, start, end, max_step, mode, scratch);
+    model.end_sweep(&mut data.lanes);
+    result
+}
+
+fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>) -> (usize, bool) {
     let span = start.iter().zip(end).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
     let steps = (span / max_step).ceil().max(1.0) as usize;
-    let blocks = (steps + 1).div_ceil(LANES);
+    let states = steps + 1;
     let model = checker.lane_model();
-    let state = |l: usize, b: usize| (l * blocks + b).min(steps);
     scratch.resize(start.len(), 0.0);
+    // Stretches of states (first, last), oldest first.
+    let mut queue = std::mem::take(&mut data.stretches);
+    queue.clear();
+    let parts = states.min(LANES);
+    queue.extend((0..parts).map(|i| (i * states / parts, (i + 1) * states / parts - 1)));
+    let mut head = 0;
     let mut checked = 0;
-    for b in 0..blocks {
+    let collides = 'search: loop {
+        if head == queue.len() {
+            break false;
+        }
+        let block = head..(head + LANES).min(queue.len());
+        head = block.end;
+        let stretches: [(usize, usize); LANES] = std::array::from_fn(|l| queue[(block.start + l).min(block.end - 1)]);
+        let stretch = |l: usize| stretches[l];
+        let singles = (0..LANES).all(|l| stretch(l).0 == stretch(l).1);
+        // Middle and half-width of each lane's stretch, as fractions of the segment.
+        let middle = |l: usize| (stretch(l).0 + stretch(l).1) as f64 / (2 * steps) as f64;
+        data.lanes.half_width = Lanes(std::array::from_fn(|l| (((stretch(l).1 - stretch(l).0) as f64 / (2 * steps) as f64) * (1.0 + 1e-6)) as f32));
         for (j, lanes) in data.lanes.q.iter_mut().enumerate() {
             let (a, d) = (start[j], end[j] - start[j]);
-            *lanes = Lanes(std::array::from_fn(|l| (a + d * (state(l, b) as f64 / steps as f64)) as f32));
+            *lanes = Lanes(std::array::from_fn(|l| (a + d * middle(l)) as f32));
         }
-        let verdict = model.check(&mut data.lanes, mode, true);
-        checked += (0..LANES).filter(|&l| l * blocks + b <= steps).count();
-        if verdict.definite != 0 {
-            return (checked, true);
+        let verdict = model.check(&mut data.lanes, mode, singles);
+        let lanes = block.len();
+        let single = (0..lanes).filter(|&l| stretch(l).0 == stretch(l).1).fold(0u32, |mask, l| mask | 1 << l);
+        if verdict.definite & single != 0 {
+            checked += (verdict.definite & single).trailing_zeros() as usize + 1;
+            break true;
         }
-        let mut open = verdict.suspect | verdict.pairs_open;
-        while open != 0 {
-            let l = open.trailing_zeros() as usize;
-            open &= open - 1;
-            let t = state(l, b) as f64 / steps as f64;
+        let open = verdict.definite | verdict.suspect | verdict.pairs_open;
+        let mut settle = open & single;
+        while settle != 0 {
+            let l = settle.trailing_zeros() as usize;
+            settle &= settle - 1;
+            let t = middle(l);
             for ((q, a), e) in scratch.iter_mut().zip(start).zip(end) {
                 *q = a + (e - a) * t;
             }
             if checker.settle(data, scratch, &verdict, l, mode) {
-                return (checked, true);
+                checked += 1;
+                break 'search true;
             }
         }
-    }
-    (checked, false)
+        for l in 0..lanes {
+            let (first, last) = stretch(l);
+            if open >> l & 1 == 0 || first == last {
+                checked += last - first + 1;
+            } else if last - first < SWEEP_SINGLES {
+                queue.extend((first..=last).map(|k| (k, k)));
+            } else {
+                let half = (first + last) / 2;
+                queue.extend([(first, half), (half + 1, last)]);
+            }
+        }
+    };
+    data.stretches = queue;
+    (checked.min(states), collides)
 }
 
 /// `out[i]` = the segment from `starts` row i to `ends` row i collides somewhere, with states
