@@ -129,6 +129,7 @@ fn motion_checks_equal_checking_every_state() {
         home.extend_from_slice(&robot.arms[1].home);
         for mode in [CheckMode::Fast, CheckMode::Exact] {
             let (mut hits, mut free, mut scratch) = (0, 0, Vec::new());
+            let (mut starts, mut ends, mut expected) = (Vec::new(), Vec::new(), Vec::new());
             for case in 0..300 {
                 // Segments from near home outward, of mixed lengths, so that both outcomes occur.
                 let scale = [0.2, 0.6, 1.5][case % 3];
@@ -146,8 +147,16 @@ fn motion_checks_equal_checking_every_state() {
                 assert_eq!(swept, brute, "holding {holding}, {mode:?}, case {case}");
                 assert!(checked <= steps + 1 && (swept || checked == steps + 1), "{checked} of {} states", steps + 1);
                 if brute { hits += 1 } else { free += 1 }
+                starts.extend_from_slice(&start);
+                ends.extend_from_slice(&end);
+                expected.push(brute);
             }
             assert!(hits > 40 && free > 40, "holding {holding}, {mode:?}: hits {hits} free {free}");
+            for threads in [Threads::Count(1), Threads::All] {
+                let mut flags = vec![false; expected.len()];
+                collision::check_motions(&checker, &starts, &ends, 0.01, mode, threads, &mut flags).unwrap();
+                assert_eq!(flags, expected, "holding {holding}, {mode:?}: batched motions disagree");
+            }
         }
     }
 }

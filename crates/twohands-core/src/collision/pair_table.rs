@@ -101,16 +101,14 @@ impl PairTable {
         let mut index = [0u32; LANES];
         let mut inside = [true; LANES];
         let mut reach = [0f32; LANES];
-        let mut sub = [0u32; LANES];
         for (k, &joint) in self.joints.iter().enumerate() {
             let (lower, inverse_step, count) = (self.lower[k] as f32, self.inverse_step[k] as f32, self.counts[k] as f32);
             for l in 0..LANES {
-                let t = (q_arm[joint].0[l] - lower) * inverse_step;
-                let node = t.round_ties_even();
+                let node = ((q_arm[joint].0[l] - lower) * inverse_step).round_ties_even();
                 inside[l] &= (node >= 0.0) & (node < count);
-                sub[l] = sub[l] * REFINE as u32 + sub_cell(t - node) as u32;
-                // Clamped into [0, count − 1], so the cast is exact; out-of-grid lanes are not certified.
-                let node = node.max(0.0).min(count - 1.0) as u32;
+                // Clamped into [0, count − 1], so the cast is exact (and, to i32, one instruction);
+                // out-of-grid lanes are not certified.
+                let node = node.max(0.0).min(count - 1.0) as i32 as u32;
                 index[l] = index[l] * self.counts[k] as u32 + node;
             }
             if let Some((half_width, rates)) = sweep {
@@ -138,11 +136,19 @@ impl PairTable {
                 }
             }
         }
-        // Single configurations that the coarse cell leaves open fall back on its refinement.
+        // Single configurations that the coarse cell leaves open fall back on its refinement
+        // (rarely: the sub-cell is found only then).
         if !self.refined.is_empty() {
             for l in 0..LANES {
-                if out[l] == 0 && inside[l] && reach[l] <= 0.0 && self.refined[index[l] as usize] >> sub[l] & 1 == 1 {
-                    out[l] = u32::MAX;
+                if out[l] == 0 && inside[l] && reach[l] <= 0.0 {
+                    let mut sub = 0;
+                    for (k, &joint) in self.joints.iter().enumerate() {
+                        let t = (q_arm[joint].0[l] - self.lower[k] as f32) * self.inverse_step[k] as f32;
+                        sub = sub * REFINE + sub_cell(t - t.round_ties_even());
+                    }
+                    if self.refined[index[l] as usize] >> sub & 1 == 1 {
+                        out[l] = u32::MAX;
+                    }
                 }
             }
         }
@@ -155,7 +161,6 @@ impl PairTable {
 fn sub_cell(offset: f32) -> usize {
     (((offset + 0.5) * REFINE as f32) as usize).min(REFINE - 1)
 }
-
 
 fn pack_bits(flags: &[bool]) -> Vec<u32> {
     let mut words = vec![0u32; flags.len().div_ceil(32)];
