@@ -140,10 +140,11 @@ impl LaneMask {
     pub const NONE: LaneMask = LaneMask([0; LANES]);
     pub const ALL: LaneMask = LaneMask([u32::MAX; LANES]);
 
-    /// Whether any lane is set (an OR reduction, no per-lane branches).
+    /// Whether any lane is set: a whole-array compare, which compiles to one vector test
+    /// (`vptest`) where an OR reduction would take a chain of shuffles.
     #[inline(always)]
     pub fn any(self) -> bool {
-        self.0.iter().fold(0, |a, &b| a | b) != 0
+        self.0 != [0; LANES]
     }
 
     /// Whether every lane set in `self` is set in `other`.

@@ -98,7 +98,8 @@ impl PairTable {
     /// node must exceed the most the link can move from there, half a step plus that range.
     #[inline]
     pub fn certifies_lanes(&self, q_arm: &[Lanes], sweep: Option<(&Lanes, &[f32])>) -> LaneMask {
-        let mut index = [0u32; LANES];
+        // The node index is built in f32, exact below 2^24 nodes, and converted once.
+        let mut position = [0f32; LANES];
         let mut inside = [true; LANES];
         let mut reach = [0f32; LANES];
         for (k, &joint) in self.joints.iter().enumerate() {
@@ -106,10 +107,11 @@ impl PairTable {
             for l in 0..LANES {
                 let node = ((q_arm[joint].0[l] - lower) * inverse_step).round_ties_even();
                 inside[l] &= (node >= 0.0) & (node < count);
-                // Clamped into [0, count − 1], so the cast is exact (and, to i32, one instruction);
-                // out-of-grid lanes are not certified.
-                let node = node.max(0.0).min(count - 1.0) as i32 as u32;
-                index[l] = index[l] * self.counts[k] as u32 + node;
+                // Clamped into [0, count − 1] (plain compares: one instruction each); out-of-grid
+                // lanes are not certified.
+                let node = if node < 0.0 { 0.0 } else { node };
+                let node = if node > count - 1.0 { count - 1.0 } else { node };
+                position[l] = position[l].mul_add(count, node);
             }
             if let Some((half_width, rates)) = sweep {
                 let per_radian = self.step_motion[k] * inverse_step * rates[joint];
@@ -118,6 +120,7 @@ impl PairTable {
                 }
             }
         }
+        let index: [u32; LANES] = std::array::from_fn(|l| position[l] as u32);
         // Gathers, written so that they vectorise: indices are clamped into the tables, which
         // lets LLVM drop the bounds checks.
         let last_word = self.certified.len() - 1;
@@ -263,8 +266,10 @@ pub(super) fn build_pair_tables(robot: &Robot, moving: &[MovingBody], pairs: &[(
             let mut steps: Vec<f64> = levers.iter().map(|l| 2.0 * settings.slack / (dims * l)).collect();
             let count = |steps: &[f64]| ranges.iter().zip(steps).map(|((lo, hi), h)| ((hi - lo) / h).ceil() as usize + 1).product::<usize>();
             let total = count(&steps);
-            if total > settings.max_nodes {
-                let grow = (total as f64 / settings.max_nodes as f64).powf(1.0 / dims) * 1.01;
+            // Lane lookups index nodes in f32, exact below 2^24.
+            let max_nodes = settings.max_nodes.min(1 << 24);
+            if total > max_nodes {
+                let grow = (total as f64 / max_nodes as f64).powf(1.0 / dims) * 1.01;
                 steps.iter_mut().for_each(|h| *h *= grow);
             }
             let counts: Vec<usize> = ranges.iter().zip(&steps).map(|((lo, hi), h)| ((hi - lo) / h).ceil() as usize + 1).collect();
