@@ -15,6 +15,7 @@ use parry3d_f64::shape::SharedShape;
 use super::acm::AllowedCollisions;
 use super::environment::Obstacle;
 use super::lanes::{LaneData, LaneModel, LaneVerdict};
+use super::distance_grid::{cached_grid, DistanceGridSettings};
 use super::pair_table::{body_distance, cached_pair_tables, Extent, PairTable, PairTableSettings};
 use super::robot_model::{bound_of, object_spheres, Anchor, CollisionBody};
 use super::shapes::{parry_pose, Primitive};
@@ -173,7 +174,10 @@ impl CollisionChecker {
                 Anchor::Static => {
                     for (k, (origin, shape)) in body.parts.iter().enumerate() {
                         let pose = body.offset.compose(origin);
-                        static_parts.push((index, Obstacle::new(&format!("{}[{k}]", body.name), shape.clone(), pose)?));
+                        let mut part = Obstacle::new(&format!("{}[{k}]", body.name), shape.clone(), pose)?;
+                        // The torso never moves: a mesh part's distance grid is built once.
+                        part.grid = cached_grid(&robot.hash, static_parts.len(), &part, &DistanceGridSettings::default());
+                        static_parts.push((index, part));
                     }
                 }
                 Anchor::Arm { arm, joint } => {

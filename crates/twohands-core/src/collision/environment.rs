@@ -21,6 +21,8 @@ pub struct Obstacle {
     /// World-frame axis-aligned bounds.
     pub lower: Vector3<f64>,
     pub upper: Vector3<f64>,
+    /// For a mesh: a distance grid that proves most spheres clear without a mesh query.
+    pub grid: Option<std::sync::Arc<super::distance_grid::DistanceGrid>>,
 }
 
 impl std::fmt::Debug for Obstacle {
@@ -63,6 +65,7 @@ impl Obstacle {
             parry,
             shape,
             pose,
+            grid: None,
         })
     }
 
@@ -106,6 +109,11 @@ impl Obstacle {
         }
         match &self.shape {
             Primitive::Mesh(_) => {
+                if let Some(clearance) = self.grid.as_ref().and_then(|grid| grid.clearance(&self.inverse.transform_point(centre))) {
+                    if clearance > radius {
+                        return false;
+                    }
+                }
                 let ball = parry3d_f64::shape::Ball::new(radius);
                 let pose = parry3d_f64::math::Pose::from_translation(parry3d_f64::math::Vector::new(centre.x, centre.y, centre.z));
                 parry3d_f64::query::intersection_test(&pose, &ball, &self.parry_pose, &*self.parry).map(|r| r.intersecting).unwrap_or(true)

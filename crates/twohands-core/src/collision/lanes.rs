@@ -28,6 +28,7 @@ use std::ops::Range;
 use std::sync::Arc;
 
 use super::checker::{CheckMode, CollisionChecker};
+use super::distance_grid::DistanceGrid;
 use super::environment::Obstacle;
 use super::pair_table::{lever, Extent, PairTable};
 use super::shapes::Primitive;
@@ -110,6 +111,61 @@ impl LaneShape {
     }
 }
 
+/// A mesh's distance grid in f32, placed in the primitive's lane frame (see
+/// [`super::distance_grid`]): it proves spheres clear of the mesh.
+#[derive(Clone, Debug)]
+struct LaneGrid {
+    origin: [f32; 3],
+    inverse_spacing: f32,
+    counts: [f32; 3],
+    strides: [f32; 3],
+    words: Vec<u32>,
+    unit: f32,
+    slack: f32,
+}
+
+impl LaneGrid {
+    fn new(grid: &DistanceGrid, centre: [f64; 3]) -> LaneGrid {
+        let f = |x: f64| x as f32;
+        let [nx, ny, nz] = grid.counts;
+        LaneGrid {
+            origin: std::array::from_fn(|i| f(grid.origin[i] - centre[i])),
+            inverse_spacing: f(1.0 / grid.spacing),
+            counts: [nx as f32, ny as f32, nz as f32],
+            strides: [1.0, nx as f32, (nx * ny) as f32],
+            words: grid.packed(),
+            unit: f(grid.unit),
+            slack: f(grid.slack) + LANE_MARGIN,
+        }
+    }
+
+    /// Lanes where the grid proves a sphere at `local` of radius `r` clear of the mesh.
+    #[inline(always)]
+    fn clears(&self, local: &Point, r: Lanes) -> LaneMask {
+        // The node index is built in f32 (exact below 2^24 nodes) and converted once.
+        let mut position = [0f32; LANES];
+        let mut inside = [true; LANES];
+        for axis in 0..3 {
+            let (origin, count, stride) = (self.origin[axis], self.counts[axis], self.strides[axis]);
+            for l in 0..LANES {
+                let node = ((local[axis].0[l] - origin) * self.inverse_spacing).round_ties_even();
+                inside[l] &= (node >= 0.0) & (node < count);
+                let node = if node < 0.0 { 0.0 } else { node };
+                let node = if node > count - 1.0 { count - 1.0 } else { node };
+                position[l] = node.mul_add(stride, position[l]);
+            }
+        }
+        let last = self.words.len() - 1;
+        let mut out = [0u32; LANES];
+        for l in 0..LANES {
+            let index = position[l] as u32;
+            let byte = (self.words[((index >> 2) as usize).min(last)] >> ((index & 3) * 8)) & 0xff;
+            out[l] = if inside[l] & ((byte as f32).mul_add(self.unit, -self.slack) > r.0[l]) { u32::MAX } else { 0 };
+        }
+        LaneMask(out)
+    }
+}
+
 /// An obstacle or a torso part in f32: the world-to-local transform, the shape, and world bounds.
 #[derive(Clone, Debug)]
 struct LanePrimitive {
@@ -121,6 +177,8 @@ struct LanePrimitive {
     upper: [f32; 3],
     /// Only bounded here (a mesh, by its box): the f64 test of the body against it settles any hit.
     confirm: bool,
+    /// A mesh's distance grid, which clears most box hits.
+    grid: Option<LaneGrid>,
 }
 
 impl LanePrimitive {
@@ -135,6 +193,7 @@ impl LanePrimitive {
             lower: std::array::from_fn(|i| f(obstacle.lower[i]) - LANE_MARGIN),
             upper: std::array::from_fn(|i| f(obstacle.upper[i]) + LANE_MARGIN),
             confirm: matches!(obstacle.shape, Primitive::Mesh(_)),
+            grid: obstacle.grid.as_ref().map(|grid| LaneGrid::new(grid, centre)),
         }
     }
 
@@ -151,10 +210,21 @@ impl LanePrimitive {
         local
     }
 
-    /// Lanes where the sphere (world centre `p`, radius `r` already inflated) touches the shape.
+    /// Lanes where the sphere (world centre `p`, radius `r` already inflated) may touch the
+    /// primitive: touches the shape, or a mesh's box where its grid cannot clear it.
     #[inline(always)]
     fn hits(&self, p: &Point, r: Lanes) -> LaneMask {
-        self.shape.hits(&self.local(p), r)
+        let local = self.local(p);
+        self.shape_hits(&local, self.shape.distance(&local), r)
+    }
+
+    #[inline(always)]
+    fn shape_hits(&self, local: &Point, distance: Lanes, r: Lanes) -> LaneMask {
+        let hits = distance.le(r);
+        match &self.grid {
+            Some(grid) if hits.any() => hits & !grid.clears(local, r),
+            _ => hits,
+        }
     }
 }
 
@@ -457,10 +527,14 @@ impl LaneModel {
                         self.place_spheres(data, b);
                         let (mut hits, mut deep) = (LaneMask::NONE, LaneMask::NONE);
                         for s in body.spheres.clone() {
-                            let distance = primitive.shape.distance(&primitive.local(&data.world[s]));
+                            let local = primitive.local(&data.world[s]);
+                            let distance = primitive.shape.distance(&local);
                             let r = Lanes::splat(self.sphere_radius[s]) + data.margin[b];
-                            hits |= distance.le(r) & candidates;
-                            deep |= distance.le(r - Lanes::splat(body.deep)) & candidates;
+                            let touch = primitive.shape_hits(&local, distance, r) & candidates;
+                            hits |= touch;
+                            // Within the touches, so that stopping once every candidate is deep
+                            // never drops a touch (a grid may clear a sphere deep in a mesh's box).
+                            deep |= distance.le(r - Lanes::splat(body.deep)) & touch;
                             if candidates.within(deep) {
                                 break;
                             }

@@ -7,6 +7,7 @@
 
 mod acm;
 mod checker;
+mod distance_grid;
 mod environment;
 mod lanes;
 mod model;
@@ -18,6 +19,7 @@ mod spheres;
 
 pub use acm::{adjacent_pairs, srdf_disabled_pairs, structural, AllowedCollisions, DisableReason};
 pub use checker::{AttachedObject, CheckMode, CheckerData, CollisionChecker, Part, Scope, EXACT_MARGIN};
+pub use distance_grid::{DistanceGrid, DistanceGridSettings};
 pub use environment::Obstacle;
 pub use lanes::{LaneData, LaneModel, LaneVerdict, LANE_MARGIN};
 pub use model::{build_collision_model, sample_allowed_collisions, AcmSettings, CollisionModelCache, ALWAYS_FRACTION, CACHE_FORMAT_VERSION};
