@@ -19,7 +19,7 @@ pub const LANES: usize = 8;
 pub type Mask = u32;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(64))]
+#[repr(C, align(32))]
 pub struct Lanes(pub [f32; LANES]);
 
 macro_rules! lanewise {
@@ -133,7 +133,7 @@ impl Sub for Lanes {
 
 /// A lane mask: `u32::MAX` in lanes that are set, 0 elsewhere.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(C, align(64))]
+#[repr(C, align(32))]
 pub struct LaneMask(pub [u32; LANES]);
 
 impl LaneMask {

@@ -19,7 +19,7 @@ use super::distance_grid::{cached_grid, DistanceGridSettings};
 use super::pair_table::{body_distance, cached_pair_tables, Extent, PairTable, PairTableSettings};
 use super::robot_model::{bound_of, object_spheres, Anchor, CollisionBody};
 use super::shapes::{parry_pose, Primitive};
-use super::spheres::Sphere;
+use super::spheres::{cluster_spheres, Sphere};
 use crate::kinematics::{forward_kinematics, ChainData};
 use crate::math::Frame;
 use crate::vector::Lanes;
@@ -27,6 +27,9 @@ use crate::model::Robot;
 use crate::{Error, Result};
 
 const GROUPS_PER_ARM: usize = 3;
+
+/// Most spheres per cluster of a link's cover.
+const SPHERE_CLUSTER: usize = 16;
 
 /// Exact mode counts geometry closer than this as touching, so that round-off in the distance
 /// query cannot hide a contact that another exact checker reports.
@@ -94,6 +97,9 @@ pub(super) struct MovingBody {
     pub(super) arm: usize,
     pub(super) joint: usize,
     pub(super) spheres: std::ops::Range<usize>,
+    /// The spheres in clusters (see [`cluster_spheres`]): ranges of `spheres`, with bounds in the
+    /// anchor frame.
+    pub(super) clusters: Vec<(std::ops::Range<usize>, Sphere)>,
     pub(super) parry_parts: Vec<(SharedShape, Frame)>,
     /// True geometry, placed in the anchor frame, for sphere-against-shape tests.
     pub(super) parts: Vec<(Frame, Primitive)>,
@@ -126,7 +132,7 @@ pub struct CollisionChecker {
     pub(super) group_of: Vec<usize>,
     pub attached: [Option<AttachedObject>; 2],
     /// The same robot, world and held objects, compiled for the batch kernel; rebuilt whenever
-    /// obstacles or held objects change. Boxed, like the workspace's lane data: their 64-byte
+    /// obstacles or held objects change. Boxed, like the workspace's lane data: their 32-byte
     /// alignment would not survive being embedded in memory that Python allocates.
     lanes: Option<Box<LaneModel>>,
 }
@@ -182,11 +188,19 @@ impl CollisionChecker {
                 }
                 Anchor::Arm { arm, joint } => {
                     let start = radius.len();
-                    for s in &body.spheres {
-                        local_x.push(s.centre.x);
-                        local_y.push(s.centre.y);
-                        local_z.push(s.centre.z);
-                        radius.push(s.radius);
+                    // Stored cluster by cluster, so that each cluster is a range of the arrays.
+                    let mut clusters = Vec::new();
+                    for members in cluster_spheres(&body.spheres, SPHERE_CLUSTER) {
+                        let first = radius.len();
+                        for &i in &members {
+                            let s = &body.spheres[i];
+                            local_x.push(s.centre.x);
+                            local_y.push(s.centre.y);
+                            local_z.push(s.centre.z);
+                            radius.push(s.radius);
+                        }
+                        let members: Vec<Sphere> = members.iter().map(|&i| body.spheres[i]).collect();
+                        clusters.push((first..radius.len(), bound_of(&members)));
                     }
                     let mut parry_parts = Vec::new();
                     for (origin, shape) in &body.parts {
@@ -194,7 +208,7 @@ impl CollisionChecker {
                         parry_parts.push((parry, body.offset.compose(origin).compose(&convention)));
                     }
                     let parts = body.parts.iter().map(|(origin, shape)| (body.offset.compose(origin), shape.clone())).collect();
-                    moving.push(MovingBody { body: index, arm, joint, spheres: start..radius.len(), parry_parts, parts });
+                    moving.push(MovingBody { body: index, arm, joint, spheres: start..radius.len(), clusters, parry_parts, parts });
                 }
             }
         }

@@ -246,7 +246,9 @@ struct LaneBody {
     /// A sphere sunk deeper than this into an obstacle proves a contact: the cover's error, plus
     /// the f32 margins.
     deep: f32,
-    spheres: Range<usize>,
+    /// The body's sphere clusters (indices into the model's cluster arrays); a cluster's bound
+    /// is tested before its spheres are placed.
+    clusters: Range<usize>,
     parts: Vec<LanePart>,
     /// Per joint of its arm: how far any point of the body's bounding sphere moves per radian
     /// (or metre) of that joint, for motion sweeps.
@@ -287,6 +289,10 @@ pub struct LaneModel {
     bodies: Vec<LaneBody>,
     sphere_local: Vec<[f32; 3]>,
     sphere_radius: Vec<f32>,
+    /// Sphere clusters of all bodies: bound centre (anchor frame), inflated radius, spheres.
+    cluster_local: Vec<[f32; 3]>,
+    cluster_radius: Vec<f32>,
+    cluster_spheres: Vec<Range<usize>>,
     groups: usize,
     primitives: Vec<LanePrimitive>,
     /// Index `group × primitives + primitive`: the group's bodies that are checked against it.
@@ -305,7 +311,10 @@ pub struct LaneData {
     group_lower: Vec<Point>,
     group_upper: Vec<Point>,
     world: Vec<Point>,
+    /// Per body: its clusters' centres are placed; per cluster: its spheres are.
     placed: Vec<bool>,
+    cluster_world: Vec<Point>,
+    cluster_placed: Vec<bool>,
     object_centre: [Point; 2],
     /// In a motion sweep (between [`LaneModel::begin_sweep`] and [`LaneModel::end_sweep`]), lane
     /// l stands for every configuration within `half_width[l]` · |end − start| of its own, joint
@@ -343,11 +352,18 @@ impl LaneModel {
         let robot = &checker.robot;
         let chains = [LaneChain::new(&robot.arms[0].chain), LaneChain::new(&robot.arms[1].chain)];
         let f = |x: f64| x as f32;
+        let (mut cluster_local, mut cluster_radius, mut cluster_spheres) = (Vec::new(), Vec::new(), Vec::new());
         let bodies: Vec<LaneBody> = checker
             .moving
             .iter()
             .zip(&checker.group_of)
             .map(|(m, &group)| {
+                let first_cluster = cluster_local.len();
+                for (spheres, bound) in &m.clusters {
+                    cluster_local.push(std::array::from_fn(|i| f(bound.centre[i])));
+                    cluster_radius.push(f(bound.radius) + LANE_MARGIN);
+                    cluster_spheres.push(spheres.clone());
+                }
                 let body = &checker.bodies[m.body];
                 let parts = m
                     .parts
@@ -370,7 +386,7 @@ impl LaneModel {
                     bound: std::array::from_fn(|i| f(body.bound.centre[i])),
                     bound_radius: f(body.bound.radius) + LANE_MARGIN,
                     deep: f(body.sphere_error) + 3.0 * LANE_MARGIN,
-                    spheres: m.spheres.clone(),
+                    clusters: first_cluster..cluster_local.len(),
                     parts,
                 }
             })
@@ -423,6 +439,9 @@ impl LaneModel {
             bodies,
             sphere_local,
             sphere_radius,
+            cluster_local,
+            cluster_radius,
+            cluster_spheres,
             groups,
             primitives,
             group_primitive_bodies,
@@ -442,6 +461,8 @@ impl LaneModel {
             group_upper: vec![point; self.groups],
             world: vec![point; self.sphere_radius.len()],
             placed: vec![false; self.bodies.len()],
+            cluster_world: vec![point; self.cluster_local.len()],
+            cluster_placed: vec![false; self.cluster_local.len()],
             object_centre: [point; 2],
             half_width: Lanes::ZERO,
             sweeping: false,
@@ -524,19 +545,32 @@ impl LaneModel {
                         if !candidates.any() {
                             continue;
                         }
-                        self.place_spheres(data, b);
+                        self.place_clusters(data, b);
                         let (mut hits, mut deep) = (LaneMask::NONE, LaneMask::NONE);
-                        for s in body.spheres.clone() {
-                            let local = primitive.local(&data.world[s]);
-                            let distance = primitive.shape.distance(&local);
-                            let r = Lanes::splat(self.sphere_radius[s]) + data.margin[b];
-                            let touch = primitive.shape_hits(&local, distance, r) & candidates;
-                            hits |= touch;
-                            // Within the touches, so that stopping once every candidate is deep
-                            // never drops a touch (a grid may clear a sphere deep in a mesh's box).
-                            deep |= distance.le(r - Lanes::splat(body.deep)) & touch;
-                            if candidates.within(deep) {
-                                break;
+                        'spheres: for c in body.clusters.clone() {
+                            // A body of one cluster was just culled by its bound.
+                            let near = if body.clusters.len() == 1 {
+                                candidates
+                            } else {
+                                primitive.hits(&data.cluster_world[c], Lanes::splat(self.cluster_radius[c]) + data.margin[b]) & candidates
+                            };
+                            if !near.any() {
+                                continue;
+                            }
+                            self.place_members(data, b, c);
+                            for s in self.cluster_spheres[c].clone() {
+                                let local = primitive.local(&data.world[s]);
+                                let distance = primitive.shape.distance(&local);
+                                let r = Lanes::splat(self.sphere_radius[s]) + data.margin[b];
+                                let touch = primitive.shape_hits(&local, distance, r) & near;
+                                hits |= touch;
+                                // Within the touches, so that stopping once every candidate is
+                                // deep never drops a touch (a grid may clear a sphere deep in a
+                                // mesh's box).
+                                deep |= distance.le(r - Lanes::splat(body.deep)) & touch;
+                                if candidates.within(deep) {
+                                    break 'spheres;
+                                }
                             }
                         }
                         if !hits.any() {
@@ -599,6 +633,7 @@ impl LaneModel {
             }
         }
         data.placed.iter_mut().for_each(|p| *p = false);
+        data.cluster_placed.iter_mut().for_each(|p| *p = false);
         let (definite, suspect) = (definite.bits(), (suspect & !definite).bits());
         let pairs_open = data.suspect_pairs.iter().map(|(_, lanes)| lanes).chain(data.suspect_primitives.iter().map(|(_, _, lanes)| lanes)).fold(0, |mask, lanes| mask | lanes) & !definite & !suspect;
         LaneVerdict { definite, suspect, pairs_open }
@@ -626,23 +661,38 @@ impl LaneModel {
         }
     }
 
+    /// Places body `b`'s cluster centres (once per check).
     #[inline]
-    fn place_spheres(&self, data: &mut LaneData, b: usize) {
+    fn place_clusters(&self, data: &mut LaneData, b: usize) {
         if data.placed[b] {
             return;
         }
         data.placed[b] = true;
         let body = &self.bodies[b];
         let frame = &data.frames[body.arm][body.joint];
-        for s in body.spheres.clone() {
+        for c in body.clusters.clone() {
+            data.cluster_world[c] = frame.transform_point(self.cluster_local[c]);
+        }
+    }
+
+    /// Places the spheres of cluster `c` of body `b` (once per check).
+    #[inline]
+    fn place_members(&self, data: &mut LaneData, b: usize, c: usize) {
+        if data.cluster_placed[c] {
+            return;
+        }
+        data.cluster_placed[c] = true;
+        let body = &self.bodies[b];
+        let frame = &data.frames[body.arm][body.joint];
+        for s in self.cluster_spheres[c].clone() {
             data.world[s] = frame.transform_point(self.sphere_local[s]);
         }
     }
 
     /// Lanes among `candidates` where bodies `a` and `b` pass all three pair tests.
     fn pair_hits(&self, data: &mut LaneData, a: usize, b: usize, candidates: LaneMask) -> LaneMask {
-        self.place_spheres(data, a);
-        self.place_spheres(data, b);
+        self.place_clusters(data, a);
+        self.place_clusters(data, b);
         let hits = self.spheres_touch_parts(data, b, a, candidates);
         if !hits.any() {
             return hits;
@@ -655,18 +705,30 @@ impl LaneModel {
     }
 
     /// Lanes among `candidates` where a sphere of `body` touches a part of `other`'s geometry.
-    fn spheres_touch_parts(&self, data: &LaneData, body: usize, other: usize, candidates: LaneMask) -> LaneMask {
+    fn spheres_touch_parts(&self, data: &mut LaneData, body: usize, other: usize, candidates: LaneMask) -> LaneMask {
         let target = &self.bodies[other];
-        let anchor = &data.frames[target.arm][target.joint];
+        let anchor = data.frames[target.arm][target.joint];
         // Both bodies move within a sweep, the part as well as the spheres.
         let margin = data.margin[body] + data.margin[other];
+        let clusters = self.bodies[body].clusters.clone();
         let mut hits = LaneMask::NONE;
         for part in &target.parts {
             let frame = anchor.then(&part.offset);
-            for s in self.bodies[body].spheres.clone() {
-                hits |= part.shape.hits(&to_local(&frame, &data.world[s]), Lanes::splat(self.sphere_radius[s]) + margin) & candidates;
-                if candidates.within(hits) {
-                    return hits;
+            for c in clusters.clone() {
+                let near = if clusters.len() == 1 {
+                    candidates & !hits
+                } else {
+                    part.shape.hits(&to_local(&frame, &data.cluster_world[c]), Lanes::splat(self.cluster_radius[c]) + margin) & candidates & !hits
+                };
+                if !near.any() {
+                    continue;
+                }
+                self.place_members(data, body, c);
+                for s in self.cluster_spheres[c].clone() {
+                    hits |= part.shape.hits(&to_local(&frame, &data.world[s]), Lanes::splat(self.sphere_radius[s]) + margin) & near;
+                    if candidates.within(hits) {
+                        return hits;
+                    }
                 }
             }
         }
@@ -674,21 +736,36 @@ impl LaneModel {
     }
 
     /// Lanes among `candidates` where a sphere of body `a` meets a sphere of body `b`.
-    fn spheres_touch_spheres(&self, data: &LaneData, a: usize, b: usize, candidates: LaneMask) -> LaneMask {
+    fn spheres_touch_spheres(&self, data: &mut LaneData, a: usize, b: usize, candidates: LaneMask) -> LaneMask {
         let (bound_b, radius_b) = (data.bound_centre[b], self.bodies[b].bound_radius);
         let margin = data.margin[a] + data.margin[b];
         let mut hits = LaneMask::NONE;
-        for i in self.bodies[a].spheres.clone() {
-            let reach_i = Lanes::splat(self.sphere_radius[i]) + margin;
-            let near = spheres_overlap(&data.world[i], &bound_b, reach_i + Lanes::splat(radius_b)) & candidates & !hits;
-            if !near.any() {
+        for ca in self.bodies[a].clusters.clone() {
+            let reach_a = Lanes::splat(self.cluster_radius[ca]) + margin;
+            let near_a = spheres_overlap(&data.cluster_world[ca], &bound_b, reach_a + Lanes::splat(radius_b)) & candidates & !hits;
+            if !near_a.any() {
                 continue;
             }
-            for j in self.bodies[b].spheres.clone() {
-                hits |= spheres_overlap(&data.world[i], &data.world[j], reach_i + Lanes::splat(self.sphere_radius[j])) & near;
-            }
-            if candidates.within(hits) {
-                break;
+            for cb in self.bodies[b].clusters.clone() {
+                let near = spheres_overlap(&data.cluster_world[ca], &data.cluster_world[cb], reach_a + Lanes::splat(self.cluster_radius[cb])) & near_a & !hits;
+                if !near.any() {
+                    continue;
+                }
+                self.place_members(data, a, ca);
+                self.place_members(data, b, cb);
+                for i in self.cluster_spheres[ca].clone() {
+                    let reach_i = Lanes::splat(self.sphere_radius[i]) + margin;
+                    let near_i = spheres_overlap(&data.world[i], &data.cluster_world[cb], reach_i + Lanes::splat(self.cluster_radius[cb])) & near;
+                    if !near_i.any() {
+                        continue;
+                    }
+                    for j in self.cluster_spheres[cb].clone() {
+                        hits |= spheres_overlap(&data.world[i], &data.world[j], reach_i + Lanes::splat(self.sphere_radius[j])) & near_i;
+                    }
+                }
+                if candidates.within(hits) {
+                    return hits;
+                }
             }
         }
         hits

@@ -262,9 +262,48 @@ fn fibonacci_directions(n: usize) -> Vec<Vector3<f64>> {
         .collect()
 }
 
+/// The spheres split into spatially tight clusters of at most `leaf` (recursive median splits
+/// along the widest spread of the centres): a cluster's bounding sphere culls its members, which
+/// matters for links covered by hundreds of small spheres (a gripper's palm). Returns index lists
+/// that together hold each sphere once.
+pub fn cluster_spheres(spheres: &[Sphere], leaf: usize) -> Vec<Vec<usize>> {
+    fn split(spheres: &[Sphere], mut members: Vec<usize>, leaf: usize, out: &mut Vec<Vec<usize>>) {
+        if members.len() <= leaf.max(1) {
+            out.push(members);
+            return;
+        }
+        let spread = |axis: usize| {
+            let values = members.iter().map(|&i| spheres[i].centre[axis]);
+            values.clone().fold(f64::NEG_INFINITY, f64::max) - values.fold(f64::INFINITY, f64::min)
+        };
+        let axis = (0..3).max_by(|&a, &b| spread(a).total_cmp(&spread(b))).unwrap_or(0);
+        members.sort_by(|&a, &b| spheres[a].centre[axis].total_cmp(&spheres[b].centre[axis]));
+        let upper = members.split_off(members.len() / 2);
+        split(spheres, members, leaf, out);
+        split(spheres, upper, leaf, out);
+    }
+    let mut out = Vec::new();
+    if !spheres.is_empty() {
+        split(spheres, (0..spheres.len()).collect(), leaf, &mut out);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn clusters_hold_every_sphere_once_and_stay_small() {
+        let spheres: Vec<Sphere> = (0..245).map(|i| Sphere { centre: Vector3::new((i % 7) as f64 * 0.01, (i / 7 % 5) as f64 * 0.02, (i / 35) as f64 * 0.01), radius: 0.01 }).collect();
+        let clusters = cluster_spheres(&spheres, 16);
+        let mut seen: Vec<usize> = clusters.iter().flatten().copied().collect();
+        seen.sort();
+        assert_eq!(seen, (0..245).collect::<Vec<_>>());
+        assert!(clusters.iter().all(|c| !c.is_empty() && c.len() <= 16));
+        assert_eq!(cluster_spheres(&spheres[..10], 16).len(), 1);
+        assert!(cluster_spheres(&[], 16).is_empty());
+    }
 
     fn covers(fit: &SphereFit, parts: &[(Frame, Primitive)]) -> bool {
         // Dense random points inside the geometry must lie in some sphere.
