@@ -484,11 +484,15 @@ impl CollisionChecker {
     /// `a`, a miss proves the two disjoint, at the cost of a few signed distances.
     fn spheres_touch_shapes(&self, data: &CheckerData, a: &MovingBody, b: &MovingBody) -> bool {
         let anchor = self.link_pose(data, b);
+        let frame_a = self.link_pose(data, a);
         b.parts.iter().any(|(local, shape)| {
             let inverse = anchor.compose(local).inverse();
-            a.spheres.clone().any(|i| {
-                let (c, r) = self.sphere(data, i);
-                shape.signed_distance(&inverse.transform_point(&c)) <= r + EXACT_MARGIN
+            let touches = |c: &Vector3<f64>, r: f64| shape.signed_distance(&inverse.transform_point(c)) <= r + EXACT_MARGIN;
+            a.clusters.iter().any(|(spheres, bound)| {
+                (a.clusters.len() == 1 || touches(&frame_a.transform_point(&bound.centre), bound.radius)) && spheres.clone().any(|i| {
+                    let (c, r) = self.sphere(data, i);
+                    touches(&c, r)
+                })
             })
         })
     }
@@ -520,17 +524,24 @@ impl CollisionChecker {
         }
         self.ensure_placed(data, index);
         let error = self.bodies[m.body].sphere_error;
+        let frame = self.link_pose(data, m);
         let mut touched = false;
-        for i in m.spheres.clone() {
-            let (c, r) = self.sphere(data, i);
-            match obstacle.sphere_depth(&c, r) {
-                Some(depth) if depth > error && !exact => return true,
-                Some(_) => touched = true,
-                None => {}
+        'clusters: for (spheres, bound) in &m.clusters {
+            // A cluster's bound culls its spheres (a body of one cluster was just culled).
+            if m.clusters.len() > 1 && !obstacle.touches_sphere(&frame.transform_point(&bound.centre), bound.radius) {
+                continue;
             }
-            // Exact mode confirms any touch, so the other spheres cannot change the answer.
-            if touched && exact {
-                break;
+            for i in spheres.clone() {
+                let (c, r) = self.sphere(data, i);
+                match obstacle.sphere_depth(&c, r) {
+                    Some(depth) if depth > error && !exact => return true,
+                    Some(_) => touched = true,
+                    None => {}
+                }
+                // Exact mode confirms any touch, so the other spheres cannot change the answer.
+                if touched && exact {
+                    break 'clusters;
+                }
             }
         }
         touched && self.exact_body_obstacle(data, m, obstacle)
@@ -543,13 +554,23 @@ impl CollisionChecker {
         }
         self.ensure_placed(data, a);
         self.ensure_placed(data, b);
-        let range_b = self.moving[b].spheres.clone();
-        self.moving[a].spheres.clone().any(|i| {
-            let (xi, yi, zi, ri) = (data.world_x[i], data.world_y[i], data.world_z[i], self.radius[i]);
-            range_b.clone().any(|j| {
-                let (dx, dy, dz, rr) = (data.world_x[j] - xi, data.world_y[j] - yi, data.world_z[j] - zi, self.radius[j] + ri);
-                dx * dx + dy * dy + dz * dz <= rr * rr
-            })
+        let (ma, mb) = (&self.moving[a], &self.moving[b]);
+        let (frame_a, frame_b) = (self.link_pose(data, ma), self.link_pose(data, mb));
+        let near = |(c, r): (Vector3<f64>, f64), (d, s): (Vector3<f64>, f64)| (c - d).norm_squared() <= (r + s) * (r + s);
+        ma.clusters.iter().any(|(spheres_a, bound_a)| {
+            let cluster_a = (frame_a.transform_point(&bound_a.centre), bound_a.radius);
+            // Clusters of a that miss b's bound skip b's clusters altogether.
+            near(cluster_a, (cb, rb))
+                && mb.clusters.iter().any(|(spheres_b, bound_b)| {
+                    near(cluster_a, (frame_b.transform_point(&bound_b.centre), bound_b.radius))
+                        && spheres_a.clone().any(|i| {
+                            let (xi, yi, zi, ri) = (data.world_x[i], data.world_y[i], data.world_z[i], self.radius[i]);
+                            spheres_b.clone().any(|j| {
+                                let (dx, dy, dz, rr) = (data.world_x[j] - xi, data.world_y[j] - yi, data.world_z[j] - zi, self.radius[j] + ri);
+                                dx * dx + dy * dy + dz * dz <= rr * rr
+                            })
+                        })
+                })
         })
     }
 
