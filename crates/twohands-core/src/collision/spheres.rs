@@ -272,12 +272,15 @@ pub fn cluster_spheres(spheres: &[Sphere], leaf: usize) -> Vec<Vec<usize>> {
             out.push(members);
             return;
         }
+        // On a nanometre grid, so that covers equal but for round-off (a fresh fit against one
+        // read back from the cache) split alike; ties keep the fit's order.
+        let key = |i: usize, axis: usize| (spheres[i].centre[axis] * 1e9).round() as i64;
         let spread = |axis: usize| {
-            let values = members.iter().map(|&i| spheres[i].centre[axis]);
-            values.clone().fold(f64::NEG_INFINITY, f64::max) - values.fold(f64::INFINITY, f64::min)
+            let values = members.iter().map(|&i| key(i, axis));
+            values.clone().max().unwrap_or(0) - values.min().unwrap_or(0)
         };
-        let axis = (0..3).max_by(|&a, &b| spread(a).total_cmp(&spread(b))).unwrap_or(0);
-        members.sort_by(|&a, &b| spheres[a].centre[axis].total_cmp(&spheres[b].centre[axis]));
+        let axis = (0..3).max_by_key(|&axis| spread(axis)).unwrap_or(0);
+        members.sort_by_key(|&i| key(i, axis));
         let upper = members.split_off(members.len() / 2);
         split(spheres, members, leaf, out);
         split(spheres, upper, leaf, out);
