@@ -312,3 +312,33 @@ fn swept_clearance_tables_only_certify_pairs_apart_over_the_box() {
     }
     assert!(swept * 2 > boxes, "sweeps certify {swept} of {boxes}");
 }
+
+/// A continuous joint far from zero (turned ten million times, where f32 steps by 4 rad): the kernel takes
+/// its value modulo 2π, so f32 keeps its precision and never clears a collision the f64 checker
+/// finds.
+#[test]
+fn continuous_joints_far_from_zero_are_checked_modulo_a_turn() {
+    let mut robot = (*shipped()).clone();
+    robot.arms[0].chain.joints[6].continuous = true;
+    robot.arms[0].chain.joints[4].continuous = true;
+    let robot = Arc::new(robot);
+    let (bodies, acm, _) = collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
+    let mut checker = CollisionChecker::new(robot.clone(), bodies, acm).unwrap();
+    checker.set_obstacles(vec![Obstacle::new("table", Primitive::Box { half: [0.35, 0.5, 0.36] }, Frame::from_translation([0.75, 0.45, 0.36])).unwrap()]);
+    let mut data = checker.data();
+    let turns = std::f64::consts::TAU * 10_000_000.0;
+    let (mut colliding, mut agree) = (0, 0);
+    let configurations = mixed_configurations(&robot, 5000, 13);
+    for q in &configurations {
+        let mut far = q.clone();
+        far[4] += turns;
+        far[6] -= turns;
+        let truth = checker.first_collision(&mut data, q, CheckMode::Fast).is_some();
+        let kernel = checker.in_collision(&mut data, &far, CheckMode::Fast);
+        assert!(kernel || !truth, "cleared a collision at {far:?}");
+        colliding += truth as usize;
+        agree += (kernel == truth) as usize;
+    }
+    println!("{colliding} colliding, {agree} agree");
+    assert!(colliding > 500 && agree * 100 >= configurations.len() * 99, "{colliding} colliding, {agree} agree");
+}

@@ -366,10 +366,11 @@ impl CollisionChecker {
     /// Whether `q` collides (the caller checks `q`): the batch kernel with every lane holding
     /// `q`, and the f64 checker only where the kernel's hit needs settling.
     pub fn in_collision(&self, data: &mut CheckerData, q: &[f64], mode: CheckMode) -> bool {
-        for (lanes, &value) in data.lanes.q.iter_mut().zip(q) {
-            *lanes = Lanes::splat(value as f32);
+        let model = self.lane_model();
+        for (j, (lanes, &value)) in data.lanes.q.iter_mut().zip(q).enumerate() {
+            *lanes = Lanes::splat(model.lane_value(j, value));
         }
-        let verdict = self.lane_model().check(&mut data.lanes, mode, true);
+        let verdict = model.check(&mut data.lanes, mode, true);
         verdict.definite != 0 || (verdict.suspect | verdict.pairs_open != 0 && self.settle(data, q, &verdict, 0, mode))
     }
 

@@ -300,6 +300,8 @@ pub struct LaneModel {
     group_pairs: Vec<GroupPairs>,
     pair_tables: Arc<Vec<PairTable>>,
     objects: [Option<LaneObject>; 2],
+    /// Per joint (left arm, then right): continuous, so loaded modulo 2π.
+    continuous: Vec<bool>,
 }
 
 /// Workspace for the kernel; `q[j]` holds joint j (left arm, then right) of every lane.
@@ -448,6 +450,7 @@ impl LaneModel {
             group_pairs,
             pair_tables: checker.pair_tables.clone(),
             objects,
+            continuous: robot.arms.iter().flat_map(|arm| arm.chain.joints.iter().map(|j| j.continuous)).collect(),
         }
     }
 
@@ -478,6 +481,19 @@ impl LaneModel {
 
     pub fn dof(&self) -> usize {
         self.split + self.chains[1].dof()
+    }
+
+    /// Joint `j`'s value as a lane holds it: in f32, with a continuous joint first brought into
+    /// [−π, π], so that f32 keeps its precision (the kernel's margins assume |q| ≲ 30 rad) and the
+    /// clearance tables, which span [−π, π] for such joints, apply.
+    #[inline(always)]
+    pub fn lane_value(&self, j: usize, q: f64) -> f32 {
+        if self.continuous[j] {
+            let turn = std::f64::consts::TAU;
+            (q - turn * (q / turn).round()) as f32
+        } else {
+            q as f32
+        }
     }
 
     /// Starts a sweep of the segment from `start` to `end`: until [`LaneModel::end_sweep`], each

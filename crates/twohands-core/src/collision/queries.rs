@@ -55,7 +55,7 @@ pub fn check_batch(checker: &CollisionChecker, configurations: &[f64], mode: Che
             let last = block.len() - 1;
             let row = |l: usize| first + b * LANES + l.min(last);
             for (j, lanes) in data.lanes.q.iter_mut().enumerate() {
-                *lanes = Lanes(std::array::from_fn(|l| configurations[row(l) * n + j] as f32));
+                *lanes = Lanes(std::array::from_fn(|l| model.lane_value(j, configurations[row(l) * n + j])));
             }
             let verdict = model.check(&mut data.lanes, mode, false);
             for (l, slot) in block.iter_mut().enumerate() {
@@ -117,7 +117,7 @@ fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64
         data.lanes.half_width = Lanes(std::array::from_fn(|l| (((stretch(l).1 - stretch(l).0) as f64 / (2 * steps) as f64) * (1.0 + 1e-6)) as f32));
         for (j, lanes) in data.lanes.q.iter_mut().enumerate() {
             let (a, d) = (start[j], end[j] - start[j]);
-            *lanes = Lanes(std::array::from_fn(|l| (a + d * middle(l)) as f32));
+            *lanes = Lanes(std::array::from_fn(|l| model.lane_value(j, a + d * middle(l))));
         }
         let verdict = model.check(&mut data.lanes, mode, singles);
         let lanes = block.len();

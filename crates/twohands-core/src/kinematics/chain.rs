@@ -14,6 +14,8 @@ pub struct ChainJoint {
     /// From the previous joint's moved frame (or the arm base) to this joint's frame.
     pub pre: Frame,
     pub prismatic: bool,
+    /// A revolute joint without limits: its value may be taken modulo 2π.
+    pub continuous: bool,
 }
 
 /// A link carried by the chain, placed relative to the joint that moves it.
@@ -107,6 +109,7 @@ impl ArmChain {
                 chain.joints.push(ChainJoint {
                     pre: pending.compose(&Frame::new(align, Vector3::zeros())),
                     prismatic: joint.kind == JointKind::Prismatic,
+                    continuous: joint.kind == JointKind::Continuous,
                 });
                 pending = Frame::new(align.transpose(), Vector3::zeros());
                 chain.joint_names.push(joint.name.clone());
