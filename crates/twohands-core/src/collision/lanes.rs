@@ -250,9 +250,6 @@ struct LaneBody {
     /// is tested before its spheres are placed.
     clusters: Range<usize>,
     parts: Vec<LanePart>,
-    /// Per joint of its arm: how far any point of the body's bounding sphere moves per radian
-    /// (or metre) of that joint, for motion sweeps.
-    levers: Vec<f32>,
 }
 
 #[derive(Clone, Debug)]
@@ -300,6 +297,10 @@ pub struct LaneModel {
     group_pairs: Vec<GroupPairs>,
     pair_tables: Arc<Vec<PairTable>>,
     objects: [Option<LaneObject>; 2],
+    /// Per joint (left arm, then right), per body: how far any point of the body's bounding
+    /// sphere moves per radian (or metre) of that joint (zero for the other arm's bodies), for
+    /// motion sweeps. By joint, so that a sweep's rates are a vectorised pass per joint.
+    joint_levers: Vec<Vec<f32>>,
     /// Per joint (left arm, then right): continuous, so loaded modulo 2π.
     continuous: Vec<bool>,
 }
@@ -355,6 +356,7 @@ impl LaneModel {
         let chains = [LaneChain::new(&robot.arms[0].chain), LaneChain::new(&robot.arms[1].chain)];
         let f = |x: f64| x as f32;
         let (mut cluster_local, mut cluster_radius, mut cluster_spheres) = (Vec::new(), Vec::new(), Vec::new());
+        let mut body_levers = Vec::new();
         let bodies: Vec<LaneBody> = checker
             .moving
             .iter()
@@ -378,9 +380,9 @@ impl LaneModel {
                 let chain = &robot.arms[m.arm].chain;
                 let centre = body.bound.centre;
                 let extent = Extent { radial: centre.x.hypot(centre.y) + body.bound.radius, full: centre.norm() + body.bound.radius };
-                let levers = (0..chain.dof()).map(|k| if k <= m.joint { f(lever(chain, k, m.joint, extent)) } else { 0.0 }).collect();
+                let levers: Vec<f32> = (0..chain.dof()).map(|k| if k <= m.joint { f(lever(chain, k, m.joint, extent)) } else { 0.0 }).collect();
+                body_levers.push((m.arm, levers));
                 LaneBody {
-                    levers,
                     arm: m.arm,
                     joint: m.joint,
                     group,
@@ -435,8 +437,16 @@ impl LaneModel {
                 }
             })
         });
+        let split = robot.arms[0].chain.dof();
+        let joint_levers = (0..split + robot.arms[1].chain.dof())
+            .map(|j| {
+                let (arm, k) = if j < split { (0, j) } else { (1, j - split) };
+                body_levers.iter().map(|(body_arm, levers)| if *body_arm == arm { levers[k] } else { 0.0 }).collect()
+            })
+            .collect();
         LaneModel {
-            split: robot.arms[0].chain.dof(),
+            joint_levers,
+            split,
             chains,
             bodies,
             sphere_local,
@@ -496,6 +506,16 @@ impl LaneModel {
         }
     }
 
+    /// Joint `j` of every lane from its f64 values, as [`LaneModel::lane_value`] loads them.
+    #[inline(always)]
+    pub fn lane_values(&self, j: usize, values: &[f64; LANES]) -> Lanes {
+        if self.continuous[j] {
+            Lanes(std::array::from_fn(|l| self.lane_value(j, values[l])))
+        } else {
+            Lanes(values.map(|v| v as f32))
+        }
+    }
+
     /// Starts a sweep of the segment from `start` to `end`: until [`LaneModel::end_sweep`], each
     /// check widens every test by the most the bodies move within `data.half_width` of the lanes'
     /// configurations, so that a free lane proves that whole stretch of the segment free.
@@ -504,11 +524,13 @@ impl LaneModel {
             // Rounded up, so that f32 never shrinks the motion.
             *rate = ((b - a).abs() * (1.0 + 1e-6)) as f32;
         }
-        let offset = |arm: usize| if arm == 0 { 0 } else { self.split };
-        for (rate, body) in data.body_rates.iter_mut().zip(&self.bodies) {
-            let rates = &data.sweep_rates[offset(body.arm)..];
-            *rate = body.levers.iter().zip(rates).map(|(lever, rate)| lever * rate).sum();
+        data.body_rates.iter_mut().for_each(|rate| *rate = 0.0);
+        for (levers, &rate) in self.joint_levers.iter().zip(&data.sweep_rates) {
+            for (body_rate, lever) in data.body_rates.iter_mut().zip(levers) {
+                *body_rate = lever.mul_add(rate, *body_rate);
+            }
         }
+        let offset = |arm: usize| if arm == 0 { 0 } else { self.split };
         for arm in 0..2 {
             let rates = &data.sweep_rates[offset(arm)..];
             data.object_rates[arm] = self.objects[arm].as_ref().map_or(0.0, |object| object.levers.iter().zip(rates).map(|(lever, rate)| lever * rate).sum());

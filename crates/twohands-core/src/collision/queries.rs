@@ -100,7 +100,11 @@ fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64
     let mut queue = std::mem::take(&mut data.stretches);
     queue.clear();
     let parts = states.min(LANES);
-    queue.extend((0..parts).map(|i| (i * states / parts, (i + 1) * states / parts - 1)));
+    // In f64, exact here (a quotient is never within rounding of the next integer), because an
+    // integer division per stretch cost more than the rest of this setup.
+    let share = states as f64 / parts as f64;
+    let boundary = |i: usize| (i as f64 * share).floor() as usize;
+    queue.extend((0..parts).map(|i| (boundary(i), boundary(i + 1) - 1)));
     let mut head = 0;
     let mut checked = 0;
     let collides = 'search: loop {
@@ -113,11 +117,14 @@ fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64
         let stretch = |l: usize| stretches[l];
         let singles = (0..LANES).all(|l| stretch(l).0 == stretch(l).1);
         // Middle and half-width of each lane's stretch, as fractions of the segment.
-        let middle = |l: usize| (stretch(l).0 + stretch(l).1) as f64 / (2 * steps) as f64;
-        data.lanes.half_width = Lanes(std::array::from_fn(|l| (((stretch(l).1 - stretch(l).0) as f64 / (2 * steps) as f64) * (1.0 + 1e-6)) as f32));
+        // Divided, not multiplied by an inverse, so that a single state is exactly state k/steps.
+        let middles: [f64; LANES] = std::array::from_fn(|l| (stretch(l).0 + stretch(l).1) as f64 / (2 * steps) as f64);
+        let middle = |l: usize| middles[l];
+        let per_state = 1.0 / (2 * steps) as f64;
+        data.lanes.half_width = Lanes(std::array::from_fn(|l| ((stretch(l).1 - stretch(l).0) as f64 * per_state * (1.0 + 1e-6)) as f32));
         for (j, lanes) in data.lanes.q.iter_mut().enumerate() {
             let (a, d) = (start[j], end[j] - start[j]);
-            *lanes = Lanes(std::array::from_fn(|l| model.lane_value(j, a + d * middle(l))));
+            *lanes = model.lane_values(j, &middles.map(|t| a + d * t));
         }
         let verdict = model.check(&mut data.lanes, mode, singles);
         let lanes = block.len();

@@ -72,8 +72,10 @@ impl LaneFrame {
         match &fixed.rotation {
             FixedRotation::Identity => out.axes = self.axes,
             FixedRotation::SignedPermutation(columns) => {
-                for (c, &(from, negate)) in columns.iter().enumerate() {
-                    let sign = if negate { -1.0 } else { 1.0 };
+                // A multiplication by the stored sign, even where it is 1: had LLVM known that, it
+                // would copy the column with unaligned moves that straddle the lanes just written,
+                // and stall store forwarding (a fifth of the forward kinematics went there).
+                for (c, &(from, sign)) in columns.iter().enumerate() {
                     for i in 0..3 {
                         for l in 0..LANES {
                             out.axes[c][i].0[l] = sign * self.axes[from][i].0[l];
@@ -98,8 +100,8 @@ impl LaneFrame {
 #[derive(Clone, Debug)]
 enum FixedRotation {
     Identity,
-    /// Column c of the product is ± column `from` of the left frame (`true`: negated).
-    SignedPermutation([(usize, bool); 3]),
+    /// Column c of the product is column `from` of the left frame times the sign (±1).
+    SignedPermutation([(usize, f32); 3]),
     /// Columns of the rotation.
     General([[f32; 3]; 3]),
 }
@@ -130,7 +132,7 @@ impl FixedTransform {
         } else if columns == [(0, false), (1, false), (2, false)] {
             FixedRotation::Identity
         } else {
-            FixedRotation::SignedPermutation(columns)
+            FixedRotation::SignedPermutation(columns.map(|(from, negate)| (from, if negate { -1.0 } else { 1.0 })))
         };
         Self { rotation, translation: std::array::from_fn(|i| frame.translation[i] as f32) }
     }
