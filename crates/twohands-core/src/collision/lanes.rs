@@ -291,6 +291,8 @@ pub struct LaneModel {
     cluster_radius: Vec<f32>,
     cluster_spheres: Vec<Range<usize>>,
     groups: usize,
+    /// Per group, its bodies.
+    group_members: Vec<Vec<usize>>,
     primitives: Vec<LanePrimitive>,
     /// Index `group × primitives + primitive`: the group's bodies that are checked against it.
     group_primitive_bodies: Vec<Vec<usize>>,
@@ -444,7 +446,9 @@ impl LaneModel {
                 body_levers.iter().map(|(body_arm, levers)| if *body_arm == arm { levers[k] } else { 0.0 }).collect()
             })
             .collect();
+        let group_members = (0..groups).map(|g| (0..bodies.len()).filter(|&b| bodies[b].group == g).collect()).collect();
         LaneModel {
+            group_members,
             joint_levers,
             split,
             chains,
@@ -679,17 +683,21 @@ impl LaneModel {
 
     /// Links' bounding spheres and the groups' boxes, from the joint frames.
     fn place_bounds(&self, data: &mut LaneData) {
-        data.group_lower.iter_mut().for_each(|p| *p = [Lanes::splat(f32::INFINITY); 3]);
-        data.group_upper.iter_mut().for_each(|p| *p = [Lanes::splat(f32::NEG_INFINITY); 3]);
-        for (b, body) in self.bodies.iter().enumerate() {
-            let centre = data.frames[body.arm][body.joint].transform_point(body.bound);
-            let r = Lanes::splat(body.bound_radius) + data.margin[b];
-            let (lower, upper) = (&mut data.group_lower[body.group], &mut data.group_upper[body.group]);
-            for i in 0..3 {
-                lower[i] = lower[i].min(centre[i] - r);
-                upper[i] = upper[i].max(centre[i] + r);
+        // A group's box is accumulated in registers and stored once.
+        for (group, members) in self.group_members.iter().enumerate() {
+            let (mut lower, mut upper) = ([Lanes::splat(f32::INFINITY); 3], [Lanes::splat(f32::NEG_INFINITY); 3]);
+            for &b in members {
+                let body = &self.bodies[b];
+                let centre = data.frames[body.arm][body.joint].transform_point(body.bound);
+                let r = Lanes::splat(body.bound_radius) + data.margin[b];
+                for i in 0..3 {
+                    lower[i] = lower[i].min(centre[i] - r);
+                    upper[i] = upper[i].max(centre[i] + r);
+                }
+                data.bound_centre[b] = centre;
             }
-            data.bound_centre[b] = centre;
+            data.group_lower[group] = lower;
+            data.group_upper[group] = upper;
         }
         for arm in 0..2 {
             if let Some(object) = &self.objects[arm] {
