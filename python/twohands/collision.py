@@ -83,7 +83,6 @@ class CollisionChecker:
         if acm_samples < 1:
             raise ValueError(f"acm_samples: must be at least 1, got {acm_samples}")
         self.robot = robot
-        self.mode: Mode = mode
         meshes = {}
         for link in robot.link_names:
             for geometry in robot.link_geometry(link, "collision"):
@@ -100,6 +99,12 @@ class CollisionChecker:
             temporary = cache_path.with_name(cache_path.name + f".tmp{os.getpid()}")
             temporary.write_text(self._core.cache_json)
             os.replace(temporary, cache_path)
+        self.mode = mode
+        # The single check is the one call whose Python frame would cost a tenth of its time: an
+        # instance binds the core's method directly (it takes the same arguments), unless a
+        # subclass overrides it.
+        if type(self).in_collision is CollisionChecker.in_collision:
+            self.in_collision = self._core.in_collision  # type: ignore[method-assign]
         self.dof: int = self._core.dof
         self._split = robot.arms["left"].dof
         self._obstacle_specs: list = []
@@ -145,13 +150,21 @@ class CollisionChecker:
     def _mode(self, mode: Optional[str]) -> str:
         return self.mode if mode is None else mode
 
+    @property
+    def mode(self) -> Mode:
+        """The mode of calls that name none: ``"fast"`` or ``"exact"``."""
+        return self._core.mode  # type: ignore[no-any-return]
+
+    @mode.setter
+    def mode(self, mode: Mode) -> None:
+        if mode not in ("fast", "exact"):
+            raise ValueError(f"mode: expected 'fast' or 'exact', got {mode!r}")
+        self._core.mode = mode
+
     def in_collision(self, q: ArrayLike, mode: Optional[Mode] = None) -> bool:
-        # The common case, a float64 vector, goes straight to the core, which checks its shape and
-        # values; anything else (lists, other dtypes) is converted, with a clear error, on the way back.
-        try:
-            return self._core.in_collision(q, self.mode if mode is None else mode)
-        except TypeError:
-            return self._core.in_collision(_arrays.vector(q, "q", self.dof), self.mode if mode is None else mode)
+        """Whether configuration ``q`` collides. The core checks a float64 vector's shape and
+        values, and converts anything else (lists, other dtypes) with a clear error."""
+        return self._core.in_collision(q, mode)
 
     def arm_self_collision(self, arm: str, q_arm: ArrayLike, mode: Mode = "exact") -> bool:
         """Whether ``arm`` at ``q_arm`` hits itself or the torso (the other arm and the world ignored):

@@ -81,6 +81,7 @@ pub struct PyCollisionChecker {
     cache_json: String,
     /// Workspace reused by single-configuration calls, so that they allocate nothing.
     scratch: std::sync::Mutex<Option<twohands_core::collision::CheckerData>>,
+    exact_by_default: std::sync::atomic::AtomicBool,
 }
 
 impl PyCollisionChecker {
@@ -134,7 +135,7 @@ impl PyCollisionChecker {
             Ok((CollisionChecker::new(robot, bodies, acm)?, cache))
         })?;
         let cache_json = serde_json::to_string(&cache).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        Ok(Self { inner: RwLock::new(checker), cache_json, scratch: std::sync::Mutex::new(None) })
+        Ok(Self { inner: RwLock::new(checker), cache_json, scratch: std::sync::Mutex::new(None), exact_by_default: std::sync::atomic::AtomicBool::new(false) })
     }
 
     #[getter]
@@ -207,11 +208,43 @@ impl PyCollisionChecker {
         Ok(())
     }
 
-    fn in_collision(&self, q: &Bound<'_, PyArray1<f64>>, mode_name: &str) -> PyResult<bool> {
+    /// The mode that calls without one use ("fast" or "exact").
+    #[getter]
+    fn get_mode(&self) -> &'static str {
+        if self.exact_by_default.load(std::sync::atomic::Ordering::Relaxed) {
+            "exact"
+        } else {
+            "fast"
+        }
+    }
+
+    #[setter]
+    fn set_mode(&self, name: &str) -> PyResult<()> {
+        let exact = mode(name)? == CheckMode::Exact;
+        self.exact_by_default.store(exact, std::sync::atomic::Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// Whether `q` collides. Called straight from Python (the wrapper binds it to its instances),
+    /// so it takes what the wrapper would: any array-like `q`, and no mode for the default one.
+    #[pyo3(signature = (q, mode = None))]
+    fn in_collision(&self, q: &Bound<'_, PyAny>, mode: Option<&str>) -> PyResult<bool> {
         let checker = self.read()?;
-        let q = copy_vector::<MAX_DOF>(q, "q", checker.dof())?;
+        let q = match q.cast::<PyArray1<f64>>() {
+            Ok(array) => copy_vector::<MAX_DOF>(array, "q", checker.dof())?,
+            // Lists, other dtypes, wrong shapes: converted (or refused, naming the field) as the
+            // rest of the package does.
+            Err(_) => {
+                let converted = q.py().import("twohands._arrays")?.getattr("vector")?.call1((q, "q", checker.dof()))?;
+                copy_vector::<MAX_DOF>(converted.cast::<PyArray1<f64>>()?, "q", checker.dof())?
+            }
+        };
         let q = &q[..checker.dof()];
-        let mode = mode(mode_name)?;
+        let mode = match mode {
+            Some(name) => self::mode(name)?,
+            None if self.exact_by_default.load(std::sync::atomic::Ordering::Relaxed) => CheckMode::Exact,
+            None => CheckMode::Fast,
+        };
         let mut scratch = self.scratch.lock().map_err(|_| PyRuntimeError::new_err("collision workspace poisoned"))?;
         guarded(|| {
             checker.check_configuration(q)?;
