@@ -62,18 +62,21 @@ def bench_robot(label: str, robot: twohands.Robot, obstacles: list, args, srdf=N
     free, colliding = q[~exact], q[exact]
     lines.append(f"{len(oracle.checked_names)} pairs checked by both, {checker.sphere_count} spheres; uniform samples: {exact.mean():.1%} in collision (exact)")
 
-    # Single calls from Python, on free and on colliding configurations.
+    # Single calls from Python, on free and on colliding configurations. The rows are split into
+    # vectors beforehand, for both sides: iterating a 2-D array makes a view per row (~0.1 µs),
+    # which is not part of a call.
     n = args.single
     single = {}
     for mode in ("fast", "exact"):
-        for kind, rows in (("free", free[:n]), ("colliding", colliding[:n])):
+        for kind, rows in (("free", list(free[:n])), ("colliding", list(colliding[:n]))):
             seconds = best_of(3, lambda: [checker.in_collision(x, mode) for x in rows])
             single[(mode, kind)] = seconds / len(rows) * 1e6
     # The same configurations through coal, one computeCollisions call each.
     m = args.coal
     coal = {}
     for kind, rows in (("free", free[:m]), ("colliding", colliding[:m])):
-        seconds = best_of(3, lambda: [oracle.collides(x) for x in rows])
+        vectors = list(rows)
+        seconds = best_of(3, lambda: [oracle.collides(x) for x in vectors])
         coal[kind] = seconds / len(rows) * 1e6
         verdict = np.array([oracle.collides(x) for x in rows])
         agree = (verdict == checker.check_batch(rows, "exact")).mean()

@@ -336,6 +336,8 @@ fn continuous_joints_far_from_zero_are_checked_modulo_a_turn() {
         let truth = checker.first_collision(&mut data, q, CheckMode::Fast).is_some();
         let kernel = checker.in_collision(&mut data, &far, CheckMode::Fast);
         assert!(kernel || !truth, "cleared a collision at {far:?}");
+        // The f64 checker looks its clearance tables up with the joints wrapped, too.
+        assert_eq!(checker.first_collision(&mut data, &far, CheckMode::Fast).is_some(), truth, "f64 checker at {far:?}");
         colliding += truth as usize;
         agree += (kernel == truth) as usize;
     }

@@ -235,7 +235,11 @@ impl PyCollisionChecker {
             // Lists, other dtypes, wrong shapes: converted (or refused, naming the field) as the
             // rest of the package does.
             Err(_) => {
-                let converted = q.py().import("twohands._arrays")?.getattr("vector")?.call1((q, "q", checker.dof()))?;
+                // Looked up once: an import per call costs several microseconds.
+                static VECTOR: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
+                let py = q.py();
+                let vector = VECTOR.get_or_try_init(py, || py.import("twohands._arrays")?.getattr("vector").map(Bound::unbind))?;
+                let converted = vector.bind(py).call1((q, "q", checker.dof()))?;
                 copy_vector::<MAX_DOF>(converted.cast::<PyArray1<f64>>()?, "q", checker.dof())?
             }
         };

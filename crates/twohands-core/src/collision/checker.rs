@@ -141,7 +141,7 @@ pub struct CollisionChecker {
 #[derive(Clone, Debug)]
 pub struct CheckerData {
     chains: [ChainData; 2],
-    /// The configuration of the last placement, per arm.
+    /// The configuration of the last placement, per arm, continuous joints within [−π, π].
     q_arms: [Vec<f64>; 2],
     world_x: Vec<f64>,
     world_y: Vec<f64>,
@@ -414,8 +414,12 @@ impl CollisionChecker {
         let split = self.robot.arms[0].chain.dof();
         forward_kinematics(&self.robot.arms[0].chain, &mut data.chains[0], &q[..split]);
         forward_kinematics(&self.robot.arms[1].chain, &mut data.chains[1], &q[split..]);
-        data.q_arms[0].copy_from_slice(&q[..split]);
-        data.q_arms[1].copy_from_slice(&q[split..]);
+        // Continuous joints brought into [−π, π], the span of the clearance tables.
+        for (arm, values) in [&q[..split], &q[split..]].into_iter().enumerate() {
+            for ((slot, &value), joint) in data.q_arms[arm].iter_mut().zip(values).zip(&self.robot.arms[arm].chain.joints) {
+                *slot = if joint.continuous { value - std::f64::consts::TAU * (value / std::f64::consts::TAU).round() } else { value };
+            }
+        }
         data.arm_lower = [Vector3::repeat(f64::INFINITY); 2];
         data.arm_upper = [Vector3::repeat(f64::NEG_INFINITY); 2];
         data.placed.iter_mut().for_each(|p| *p = false);
