@@ -900,9 +900,16 @@ fn exact_close(pose: &Frame, shape: &SharedShape, other_pose: &parry3d_f64::math
 }
 
 fn exact_close_poses(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape) -> bool {
-    match parry3d_f64::query::distance(pa, &**a, pb, &**b) {
-        Ok(d) => d.distance <= EXACT_MARGIN,
-        // A pair parry cannot measure counts as touching: exact mode must never miss a contact.
-        Err(_) => parry3d_f64::query::intersection_test(pa, &**a, pb, &**b).map(|r| r.intersecting).unwrap_or(true),
+    use parry3d_f64::query::ClosestPoints;
+    // A query bounded by the margin, not a distance: it stops at the first contact and prunes
+    // everything farther than the margin (on meshes, most of both trees).
+    match parry3d_f64::query::closest_points(pa, &**a, pb, &**b, EXACT_MARGIN) {
+        Ok(ClosestPoints::Intersecting | ClosestPoints::WithinMargin(..)) => true,
+        Ok(ClosestPoints::Disjoint) => false,
+        Err(_) => match parry3d_f64::query::distance(pa, &**a, pb, &**b) {
+            Ok(d) => d.distance <= EXACT_MARGIN,
+            // A pair parry cannot measure counts as touching: exact mode must never miss a contact.
+            Err(_) => parry3d_f64::query::intersection_test(pa, &**a, pb, &**b).map(|r| r.intersecting).unwrap_or(true),
+        },
     }
 }
