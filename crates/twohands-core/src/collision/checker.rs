@@ -710,13 +710,13 @@ impl CollisionChecker {
         }
         pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
         let mut best = (f64::INFINITY, None);
-        let distance = |pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape| {
-            parry3d_f64::query::distance(pa, &**a, pb, &**b).map(|d| d.distance).unwrap_or(0.0)
-        };
         for (bound, pair) in pairs {
             if bound >= best.0 {
                 break;
             }
+            // Only distances below the best so far matter: parry prunes everything farther.
+            let limit = best.0;
+            let distance = |pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape| bounded_distance(pa, a, pb, b, limit);
             let (d, parts) = match pair {
                 Pair::Obstacle(index, o) | Pair::Static(index, o) => {
                     let m = &self.moving[index];
@@ -897,6 +897,22 @@ impl CollisionChecker {
 
 fn exact_close(pose: &Frame, shape: &SharedShape, other_pose: &parry3d_f64::math::Pose, other: &SharedShape) -> bool {
     exact_close_poses(&parry_pose(pose), shape, other_pose, other)
+}
+
+/// The exact distance between two shapes where it is below `limit` (`limit` or more otherwise);
+/// 0 for a pair parry cannot measure, so that a margin is never overstated.
+fn bounded_distance(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape, limit: f64) -> f64 {
+    use parry3d_f64::query::ClosestPoints;
+    let exact = || parry3d_f64::query::distance(pa, &**a, pb, &**b).map(|d| d.distance).unwrap_or(0.0);
+    if !limit.is_finite() {
+        return exact();
+    }
+    match parry3d_f64::query::closest_points(pa, &**a, pb, &**b, limit) {
+        Ok(ClosestPoints::Intersecting) => 0.0,
+        Ok(ClosestPoints::WithinMargin(p, q)) => (p - q).length(),
+        Ok(ClosestPoints::Disjoint) => limit,
+        Err(_) => exact(),
+    }
 }
 
 fn exact_close_poses(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape) -> bool {
