@@ -161,6 +161,8 @@ pub struct CheckerData {
     pub lanes: Box<LaneData>,
     /// Motion checks' queue of segment stretches still to certify.
     pub(super) stretches: Vec<(usize, usize)>,
+    /// Scratch for the pieces of stretches that go to the front of that queue.
+    pub(super) stretch_pieces: Vec<(usize, usize)>,
 }
 
 impl CollisionChecker {
@@ -360,6 +362,7 @@ impl CollisionChecker {
             group_upper: [Vector3::zeros(); 2 * GROUPS_PER_ARM],
             lanes: Box::new(self.lane_model().data()),
             stretches: Vec::new(),
+            stretch_pieces: Vec::new(),
         }
     }
 

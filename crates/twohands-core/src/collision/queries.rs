@@ -68,7 +68,7 @@ pub fn check_batch(checker: &CollisionChecker, configurations: &[f64], mode: Che
 }
 
 /// Stretches of a segment this long (in states) or shorter are checked state by state when a
-/// sweep over them cannot be certified; longer ones are halved.
+/// sweep over them cannot be certified; longer ones are split.
 const SWEEP_SINGLES: usize = 3;
 
 /// Whether any of the interpolated states `start + (end − start)·k/steps`, k = 0..=steps, collides,
@@ -79,7 +79,9 @@ const SWEEP_SINGLES: usize = 3;
 /// Lipschitz bound from each joint's lever arm, as the clearance tables use), so a free lane
 /// proves every state of the stretch free. The first block splits the whole segment over the
 /// lanes, so a collision anywhere tends to show at once; stretches that are not certified are
-/// halved, down to single states, which are checked exactly as `in_collision` checks them. The
+/// split (into as many pieces as fill the next block, at least halves), down to single states,
+/// which are checked exactly as `in_collision` checks them. A stretch with a deep hit has its
+/// middle state checked first, on its own: a colliding segment ends after a few blocks. The
 /// verdict is therefore the same as checking every state, and most states cost a fraction of a
 /// check.
 pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>) -> (usize, bool) {
@@ -147,20 +149,47 @@ fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64
                 break 'search true;
             }
         }
+        // Stretches not certified are split, into as many pieces as fill the lanes the next block
+        // would leave empty (at least halves); the pieces of those with a definite hit, where the
+        // collision most likely is, go first.
+        let failed = (0..lanes).filter(|&l| open >> l & 1 == 1 && stretch(l).0 != stretch(l).1).count();
+        let spare = LANES.saturating_sub(queue.len() - head);
+        let pieces = if failed == 0 { 0 } else { (spare / failed).max(2) };
+        let mut first_pieces = std::mem::take(&mut data.stretch_pieces);
+        first_pieces.clear();
         for l in 0..lanes {
             let (first, last) = stretch(l);
             if open >> l & 1 == 0 || first == last {
                 checked += last - first + 1;
-            } else if last - first < SWEEP_SINGLES {
-                queue.extend((first..=last).map(|k| (k, k)));
+                continue;
+            }
+            let length = last - first + 1;
+            let count = if length <= SWEEP_SINGLES { length } else { pieces.min(length) };
+            if verdict.definite >> l & 1 == 1 {
+                // The middle state itself comes first, unwidened: a deep hit there is likely a
+                // collision, and then the search ends one block later.
+                let middle = (first + last) / 2;
+                first_pieces.push((middle, middle));
+                let side = count.div_ceil(2);
+                split_stretch(first, middle, side, &mut first_pieces);
+                split_stretch(middle + 1, last + 1, side, &mut first_pieces);
             } else {
-                let half = (first + last) / 2;
-                queue.extend([(first, half), (half + 1, last)]);
+                split_stretch(first, last + 1, count, &mut queue);
             }
         }
+        queue.splice(head..head, first_pieces.drain(..));
+        data.stretch_pieces = first_pieces;
     };
     data.stretches = queue;
     (checked.min(states), collides)
+}
+
+/// Splits the states `first..end` into `count` stretches as even as can be (fewer if there are
+/// fewer states), appended to `out`.
+fn split_stretch(first: usize, end: usize, count: usize, out: &mut Vec<(usize, usize)>) {
+    let length = end.saturating_sub(first);
+    let count = count.min(length);
+    out.extend((0..count).map(|i| (first + i * length / count, first + (i + 1) * length / count - 1)));
 }
 
 /// `out[i]` = the segment from `starts` row i to `ends` row i collides somewhere, with states
