@@ -100,21 +100,32 @@ def bench_robot(label: str, robot: twohands.Robot, obstacles: list, args, srdf=N
             lines.append(f"| {mode}, {name} | {len(q) / t_all:,.0f} | {len(free) / t_free:,.0f} | {per:.0f} | {coal['free'] * 1e3 / per:.0f}× |")
     lines.append(f"| coal from a Python loop | {1e6 / ((coal['free'] + coal['colliding']) / 2):,.0f} (mean of free/colliding) | {1e6 / coal['free']:,.0f} | {coal['free'] * 1e3:.0f} | 1× |")
 
-    # Motion segments at a 0.01 rad step between free configurations.
-    starts, ends = short_segments(checker, free, args.segments, args.segment_length, seed=2)
-    lines.append(f"\n| motions ({len(starts)} segments of {args.segment_length} rad, step 0.01 rad) | states checked | ns/state | segments flagged |")
-    lines.append("|---|---:|---:|---:|")
-    for mode in ("fast", "exact"):
-        for threads in (1, 0):
-            flags, states = checker.check_motions_counted(starts, ends, 0.01, mode, threads)
-            seconds = best_of(args.repeats, lambda: checker.check_motions_counted(starts, ends, 0.01, mode, threads))
-            name = "1 thread" if threads == 1 else "all threads"
-            lines.append(f"| {mode}, {name} | {states:,} | {seconds / states * 1e9:.0f} | {flags.mean():.1%} |")
-    # coal on the same interpolated states (all of them, in order: no early exit), for scale.
+    # Motion segments at a 0.01 rad step between free configurations, of each length; the free and
+    # the colliding ones are also timed apart (one thread, fast mode), as their costs differ.
+    for length in args.segment_lengths:
+        starts, ends = short_segments(checker, free, args.segments, length, seed=2)
+        lines.append(f"\n| motions ({len(starts)} segments of {length} rad, step 0.01 rad) | states checked | ns/state | µs/segment | segments flagged |")
+        lines.append("|---|---:|---:|---:|---:|")
+        for mode in ("fast", "exact"):
+            for threads in (1, 0):
+                flags, states = checker.check_motions_counted(starts, ends, 0.01, mode, threads)
+                seconds = best_of(args.repeats, lambda: checker.check_motions_counted(starts, ends, 0.01, mode, threads))
+                name = "1 thread" if threads == 1 else "all threads"
+                lines.append(f"| {mode}, {name} | {states:,} | {seconds / states * 1e9:.0f} | {seconds / len(starts) * 1e6:.2f} | {flags.mean():.1%} |")
+        flags, _ = checker.check_motions_counted(starts, ends, 0.01, "fast", 1)
+        for label, keep in (("free segments", ~flags), ("colliding segments", flags)):
+            if keep.any():
+                part_starts, part_ends = starts[keep], ends[keep]
+                _, states = checker.check_motions_counted(part_starts, part_ends, 0.01, "fast", 1)
+                seconds = best_of(args.repeats, lambda: checker.check_motions_counted(part_starts, part_ends, 0.01, "fast", 1))
+                lines.append(f"| fast, 1 thread, {keep.sum()} {label} | {states:,} | {seconds / states * 1e9:.0f} | {seconds / keep.sum() * 1e6:.2f} | |")
+    # coal on the interpolated states of the shortest segments (all of them, in order: no early
+    # exit), for scale: its cost per state does not depend on the segment.
+    starts, ends = short_segments(checker, free, args.segments, min(args.segment_lengths), seed=2)
     sample = min(len(starts), max(1, args.coal // 10))
     states = [a + t * (b - a) for a, b in zip(starts[:sample], ends[:sample]) for t in np.linspace(0, 1, int(np.ceil(np.abs(b - a).max() / 0.01)) + 1)]
     seconds = best_of(3, lambda: [oracle.collides(x) for x in states])
-    lines.append(f"| coal, every state of {sample} segments | {len(states):,} | {seconds / len(states) * 1e9:.0f} | |")
+    lines.append(f"| coal, every state of {sample} segments of {min(args.segment_lengths)} rad | {len(states):,} | {seconds / len(states) * 1e9:.0f} | | |")
     return lines
 
 
@@ -124,7 +135,7 @@ def main() -> None:
     parser.add_argument("--single", type=int, default=5_000)
     parser.add_argument("--coal", type=int, default=5_000)
     parser.add_argument("--segments", type=int, default=2_000)
-    parser.add_argument("--segment-length", type=float, default=0.2)
+    parser.add_argument("--segment-lengths", type=float, nargs="+", default=[0.2, 1.0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--no-baxter", action="store_true")
     parser.add_argument("--no-default", action="store_true", help="skip the default robot (Baxter only)")

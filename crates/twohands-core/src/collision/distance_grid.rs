@@ -142,7 +142,6 @@ mod tests {
     use super::*;
     use crate::collision::shapes::{Primitive, TriangleMesh};
     use crate::math::Frame;
-    use parry3d_f64::query::PointQuery;
     use rand::{RngExt, SeedableRng};
 
     /// A closed box surface of 12 triangles with half extents `half`.
