@@ -26,31 +26,22 @@ pub fn matrix<'a>(array: &'a PyReadonlyArray2<'_, f64>, field: &str, columns: us
     Ok((slice, shape[0]))
 }
 
-/// Most joints a dual-arm configuration may have for [`copy_vector`].
-pub const MAX_DOF: usize = 64;
-
-/// Copies a float64 vector of `len` values onto the stack, for the hottest single calls: it skips
-/// numpy's borrow tracking, which costs more than a single collision check. The values are read
-/// once, with the GIL held, and never referenced afterwards.
-pub fn copy_vector<const N: usize>(array: &Bound<'_, numpy::PyArray1<f64>>, field: &str, len: usize) -> PyResult<[f64; N]> {
+/// Calls `f` with the values of a float64 vector of `len` values, for the hottest single calls:
+/// a contiguous array is read in place, without numpy's borrow tracking, which costs more than a
+/// single collision check. `f` must not run Python code: the GIL is held throughout, so nothing
+/// can write to the array while `f` reads it.
+pub fn with_vector<T>(array: &Bound<'_, numpy::PyArray1<f64>>, field: &str, len: usize, f: impl FnOnce(&[f64]) -> PyResult<T>) -> PyResult<T> {
     use numpy::{PyArrayMethods, PyUntypedArrayMethods};
-    if len > N {
-        return Err(PyValueError::new_err(format!("{field}: at most {N} values are supported, the robot has {len}")));
-    }
     if array.len() != len {
         return Err(PyValueError::new_err(format!("{field}: expected shape ({len},), got ({},)", array.len())));
     }
-    let mut out = [0.0; N];
     if array.is_contiguous() {
-        // SAFETY: the GIL is held and the slice is copied out before any other Python code runs, so
-        // no Rust borrow of this array can exist or be taken meanwhile.
+        // SAFETY: the GIL is held until `f` returns and `f` runs no Python code, so no other
+        // borrow of this array can be taken, nor its data changed, meanwhile.
         let values = unsafe { array.as_slice() }.map_err(|_| PyValueError::new_err(format!("{field}: expected a C-contiguous float64 array")))?;
-        out[..len].copy_from_slice(values);
+        f(values)
     } else {
-        let readonly = array.readonly();
-        for (slot, value) in out.iter_mut().zip(readonly.as_array().iter()) {
-            *slot = *value;
-        }
+        let values: Vec<f64> = array.readonly().as_array().iter().copied().collect();
+        f(&values)
     }
-    Ok(out)
 }

@@ -13,7 +13,7 @@ use twohands_core::kinematics::Threads;
 use twohands_core::math::Frame;
 use twohands_core::Error;
 
-use crate::arrays::{copy_vector, matrix, vector, MAX_DOF};
+use crate::arrays::{matrix, vector, with_vector};
 use crate::errors::{detached, guarded};
 use crate::ik::{IkError, PyArmIk};
 use crate::robot::PyRobot;
@@ -82,6 +82,8 @@ pub struct PyCollisionChecker {
     /// Workspace reused by single-configuration calls, so that they allocate nothing.
     scratch: std::sync::Mutex<Option<twohands_core::collision::CheckerData>>,
     exact_by_default: std::sync::atomic::AtomicBool,
+    /// The checker's joint count, fixed by its robot.
+    dof: usize,
 }
 
 impl PyCollisionChecker {
@@ -135,7 +137,8 @@ impl PyCollisionChecker {
             Ok((CollisionChecker::new(robot, bodies, acm)?, cache))
         })?;
         let cache_json = serde_json::to_string(&cache).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        Ok(Self { inner: RwLock::new(checker), cache_json, scratch: std::sync::Mutex::new(None), exact_by_default: std::sync::atomic::AtomicBool::new(false) })
+        let dof = checker.dof();
+        Ok(Self { inner: RwLock::new(checker), cache_json, scratch: std::sync::Mutex::new(None), exact_by_default: std::sync::atomic::AtomicBool::new(false), dof })
     }
 
     #[getter]
@@ -229,31 +232,32 @@ impl PyCollisionChecker {
     /// so it takes what the wrapper would: any array-like `q`, and no mode for the default one.
     #[pyo3(signature = (q, mode = None))]
     fn in_collision(&self, q: &Bound<'_, PyAny>, mode: Option<&str>) -> PyResult<bool> {
-        let checker = self.read()?;
-        let q = match q.cast::<PyArray1<f64>>() {
-            Ok(array) => copy_vector::<MAX_DOF>(array, "q", checker.dof())?,
-            // Lists, other dtypes, wrong shapes: converted (or refused, naming the field) as the
-            // rest of the package does.
-            Err(_) => {
-                // Looked up once: an import per call costs several microseconds.
-                static VECTOR: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
-                let py = q.py();
-                let vector = VECTOR.get_or_try_init(py, || py.import("twohands._arrays")?.getattr("vector").map(Bound::unbind))?;
-                let converted = vector.bind(py).call1((q, "q", checker.dof()))?;
-                copy_vector::<MAX_DOF>(converted.cast::<PyArray1<f64>>()?, "q", checker.dof())?
-            }
-        };
-        let q = &q[..checker.dof()];
         let mode = match mode {
             Some(name) => self::mode(name)?,
             None if self.exact_by_default.load(std::sync::atomic::Ordering::Relaxed) => CheckMode::Exact,
             None => CheckMode::Fast,
         };
+        let dof = self.dof;
+        let array = match q.cast::<PyArray1<f64>>() {
+            Ok(array) => array.clone(),
+            // Lists, other dtypes, wrong shapes: converted (or refused, naming the field) as the
+            // rest of the package does, before any lock is taken.
+            Err(_) => {
+                // Looked up once: an import per call costs several microseconds.
+                static VECTOR: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
+                let py = q.py();
+                let vector = VECTOR.get_or_try_init(py, || py.import("twohands._arrays")?.getattr("vector").map(Bound::unbind))?;
+                vector.bind(py).call1((q, "q", dof))?.cast_into::<PyArray1<f64>>()?
+            }
+        };
+        let checker = self.read()?;
         let mut scratch = self.scratch.lock().map_err(|_| PyRuntimeError::new_err("collision workspace poisoned"))?;
-        guarded(|| {
-            checker.check_configuration(q)?;
-            let data = scratch.get_or_insert_with(|| checker.data());
-            Ok(checker.in_collision(data, q, mode))
+        with_vector(&array, "q", dof, |q| {
+            guarded(|| {
+                checker.check_configuration(q)?;
+                let data = scratch.get_or_insert_with(|| checker.data());
+                Ok(checker.in_collision(data, q, mode))
+            })
         })
     }
 
