@@ -344,3 +344,39 @@ fn continuous_joints_far_from_zero_are_checked_modulo_a_turn() {
     println!("{colliding} colliding, {agree} agree");
     assert!(colliding > 500 && agree * 100 >= configurations.len() * 99, "{colliding} colliding, {agree} agree");
 }
+
+/// A concave world mesh (a shelf of six thin boards) gets a distance grid, and checks against it
+/// agree with checks against the same boards as boxes: the boards are too thin to hold a link, so
+/// surface and solid contact coincide.
+#[test]
+fn world_mesh_with_grid_agrees_with_its_boxes() {
+    let boards = [([0.02, 0.8, 0.9], [0.85, 0.0, 0.75]), ([0.35, 0.02, 0.9], [0.675, 0.4, 0.75]), ([0.35, 0.02, 0.9], [0.675, -0.4, 0.75]), ([0.35, 0.8, 0.02], [0.675, 0.0, 0.3]), ([0.35, 0.8, 0.02], [0.675, 0.0, 0.75]), ([0.35, 0.8, 0.02], [0.675, 0.0, 1.2])];
+    let mut mesh = TriangleMesh { vertices: Vec::new(), triangles: Vec::new() };
+    for (size, centre) in boards {
+        let base = mesh.vertices.len() as u32;
+        for corner in 0..8 {
+            mesh.vertices.push(std::array::from_fn(|i| centre[i] + if corner >> i & 1 == 0 { -size[i] / 2.0 } else { size[i] / 2.0 }));
+        }
+        for [a, b, c] in [[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]] {
+            mesh.triangles.push([base + a, base + b, base + c]);
+        }
+    }
+    let mut with_mesh = checker();
+    with_mesh.set_obstacles(vec![Obstacle::new("shelf", Primitive::Mesh(Arc::new(mesh)), Frame::from_translation([0.0, 0.0, 0.0])).unwrap()]);
+    assert!(with_mesh.obstacles[0].grid.is_some(), "a world mesh gets a distance grid");
+    let mut with_boxes = checker();
+    with_boxes.set_obstacles(boards.iter().enumerate().map(|(i, (size, centre))| Obstacle::new(&format!("board {i}"), Primitive::Box { half: size.map(|s| s / 2.0) }, Frame::from_translation(*centre)).unwrap()).collect());
+    let configurations: Vec<f64> = mixed_configurations(&with_mesh.robot, 3000, 29).concat();
+    let count = configurations.len() / with_mesh.dof();
+    let run = |checker: &CollisionChecker, mode| {
+        let mut flags = vec![false; count];
+        collision::check_batch(checker, &configurations, mode, Threads::All, &mut flags).unwrap();
+        flags
+    };
+    let (mesh_fast, mesh_exact, boxes_exact) = (run(&with_mesh, CheckMode::Fast), run(&with_mesh, CheckMode::Exact), run(&with_boxes, CheckMode::Exact));
+    let differ = mesh_exact.iter().zip(&boxes_exact).filter(|(m, b)| m != b).count();
+    assert_eq!(differ, 0, "exact checks against the mesh and against its boxes disagree on {differ} of {count} configurations");
+    assert!(mesh_exact.iter().zip(&mesh_fast).all(|(e, f)| !e || *f), "fast mode missed a contact with the mesh");
+    let hits = mesh_exact.iter().filter(|h| **h).count();
+    assert!(hits > 300 && hits < count - 300, "{hits} of {count} in contact");
+}

@@ -184,7 +184,7 @@ impl CollisionChecker {
                         let pose = body.offset.compose(origin);
                         let mut part = Obstacle::new(&format!("{}[{k}]", body.name), shape.clone(), pose)?;
                         // The torso never moves: a mesh part's distance grid is built once.
-                        part.grid = cached_grid(&robot.hash, static_parts.len(), &part, &DistanceGridSettings::default());
+                        part.grid = cached_grid(&part, &DistanceGridSettings::default());
                         static_parts.push((index, part));
                     }
                 }
@@ -311,7 +311,13 @@ impl CollisionChecker {
         &self.pair_tables
     }
 
-    pub fn set_obstacles(&mut self, obstacles: Vec<Obstacle>) {
+    /// Replaces the world's obstacles. Mesh obstacles get distance grids
+    /// ([`DistanceGridSettings::world`], built once per mesh in a process), which clear most
+    /// sphere tests against them without a mesh query.
+    pub fn set_obstacles(&mut self, mut obstacles: Vec<Obstacle>) {
+        for obstacle in obstacles.iter_mut().filter(|o| o.grid.is_none()) {
+            obstacle.grid = cached_grid(obstacle, &DistanceGridSettings::world());
+        }
         self.obstacles = obstacles;
         self.compile();
     }

@@ -33,6 +33,14 @@ impl Default for DistanceGridSettings {
     }
 }
 
+impl DistanceGridSettings {
+    /// For the world's mesh obstacles: coarser, so that a scene's meshes are ready within a
+    /// fraction of a second (a quarter of the nodes), since scenes change more often than robots.
+    pub fn world() -> Self {
+        Self { spacing: 0.02, padding: 0.15, max_nodes: 1 << 18 }
+    }
+}
+
 /// Stored distances are multiples of this share of the spacing, saturating at 255 units.
 const UNIT: f64 = 1.0 / 8.0;
 
@@ -109,18 +117,22 @@ impl DistanceGrid {
     }
 }
 
-type CacheKey = (String, usize, u64, u64, usize);
+type CacheKey = (u64, usize, usize, u64, u64, usize);
 
-/// Grids already built in this process, by robot, part and settings.
+/// Grids already built in this process, by mesh and settings.
 static CACHE: std::sync::Mutex<Vec<(CacheKey, Arc<DistanceGrid>)>> = std::sync::Mutex::new(Vec::new());
 
-/// As [`DistanceGrid::build`], reusing the grid of an identical earlier call in this process for
-/// part `part` of the robot with hash `robot_hash`.
-pub(super) fn cached_grid(robot_hash: &str, part: usize, obstacle: &Obstacle, settings: &DistanceGridSettings) -> Option<Arc<DistanceGrid>> {
-    if !matches!(obstacle.shape, super::shapes::Primitive::Mesh(_)) {
+/// As [`DistanceGrid::build`], reusing the grid of an identical mesh built earlier in this process
+/// with the same settings: the grid lies in the mesh's frame, so it holds at any pose.
+pub(super) fn cached_grid(obstacle: &Obstacle, settings: &DistanceGridSettings) -> Option<Arc<DistanceGrid>> {
+    let super::shapes::Primitive::Mesh(mesh) = &obstacle.shape else {
         return None;
-    }
-    let key: CacheKey = (robot_hash.to_string(), part, settings.spacing.to_bits(), settings.padding.to_bits(), settings.max_nodes);
+    };
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    mesh.vertices.iter().flatten().for_each(|v| v.to_bits().hash(&mut hasher));
+    mesh.triangles.hash(&mut hasher);
+    let key: CacheKey = (hasher.finish(), mesh.vertices.len(), mesh.triangles.len(), settings.spacing.to_bits(), settings.padding.to_bits(), settings.max_nodes);
     if let Ok(cache) = CACHE.lock() {
         if let Some((_, grid)) = cache.iter().find(|(k, _)| *k == key) {
             return Some(grid.clone());
@@ -128,7 +140,7 @@ pub(super) fn cached_grid(robot_hash: &str, part: usize, obstacle: &Obstacle, se
     }
     let grid = Arc::new(DistanceGrid::build(obstacle, settings)?);
     if let Ok(mut cache) = CACHE.lock() {
-        // A few robots' torsos per process at most; keep the newest.
+        // A few robots' torsos and scenes' meshes per process at most; keep the newest.
         if cache.len() >= 32 {
             cache.remove(0);
         }
