@@ -141,9 +141,10 @@ impl PairTable {
         }
         // Single configurations that the coarse cell leaves open fall back on its refinement
         // (rarely: the sub-cell is found only then).
-        if !self.refined.is_empty() {
+        let refine: [bool; LANES] = std::array::from_fn(|l| out[l] == 0 && inside[l] && reach[l] <= 0.0);
+        if !self.refined.is_empty() && refine != [false; LANES] {
             for l in 0..LANES {
-                if out[l] == 0 && inside[l] && reach[l] <= 0.0 {
+                if refine[l] {
                     let mut sub = 0;
                     for (k, &joint) in self.joints.iter().enumerate() {
                         let t = (q_arm[joint].0[l] - self.lower[k] as f32) * self.inverse_step[k] as f32;
