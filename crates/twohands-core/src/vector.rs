@@ -2,9 +2,10 @@
 //!
 //! The batch collision kernel runs the same arithmetic for many configurations at once; written
 //! as fixed-size array loops, LLVM turns each operation into a few SIMD instructions (AVX2 or
-//! AVX-512 with `target-cpu=native`), with no intrinsics and no nightly `std::simd`.
-//! Comparisons give a [`LaneMask`] (all bits set in a lane where the comparison holds), which
-//! stays in vector registers; [`LaneMask::bits`] packs it into a [`Mask`], a bit per lane.
+//! AVX-512 with `target-cpu=native`), with no nightly `std::simd`. Comparisons give a
+//! [`LaneMask`], a bit per lane, packed by the one intrinsic here (`vmovmskps`, with a portable
+//! fallback): the kernel's culling tests whether any lane is set after almost every comparison,
+//! and with bits that is a scalar test (a vector of flags made it 12% slower per single check).
 
 // Lane loops index several arrays in step on purpose: that is the form LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
@@ -76,7 +77,7 @@ impl Lanes {
         for l in 0..LANES {
             out[l] = if self.0[l] <= other.0[l] { u32::MAX } else { 0 };
         }
-        LaneMask(out)
+        LaneMask::from_flags(out)
     }
 
     /// Sine and cosine of each lane: Cody–Waite reduction by π/2 and the Cephes `sinf`/`cosf`
@@ -131,35 +132,63 @@ impl Sub for Lanes {
     }
 }
 
-/// A lane mask: `u32::MAX` in lanes that are set, 0 elsewhere.
+/// A lane mask: a bit per lane, as [`Mask`]. Bits, not a vector of flags: a comparison packs into
+/// them in one instruction (`vmovmskps`, or a mask register with AVX-512), and testing them is a
+/// scalar test, where a vector of flags took a round trip through memory on every `any`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(C, align(32))]
-pub struct LaneMask(pub [u32; LANES]);
+pub struct LaneMask(Mask);
+
+/// The bits of all lanes.
+const ALL_BITS: Mask = (1 << LANES) - 1;
 
 impl LaneMask {
-    pub const NONE: LaneMask = LaneMask([0; LANES]);
-    pub const ALL: LaneMask = LaneMask([u32::MAX; LANES]);
+    pub const NONE: LaneMask = LaneMask(0);
+    pub const ALL: LaneMask = LaneMask(ALL_BITS);
 
-    /// Whether any lane is set: a whole-array compare, which compiles to one vector test
-    /// (`vptest`) where an OR reduction would take a chain of shuffles.
+    /// The mask of lanes whose flag is set: each flag is 0 or `u32::MAX` (only the top bit is read).
+    #[inline(always)]
+    pub fn from_flags(flags: [u32; LANES]) -> LaneMask {
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+        {
+            // SAFETY: AVX is enabled for this build (the cfg), and the load reads the 32 bytes of
+            // `flags`.
+            unsafe {
+                use std::arch::x86_64::{_mm256_loadu_ps, _mm256_movemask_ps};
+                LaneMask(_mm256_movemask_ps(_mm256_loadu_ps(flags.as_ptr().cast())) as Mask)
+            }
+        }
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+        {
+            LaneMask(flags.iter().enumerate().fold(0, |bits, (l, &flag)| bits | (flag >> 31) << l))
+        }
+    }
+
+    /// The mask of the bits `bits` (lanes beyond [`LANES`] dropped).
+    #[inline(always)]
+    pub fn from_bits(bits: Mask) -> LaneMask {
+        LaneMask(bits & ALL_BITS)
+    }
+
     #[inline(always)]
     pub fn any(self) -> bool {
-        self.0 != [0; LANES]
+        self.0 != 0
     }
 
     /// Whether every lane set in `self` is set in `other`.
     #[inline(always)]
     pub fn within(self, other: LaneMask) -> bool {
-        !(self & !other).any()
+        self.0 & !other.0 == 0
     }
 
     #[inline(always)]
     pub fn bits(self) -> Mask {
-        let mut bits = 0;
-        for l in 0..LANES {
-            bits |= (self.0[l] & 1) << l;
-        }
-        bits
+        self.0
+    }
+
+    /// Whether lane `l` is set.
+    #[inline(always)]
+    pub fn lane(self, l: usize) -> bool {
+        self.0 >> l & 1 == 1
     }
 }
 
@@ -167,11 +196,7 @@ impl std::ops::BitAnd for LaneMask {
     type Output = LaneMask;
     #[inline(always)]
     fn bitand(self, other: LaneMask) -> LaneMask {
-        let mut out = [0u32; LANES];
-        for l in 0..LANES {
-            out[l] = self.0[l] & other.0[l];
-        }
-        LaneMask(out)
+        LaneMask(self.0 & other.0)
     }
 }
 
@@ -179,25 +204,21 @@ impl std::ops::BitOr for LaneMask {
     type Output = LaneMask;
     #[inline(always)]
     fn bitor(self, other: LaneMask) -> LaneMask {
-        let mut out = [0u32; LANES];
-        for l in 0..LANES {
-            out[l] = self.0[l] | other.0[l];
-        }
-        LaneMask(out)
+        LaneMask(self.0 | other.0)
     }
 }
 
 impl std::ops::BitOrAssign for LaneMask {
     #[inline(always)]
     fn bitor_assign(&mut self, other: LaneMask) {
-        *self = *self | other;
+        self.0 |= other.0;
     }
 }
 
 impl std::ops::BitAndAssign for LaneMask {
     #[inline(always)]
     fn bitand_assign(&mut self, other: LaneMask) {
-        *self = *self & other;
+        self.0 &= other.0;
     }
 }
 
@@ -205,11 +226,7 @@ impl std::ops::Not for LaneMask {
     type Output = LaneMask;
     #[inline(always)]
     fn not(self) -> LaneMask {
-        let mut out = [0u32; LANES];
-        for l in 0..LANES {
-            out[l] = !self.0[l];
-        }
-        LaneMask(out)
+        LaneMask(!self.0 & ALL_BITS)
     }
 }
 

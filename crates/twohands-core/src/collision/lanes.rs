@@ -162,7 +162,7 @@ impl LaneGrid {
             let byte = (self.words[((index >> 2) as usize).min(last)] >> ((index & 3) * 8)) & 0xff;
             out[l] = if inside[l] & ((byte as f32).mul_add(self.unit, -self.slack) > r.0[l]) { u32::MAX } else { 0 };
         }
-        LaneMask(out)
+        LaneMask::from_flags(out)
     }
 }
 
@@ -859,7 +859,7 @@ fn spheres_overlap(a: &Point, b: &Point, reach: Lanes) -> LaneMask {
         let (dx, dy, dz) = (a[0].0[l] - b[0].0[l], a[1].0[l] - b[1].0[l], a[2].0[l] - b[2].0[l]);
         *slot = if dx.mul_add(dx, dy.mul_add(dy, dz * dz)) <= reach.0[l] * reach.0[l] { u32::MAX } else { 0 };
     }
-    LaneMask(out)
+    LaneMask::from_flags(out)
 }
 
 /// Lanes where the lane box [lower, upper] overlaps the fixed box [p_lower, p_upper].
@@ -871,7 +871,7 @@ fn boxes_overlap(lower: &Point, upper: &Point, p_lower: &[f32; 3], p_upper: &[f3
         let inside = (lower[0].0[l] <= p_upper[0]) & (lower[1].0[l] <= p_upper[1]) & (lower[2].0[l] <= p_upper[2]) & (upper[0].0[l] >= p_lower[0]) & (upper[1].0[l] >= p_lower[1]) & (upper[2].0[l] >= p_lower[2]);
         *slot = if inside { u32::MAX } else { 0 };
     }
-    LaneMask(out)
+    LaneMask::from_flags(out)
 }
 
 #[inline(always)]
@@ -881,5 +881,5 @@ fn lane_boxes_overlap(lower_a: &Point, upper_a: &Point, lower_b: &Point, upper_b
         let overlap = |i: usize| (lower_a[i].0[l] <= upper_b[i].0[l]) & (lower_b[i].0[l] <= upper_a[i].0[l]);
         *slot = if overlap(0) & overlap(1) & overlap(2) { u32::MAX } else { 0 };
     }
-    LaneMask(out)
+    LaneMask::from_flags(out)
 }

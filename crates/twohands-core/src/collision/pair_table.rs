@@ -156,7 +156,7 @@ impl PairTable {
                 }
             }
         }
-        LaneMask(out)
+        LaneMask::from_flags(out)
     }
 }
 
