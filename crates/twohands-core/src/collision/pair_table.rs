@@ -123,17 +123,27 @@ impl PairTable {
         let index: [u32; LANES] = std::array::from_fn(|l| position[l] as u32);
         // Gathers, written so that they vectorise: indices are clamped into the tables, which
         // lets LLVM drop the bounds checks.
-        let last_word = self.certified.len() - 1;
+        // Where every lane asks for the same node (a single configuration), one load replaces
+        // the gather, which costs a few times more.
+        let uniform = index == [index[0]; LANES];
+        let gather = |table: &[u32], shift: u32| -> [u32; LANES] {
+            let last_word = table.len() - 1;
+            if uniform {
+                [table[((index[0] >> shift) as usize).min(last_word)]; LANES]
+            } else {
+                std::array::from_fn(|l| table[((index[l] >> shift) as usize).min(last_word)])
+            }
+        };
+        let words = gather(&self.certified, 5);
         let mut out = [0u32; LANES];
         for l in 0..LANES {
-            let word = self.certified[((index[l] >> 5) as usize).min(last_word)];
-            out[l] = if inside[l] & (reach[l] <= 0.0) & ((word >> (index[l] & 31)) & 1 == 1) { u32::MAX } else { 0 };
+            out[l] = if inside[l] & (reach[l] <= 0.0) & ((words[l] >> (index[l] & 31)) & 1 == 1) { u32::MAX } else { 0 };
         }
         if sweep.is_some() {
             let (unit, slack) = ((self.slack * CLEARANCE_UNIT) as f32, self.slack as f32);
-            let last_word = self.clearance.len() - 1;
+            let words = gather(&self.clearance, 2);
             for l in 0..LANES {
-                let byte = (self.clearance[((index[l] >> 2) as usize).min(last_word)] >> ((index[l] & 3) * 8)) & 0xff;
+                let byte = (words[l] >> ((index[l] & 3) * 8)) & 0xff;
                 if inside[l] & (reach[l] > 0.0) & (byte as f32 * unit > slack + reach[l]) {
                     out[l] = u32::MAX;
                 }
