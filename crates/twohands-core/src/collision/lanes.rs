@@ -302,7 +302,8 @@ pub struct LaneModel {
     /// Per joint (left arm, then right), per body: how far any point of the body's bounding
     /// sphere moves per radian (or metre) of that joint (zero for the other arm's bodies), for
     /// motion sweeps. By joint, so that a sweep's rates are a vectorised pass per joint.
-    joint_levers: Vec<Vec<f32>>,
+    /// Bodies in bundles of `LANES`, so that the pass is a few vector FMAs.
+    joint_levers: Vec<Vec<Lanes>>,
     /// Per joint (left arm, then right): continuous, so loaded modulo 2π.
     continuous: Vec<bool>,
 }
@@ -329,7 +330,7 @@ pub struct LaneData {
     /// |end − start| per joint (left arm, then right), and per body and held object the most it
     /// moves per unit of half-width.
     sweep_rates: Vec<f32>,
-    body_rates: Vec<f32>,
+    body_rates: Vec<Lanes>,
     object_rates: [f32; 2],
     /// This check's widening per body and held object (zero outside sweeps).
     margin: Vec<Lanes>,
@@ -443,7 +444,8 @@ impl LaneModel {
         let joint_levers = (0..split + robot.arms[1].chain.dof())
             .map(|j| {
                 let (arm, k) = if j < split { (0, j) } else { (1, j - split) };
-                body_levers.iter().map(|(body_arm, levers)| if *body_arm == arm { levers[k] } else { 0.0 }).collect()
+                let levers: Vec<f32> = body_levers.iter().map(|(body_arm, levers)| if *body_arm == arm { levers[k] } else { 0.0 }).collect();
+                levers.chunks(LANES).map(|chunk| Lanes(std::array::from_fn(|l| chunk.get(l).copied().unwrap_or(0.0)))).collect()
             })
             .collect();
         let group_members = (0..groups).map(|g| (0..bodies.len()).filter(|&b| bodies[b].group == g).collect()).collect();
@@ -484,7 +486,7 @@ impl LaneModel {
             half_width: Lanes::ZERO,
             sweeping: false,
             sweep_rates: vec![0.0; self.dof()],
-            body_rates: vec![0.0; self.bodies.len()],
+            body_rates: vec![Lanes::ZERO; self.bodies.len().div_ceil(LANES)],
             object_rates: [0.0; 2],
             margin: vec![Lanes::ZERO; self.bodies.len()],
             object_margin: [Lanes::ZERO; 2],
@@ -528,10 +530,10 @@ impl LaneModel {
             // Rounded up, so that f32 never shrinks the motion.
             *rate = ((b - a).abs() * (1.0 + 1e-6)) as f32;
         }
-        data.body_rates.iter_mut().for_each(|rate| *rate = 0.0);
+        data.body_rates.iter_mut().for_each(|rate| *rate = Lanes::ZERO);
         for (levers, &rate) in self.joint_levers.iter().zip(&data.sweep_rates) {
             for (body_rate, lever) in data.body_rates.iter_mut().zip(levers) {
-                *body_rate = lever.mul_add(rate, *body_rate);
+                *body_rate = lever.mul_add(Lanes::splat(rate), *body_rate);
             }
         }
         let offset = |arm: usize| if arm == 0 { 0 } else { self.split };
@@ -557,7 +559,7 @@ impl LaneModel {
         self.chains[0].forward_kinematics(left, &mut data.frames[0]);
         self.chains[1].forward_kinematics(right, &mut data.frames[1]);
         if data.sweeping {
-            for (margin, &rate) in data.margin.iter_mut().zip(&data.body_rates) {
+            for (margin, rate) in data.margin.iter_mut().zip(data.body_rates.iter().flat_map(|bundle| bundle.0)) {
                 *margin = data.half_width * Lanes::splat(rate);
             }
             for arm in 0..2 {

@@ -93,7 +93,9 @@ pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &
 }
 
 fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>) -> (usize, bool) {
-    let span = start.iter().zip(end).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
+    // A plain comparison, not `f64::max`: the values are finite, and the NaN handling of `max`
+    // made a serial chain that cost a sixth of this function.
+    let span = start.iter().zip(end).map(|(a, b)| (b - a).abs()).fold(0.0, |largest, d| if d > largest { d } else { largest });
     let steps = (span / max_step).ceil().max(1.0) as usize;
     let states = steps + 1;
     let model = checker.lane_model();
