@@ -132,6 +132,27 @@ impl Sub for Lanes {
     }
 }
 
+/// The larger of two finite values: one `vmaxps` in a lane loop, where `f32::max`'s handling of
+/// NaN adds a compare and a blend.
+#[inline(always)]
+pub fn larger(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The smaller of two finite values (see [`larger`]).
+#[inline(always)]
+pub fn smaller(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 /// A lane mask: a bit per lane, as [`Mask`]. Bits, not a vector of flags: a comparison packs into
 /// them in one instruction (`vmovmskps`, or a mask register with AVX-512), and testing them is a
 /// scalar test, where a vector of flags took a round trip through memory on every `any`.

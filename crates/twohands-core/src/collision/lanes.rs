@@ -34,7 +34,7 @@ use super::pair_table::{lever, Extent, PairTable};
 use super::shapes::Primitive;
 use crate::kinematics::{FixedTransform, LaneChain, LaneFrame};
 use crate::math::Frame;
-use crate::vector::{LaneMask, Lanes, Mask, LANES};
+use crate::vector::{larger, smaller, LaneMask, Lanes, Mask, LANES};
 
 /// Inflation of every radius and box in the kernel, in metres.
 pub const LANE_MARGIN: f32 = 1e-5;
@@ -82,21 +82,21 @@ impl LaneShape {
             LaneShape::Box { half } => {
                 for (l, slot) in out.iter_mut().enumerate() {
                     let (qx, qy, qz) = (px[l].abs() - half[0], py[l].abs() - half[1], pz[l].abs() - half[2]);
-                    let (ox, oy, oz) = (qx.max(0.0), qy.max(0.0), qz.max(0.0));
-                    *slot = ox.mul_add(ox, oy.mul_add(oy, oz * oz)).sqrt() + qx.max(qy).max(qz).min(0.0);
+                    let (ox, oy, oz) = (larger(qx, 0.0), larger(qy, 0.0), larger(qz, 0.0));
+                    *slot = ox.mul_add(ox, oy.mul_add(oy, oz * oz)).sqrt() + smaller(larger(larger(qx, qy), qz), 0.0);
                 }
             }
             LaneShape::Cylinder { radius, half_length } => {
                 for (l, slot) in out.iter_mut().enumerate() {
                     let radial = px[l].mul_add(px[l], py[l] * py[l]).sqrt() - radius;
                     let axial = pz[l].abs() - half_length;
-                    let (ra, ax) = (radial.max(0.0), axial.max(0.0));
-                    *slot = ra.mul_add(ra, ax * ax).sqrt() + radial.max(axial).min(0.0);
+                    let (ra, ax) = (larger(radial, 0.0), larger(axial, 0.0));
+                    *slot = ra.mul_add(ra, ax * ax).sqrt() + smaller(larger(radial, axial), 0.0);
                 }
             }
             LaneShape::Capsule { radius, half_length } => {
                 for (l, slot) in out.iter_mut().enumerate() {
-                    let dz = pz[l] - pz[l].max(-half_length).min(*half_length);
+                    let dz = pz[l] - smaller(larger(pz[l], -half_length), *half_length);
                     *slot = px[l].mul_add(px[l], py[l].mul_add(py[l], dz * dz)).sqrt() - radius;
                 }
             }
