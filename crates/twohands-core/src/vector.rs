@@ -132,6 +132,28 @@ impl Sub for Lanes {
     }
 }
 
+/// Lane indices from f32 values in [0, 2^31), truncated, as one `vcvttps2dq` (Rust's saturating
+/// casts are converted one lane at a time). Values outside that range give some index, never
+/// undefined behaviour: callers clamp indices into their tables.
+#[inline(always)]
+pub fn lane_indices(values: [f32; LANES]) -> [u32; LANES] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+    {
+        // SAFETY: AVX is enabled for this build (the cfg); the load and store cover the 32
+        // bytes of each array.
+        unsafe {
+            use std::arch::x86_64::{_mm256_cvttps_epi32, _mm256_loadu_ps, _mm256_storeu_si256};
+            let mut out = [0u32; LANES];
+            _mm256_storeu_si256(out.as_mut_ptr().cast(), _mm256_cvttps_epi32(_mm256_loadu_ps(values.as_ptr())));
+            out
+        }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+    {
+        values.map(|v| v as u32)
+    }
+}
+
 /// The larger of two finite values: one `vmaxps` in a lane loop, where `f32::max`'s handling of
 /// NaN adds a compare and a blend.
 #[inline(always)]

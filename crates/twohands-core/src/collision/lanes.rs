@@ -34,7 +34,7 @@ use super::pair_table::{lever, Extent, PairTable};
 use super::shapes::Primitive;
 use crate::kinematics::{FixedTransform, LaneChain, LaneFrame};
 use crate::math::Frame;
-use crate::vector::{larger, smaller, LaneMask, Lanes, Mask, LANES};
+use crate::vector::{lane_indices, larger, smaller, LaneMask, Lanes, Mask, LANES};
 
 /// Inflation of every radius and box in the kernel, in metres.
 pub const LANE_MARGIN: f32 = 1e-5;
@@ -156,9 +156,10 @@ impl LaneGrid {
             }
         }
         let last = self.words.len() - 1;
+        let indices = lane_indices(position);
         let mut out = [0u32; LANES];
         for l in 0..LANES {
-            let index = position[l] as u32;
+            let index = indices[l];
             let byte = (self.words[((index >> 2) as usize).min(last)] >> ((index & 3) * 8)) & 0xff;
             out[l] = if inside[l] & ((byte as f32).mul_add(self.unit, -self.slack) > r.0[l]) { u32::MAX } else { 0 };
         }

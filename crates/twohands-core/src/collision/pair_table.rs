@@ -23,7 +23,7 @@ use super::checker::MovingBody;
 use super::shapes::parry_pose;
 use crate::kinematics::{forward_kinematics, ArmChain, ChainData};
 use crate::model::Robot;
-use crate::vector::{LaneMask, Lanes, LANES};
+use crate::vector::{lane_indices, LaneMask, Lanes, LANES};
 
 /// How tables are sized.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -120,12 +120,12 @@ impl PairTable {
                 }
             }
         }
-        let index: [u32; LANES] = std::array::from_fn(|l| position[l] as u32);
+        let index = lane_indices(position);
         // Gathers, written so that they vectorise: indices are clamped into the tables, which
         // lets LLVM drop the bounds checks.
         // Where every lane asks for the same node (a single configuration), one load replaces
         // the gather, which costs a few times more.
-        let uniform = index == [index[0]; LANES];
+        let uniform = LaneMask::from_flags(std::array::from_fn(|l| if index[l] == index[0] { u32::MAX } else { 0 })) == LaneMask::ALL;
         let gather = |table: &[u32], shift: u32| -> [u32; LANES] {
             let last_word = table.len() - 1;
             if uniform {
