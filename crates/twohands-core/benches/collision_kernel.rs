@@ -1,0 +1,124 @@
+//! The collision kernel in Rust, without Python: the motions of `benches/bench_collision.py`
+//! (default robot, table and cart, segments between free configurations at a 0.01 rad step),
+//! single checks, the kernel alone, and batches, on one thread; each figure is the best of `REPS`
+//! repeats (default 7; `MREPS` and `SREPS` set the motions' and single checks' own, which is
+//! handy under `perf record`). Compare two builds by running them in turn, several times, on a quiet
+//! machine. Run: `cargo bench -p twohands-core --bench collision_kernel [-- SEGMENTS LENGTH]`.
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use twohands_core::collision::{self, AcmSettings, CheckMode, CollisionChecker, Obstacle, Primitive, SphereModelSettings, TriangleMesh};
+use twohands_core::kinematics::Threads;
+use twohands_core::math::Frame;
+use twohands_core::model::Robot;
+
+fn no_meshes(path: &std::path::Path, _: [f64; 3]) -> twohands_core::Result<TriangleMesh> {
+    panic!("no meshes {}", path.display())
+}
+
+fn main() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../python/twohands/robots/dual_lwa4d");
+    let robot = Arc::new(Robot::from_files(None, &dir.join("robot.yaml"), &[]).unwrap());
+    let (bodies, acm, _) = collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings::default(), &no_meshes, None, &[]).unwrap();
+    let mut checker = CollisionChecker::new(robot.clone(), bodies, acm).unwrap();
+    checker.set_obstacles(vec![
+        Obstacle::new("table", Primitive::Box { half: [0.35, 0.5, 0.36] }, Frame::from_translation([0.75, 0.45, 0.36])).unwrap(),
+        Obstacle::new("cart", Primitive::Box { half: [0.25, 0.2, 0.3] }, Frame::from_translation([0.15, -0.8, 0.3])).unwrap(),
+    ]);
+    let n = checker.dof();
+    let mut seed = 5u64;
+    let mut next = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (lower, upper): (Vec<f64>, Vec<f64>) = robot.arms.iter().flat_map(|a| (0..a.chain.dof()).map(|j| (a.chain.lower[j], a.chain.upper[j])).collect::<Vec<_>>()).unzip();
+    let mut data = checker.data();
+    let (mut starts, mut ends) = (Vec::new(), Vec::new());
+    // `cargo bench` passes `--bench`; the rest are the segment count and length.
+    let arguments: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let count: usize = arguments.first().map_or(2000, |s| s.parse().expect("SEGMENTS: a count"));
+    let length: f64 = arguments.get(1).map_or(0.2, |s| s.parse().expect("LENGTH: radians"));
+    while starts.len() < count * n {
+        let q: Vec<f64> = (0..n).map(|j| lower[j] + (upper[j] - lower[j]) * next()).collect();
+        if checker.in_collision(&mut data, &q, CheckMode::Exact) { continue; }
+        let d: Vec<f64> = (0..n).map(|_| 2.0 * next() - 1.0).collect();
+        let m = d.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let e: Vec<f64> = (0..n).map(|j| (q[j] + length * d[j] / m).clamp(lower[j], upper[j])).collect();
+        if checker.in_collision(&mut data, &e, CheckMode::Exact) { continue; }
+        starts.extend(q);
+        ends.extend(e);
+    }
+    let mut flags = vec![false; count];
+    let mut best = f64::INFINITY;
+    let mut states = 0;
+    let reps: usize = std::env::var("REPS").map_or(7, |s| s.parse().unwrap());
+    let motion_reps: usize = std::env::var("MREPS").map_or(reps, |s| s.parse().unwrap());
+    for _ in 0..motion_reps {
+        let t = Instant::now();
+        states = collision::check_motions(&checker, &starts, &ends, 0.01, CheckMode::Fast, Threads::Count(1), &mut flags).unwrap();
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    let flagged = flags.iter().filter(|f| **f).count();
+    println!("motions: {} segments, {} states, {} flagged, {:.1} ns/state, {:.0} ns/segment", count, states, flagged, best / states as f64 * 1e9, best / count as f64 * 1e9);
+    for want in [false, true] {
+        let (mut s2, mut e2) = (Vec::new(), Vec::new());
+        for i in 0..count { if flags[i] == want { s2.extend_from_slice(&starts[i * n..(i + 1) * n]); e2.extend_from_slice(&ends[i * n..(i + 1) * n]); } }
+        let k = s2.len() / n;
+        if k == 0 { continue; }
+        let mut f2 = vec![false; k];
+        let mut best2 = f64::INFINITY;
+        let mut st = 0;
+        for _ in 0..motion_reps { let t = Instant::now(); st = collision::check_motions(&checker, &s2, &e2, 0.01, CheckMode::Fast, Threads::Count(1), &mut f2).unwrap(); best2 = best2.min(t.elapsed().as_secs_f64()); }
+        println!("  {} segments colliding={want}: {:.0} ns/segment, {:.1} ns/state ({} states)", k, best2 / k as f64 * 1e9, best2 / st as f64 * 1e9, st);
+    }
+    // Single checks.
+    let mut best = f64::INFINITY;
+    let single_reps: usize = std::env::var("SREPS").map_or(reps, |s| s.parse().unwrap());
+    for _ in 0..single_reps {
+        let t = Instant::now();
+        let mut hits = 0;
+        for q in starts.chunks_exact(n) { hits += checker.in_collision(&mut data, q, CheckMode::Fast) as usize; }
+        best = best.min(t.elapsed().as_secs_f64());
+        assert!(hits < count);
+    }
+    println!("single fast free: {:.0} ns", best / count as f64 * 1e9);
+    {
+        use twohands_core::vector::Lanes;
+        let model = checker.lane_model();
+        let mut lanes = model.data();
+        let blocks: Vec<Vec<Lanes>> = (0..count).map(|i| (0..n).map(|j| Lanes(std::array::from_fn(|l| { let t = l as f64 / 7.0; model.lane_value(j, starts[i * n + j] + t * (ends[i * n + j] - starts[i * n + j])) }))).collect()).collect();
+        let mut varying = f64::INFINITY;
+        let mut same = f64::INFINITY;
+        for _ in 0..reps {
+            let t = Instant::now();
+            for b in &blocks { lanes.q.copy_from_slice(b); std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false)); }
+            varying = varying.min(t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            for _ in &blocks { lanes.q.copy_from_slice(&blocks[7]); std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false)); }
+            same = same.min(t.elapsed().as_secs_f64());
+        }
+        let mut kernel_only = f64::INFINITY;
+        let mut open = 0;
+        for _ in 0..reps {
+            open = 0;
+            let t = Instant::now();
+            for q in starts.chunks_exact(n) {
+                for (j, lane) in lanes.q.iter_mut().enumerate() { *lane = Lanes::splat(model.lane_value(j, q[j])); }
+                let v = model.check(&mut lanes, CheckMode::Fast, true);
+                open += (v.pairs_open | v.suspect != 0) as usize;
+            }
+            kernel_only = kernel_only.min(t.elapsed().as_secs_f64());
+        }
+        println!("single kernel only: {:.0} ns, {:.1}% open", kernel_only / count as f64 * 1e9, open as f64 * 100.0 / count as f64);
+        println!("kernel block: varying {:.0} ns, same block {:.0} ns", varying / count as f64 * 1e9, same / count as f64 * 1e9);
+    }
+    let mut out = vec![false; count];
+    let mut best = f64::INFINITY;
+    for _ in 0..reps {
+        let t = Instant::now();
+        collision::check_batch(&checker, &starts, CheckMode::Fast, Threads::Count(1), &mut out).unwrap();
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    println!("batch fast free: {:.0} ns/config", best / count as f64 * 1e9);
+}
