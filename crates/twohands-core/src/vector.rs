@@ -206,12 +206,6 @@ impl LaneMask {
         }
     }
 
-    /// The mask of the bits `bits` (lanes beyond [`LANES`] dropped).
-    #[inline(always)]
-    pub fn from_bits(bits: Mask) -> LaneMask {
-        LaneMask(bits & ALL_BITS)
-    }
-
     #[inline(always)]
     pub fn any(self) -> bool {
         self.0 != 0
@@ -226,12 +220,6 @@ impl LaneMask {
     #[inline(always)]
     pub fn bits(self) -> Mask {
         self.0
-    }
-
-    /// Whether lane `l` is set.
-    #[inline(always)]
-    pub fn lane(self, l: usize) -> bool {
-        self.0 >> l & 1 == 1
     }
 }
 

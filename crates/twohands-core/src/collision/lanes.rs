@@ -302,8 +302,8 @@ pub struct LaneModel {
     objects: [Option<LaneObject>; 2],
     /// Per joint (left arm, then right), per body: how far any point of the body's bounding
     /// sphere moves per radian (or metre) of that joint (zero for the other arm's bodies), for
-    /// motion sweeps. By joint, so that a sweep's rates are a vectorised pass per joint.
-    /// Bodies in bundles of `LANES`, so that the pass is a few vector FMAs.
+    /// motion sweeps. By joint, with the bodies in bundles of `LANES`, so that a sweep's rates
+    /// take a few vector FMAs per joint.
     joint_levers: Vec<Vec<Lanes>>,
     /// Per joint (left arm, then right): continuous, so loaded modulo 2π.
     continuous: Vec<bool>,
