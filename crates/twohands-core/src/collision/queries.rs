@@ -156,7 +156,7 @@ fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64
         // collision most likely is, go first.
         let failed = (0..lanes).filter(|&l| open >> l & 1 == 1 && stretch(l).0 != stretch(l).1).count();
         let spare = LANES.saturating_sub(queue.len() - head);
-        let pieces = if failed == 0 { 0 } else { (spare / failed).max(2) };
+        let pieces = spare.checked_div(failed).map_or(0, |per| per.max(2));
         let mut first_pieces = std::mem::take(&mut data.stretch_pieces);
         first_pieces.clear();
         for l in 0..lanes {
