@@ -123,6 +123,13 @@ impl Frame {
     }
 }
 
+/// `angle` brought into [−π, π] by whole turns: how continuous joints are looked up, in the
+/// clearance tables (which span [−π, π]) and in f32 lanes (which keep their precision there).
+#[inline]
+pub fn wrap_to_pi(angle: f64) -> f64 {
+    angle - std::f64::consts::TAU * (angle / std::f64::consts::TAU).round()
+}
+
 /// sin and cos of `x` together, branch-light and inlinable: about 3× faster than libm's `sincos`
 /// on joint angles, within 1 ulp-level error on |x| ≤ 1e4 (beyond that it defers to libm).
 ///

@@ -426,7 +426,7 @@ impl CollisionChecker {
         // Continuous joints brought into [−π, π], the span of the clearance tables.
         for (arm, values) in [&q[..split], &q[split..]].into_iter().enumerate() {
             for ((slot, &value), joint) in data.q_arms[arm].iter_mut().zip(values).zip(&self.robot.arms[arm].chain.joints) {
-                *slot = if joint.continuous { value - std::f64::consts::TAU * (value / std::f64::consts::TAU).round() } else { value };
+                *slot = if joint.continuous { crate::math::wrap_to_pi(value) } else { value };
             }
         }
         data.arm_lower = [Vector3::repeat(f64::INFINITY); 2];

@@ -506,8 +506,7 @@ impl LaneModel {
     #[inline(always)]
     pub fn lane_value(&self, j: usize, q: f64) -> f32 {
         if self.continuous[j] {
-            let turn = std::f64::consts::TAU;
-            (q - turn * (q / turn).round()) as f32
+            crate::math::wrap_to_pi(q) as f32
         } else {
             q as f32
         }
