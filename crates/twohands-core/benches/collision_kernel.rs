@@ -72,6 +72,39 @@ fn main() {
         for _ in 0..motion_reps { let t = Instant::now(); st = collision::check_motions(&checker, &s2, &e2, 0.01, CheckMode::Fast, Threads::Count(1), &mut f2).unwrap(); best2 = best2.min(t.elapsed().as_secs_f64()); }
         println!("  {} segments colliding={want}: {:.0} ns/segment, {:.1} ns/state ({} states)", k, best2 / k as f64 * 1e9, best2 / st as f64 * 1e9, st);
     }
+    // One arm moving, the other held still for runs of 10 segments (the paper's transit and
+    // transfer paths), the same lengths.
+    {
+        let split = robot.arms[0].chain.dof();
+        let (mut s1, mut e1) = (Vec::new(), Vec::new());
+        let mut run = 0;
+        while s1.len() < count * n {
+            let held = &starts[(run % count) * n..(run % count + 1) * n];
+            let moving = run % 2;
+            let joints = if moving == 0 { 0..split } else { split..n };
+            let mut made = 0;
+            let mut tries = 0;
+            while made < 10 && tries < 1000 && s1.len() < count * n {
+                tries += 1;
+                let mut q = held.to_vec();
+                for j in joints.clone() { q[j] = lower[j] + (upper[j] - lower[j]) * next(); }
+                if checker.in_collision(&mut data, &q, CheckMode::Exact) { continue; }
+                let d: Vec<f64> = (0..n).map(|j| if joints.contains(&j) { 2.0 * next() - 1.0 } else { 0.0 }).collect();
+                let m = d.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+                let e: Vec<f64> = (0..n).map(|j| if joints.contains(&j) { (q[j] + length * d[j] / m).clamp(lower[j], upper[j]) } else { q[j] }).collect();
+                if checker.in_collision(&mut data, &e, CheckMode::Exact) { continue; }
+                s1.extend(q);
+                e1.extend(e);
+                made += 1;
+            }
+            run += 1;
+        }
+        let mut f1 = vec![false; count];
+        let mut best1 = f64::INFINITY;
+        let mut st = 0;
+        for _ in 0..motion_reps { let t = Instant::now(); st = collision::check_motions(&checker, &s1, &e1, 0.01, CheckMode::Fast, Threads::Count(1), &mut f1).unwrap(); best1 = best1.min(t.elapsed().as_secs_f64()); }
+        println!("one arm moving: {} segments, {} states, {} flagged, {:.1} ns/state, {:.0} ns/segment", count, st, f1.iter().filter(|f| **f).count(), best1 / st as f64 * 1e9, best1 / count as f64 * 1e9);
+    }
     // Single checks.
     let mut best = f64::INFINITY;
     let single_reps: usize = std::env::var("SREPS").map_or(reps, |s| s.parse().unwrap());

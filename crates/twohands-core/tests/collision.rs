@@ -161,6 +161,80 @@ fn motion_checks_equal_checking_every_state() {
     }
 }
 
+/// Whether any state of the segment collides, checked state by state.
+fn brute_motion(checker: &CollisionChecker, data: &mut collision::CheckerData, start: &[f64], end: &[f64], step: f64, mode: CheckMode) -> bool {
+    let span = start.iter().zip(end).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
+    let steps = (span / step).ceil().max(1.0) as usize;
+    (0..=steps).any(|k| {
+        let t = k as f64 / steps as f64;
+        let q: Vec<f64> = start.iter().zip(end).map(|(a, b)| a + (b - a) * t).collect();
+        checker.first_collision(data, &q, mode).is_some()
+    })
+}
+
+/// Segments that move one arm only, runs of them with the other arm held at one configuration
+/// (which motion checks place once and check against the world once per run): the same verdicts
+/// as checking every state, also when the held arm itself collides, when other checks run in
+/// between, when the world changes under a workspace that remembers it free, and when a held
+/// object sits in the still hand.
+#[test]
+fn one_arm_motions_equal_checking_every_state() {
+    for holding in [false, true] {
+        let mut checker = scene_checker(holding);
+        let robot = checker.robot.clone();
+        let split = robot.arms[0].chain.dof();
+        let mut data = checker.data();
+        let mut next = lcg(31);
+        let mut home = robot.arms[0].home.clone();
+        home.extend_from_slice(&robot.arms[1].home);
+        let (mut scratch, mut hits, mut free, mut still_hits) = (Vec::new(), 0, 0, 0);
+        for mode in [CheckMode::Fast, CheckMode::Exact] {
+            for run in 0..40 {
+                let moving = run % 2;
+                let moving_joints = if moving == 0 { 0..split } else { split..home.len() };
+                // The still arm, now and then far enough out to meet the table or the cart.
+                let spread = if run % 5 == 4 { 2.5 } else { 0.6 };
+                let held: Vec<f64> = home.iter().map(|h| h + spread * (next() - 0.5)).collect();
+                for _ in 0..8 {
+                    let mut start = held.clone();
+                    let mut end = held.clone();
+                    for j in moving_joints.clone() {
+                        start[j] = home[j] + 0.8 * (next() - 0.5);
+                        end[j] = start[j] + 1.2 * (next() - 0.5);
+                    }
+                    let (_, swept) = collision::check_motion(&checker, &mut data, &start, &end, 0.01, mode, &mut scratch);
+                    let brute = brute_motion(&checker, &mut data, &start, &end, 0.01, mode);
+                    assert_eq!(swept, brute, "holding {holding}, {mode:?}, run {run}");
+                    if brute { hits += 1 } else { free += 1 }
+                    let still_only = checker.first_collision(&mut data, &[&held[..split], &start[split..]].concat(), mode).is_some() && moving == 1;
+                    still_hits += still_only as usize;
+                    // A check elsewhere in between moves both arms in the workspace's kernel.
+                    if next() < 0.5 {
+                        let elsewhere: Vec<f64> = home.iter().map(|h| h + 0.6 * (next() - 0.5)).collect();
+                        checker.in_collision(&mut data, &elsewhere, mode);
+                    }
+                }
+            }
+        }
+        assert!(hits > 60 && free > 60 && still_hits > 0, "holding {holding}: hits {hits} free {free} still arm hits {still_hits}");
+        // A run proven free, then a box where the still arm's hand is: the same workspace must
+        // not trust what it remembers of the old world.
+        let held: Vec<f64> = home.clone();
+        let mut start = held.clone();
+        let mut end = held.clone();
+        start[0] += 0.1;
+        end[0] -= 0.1;
+        let (_, before) = collision::check_motion(&checker, &mut data, &start, &end, 0.01, CheckMode::Fast, &mut scratch);
+        assert!(!before, "home moves must be free");
+        let hand = checker.world_spheres(&mut data, &held).into_iter().find(|(name, _, _)| name.starts_with("right_gripper_palm")).expect("the right palm has spheres").1;
+        let mut obstacles = checker.obstacles.clone();
+        obstacles.push(Obstacle::new("post", Primitive::Box { half: [0.05; 3] }, Frame::from_translation([hand.x, hand.y, hand.z])).unwrap());
+        checker.set_obstacles(obstacles);
+        let (_, after) = collision::check_motion(&checker, &mut data, &start, &end, 0.01, CheckMode::Fast, &mut scratch);
+        assert!(after, "holding {holding}: a box on the still hand went unseen");
+    }
+}
+
 /// A lane that a sweep leaves free proves every configuration of its stretch free, including
 /// configurations between the segment's states (the bound is on the whole joint box).
 #[test]

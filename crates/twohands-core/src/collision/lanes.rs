@@ -307,6 +307,23 @@ pub struct LaneModel {
     joint_levers: Vec<Vec<Lanes>>,
     /// Per joint (left arm, then right): continuous, so loaded modulo 2π.
     continuous: Vec<bool>,
+    /// Per group, its arm.
+    group_arm: Vec<usize>,
+    /// Unique to this compilation (robot, world and held objects), so that what a workspace
+    /// remembers of an earlier check is never applied to another world.
+    generation: u64,
+}
+
+/// Source of [`LaneModel::generation`].
+static GENERATIONS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// An arm configuration found free of everything but the other arm (the world, the torso and
+/// itself), in a given compiled model and check mode.
+#[derive(Clone, Debug, PartialEq)]
+struct ArmClear {
+    generation: u64,
+    exact: bool,
+    q: Vec<f64>,
 }
 
 /// Workspace for the kernel; `q[j]` holds joint j (left arm, then right) of every lane.
@@ -336,6 +353,16 @@ pub struct LaneData {
     /// This check's widening per body and held object (zero outside sweeps).
     margin: Vec<Lanes>,
     object_margin: [Lanes; 2],
+    /// Per arm, set by motion sweeps for an arm that does not move: its frames, bounds and boxes
+    /// are still those of the last check (so it is not placed again), and its tests against the
+    /// world, the torso and itself are known to pass (so they are skipped). Its pairs with the
+    /// other arm and its held object are always tested.
+    keep_placed: [bool; 2],
+    skip_own: [bool; 2],
+    /// Per arm, the last configuration a sweep proved free of all but the other arm, and whether
+    /// the arm's frames, bounds and boxes are still placed at it (no check has moved it since).
+    arm_clear: [Option<ArmClear>; 2],
+    placed_clear: [bool; 2],
     /// After a check: pairs (indices into the checker's pairs) that some lanes must settle with
     /// that pair's exact test alone.
     pub suspect_pairs: Vec<(usize, Mask)>,
@@ -449,7 +476,8 @@ impl LaneModel {
                 levers.chunks(LANES).map(|chunk| Lanes(std::array::from_fn(|l| chunk.get(l).copied().unwrap_or(0.0)))).collect()
             })
             .collect();
-        let group_members = (0..groups).map(|g| (0..bodies.len()).filter(|&b| bodies[b].group == g).collect()).collect();
+        let group_members: Vec<Vec<usize>> = (0..groups).map(|g| (0..bodies.len()).filter(|&b| bodies[b].group == g).collect()).collect();
+        let group_arm = group_members.iter().map(|members| members.first().map_or(0, |&b| bodies[b].arm)).collect();
         LaneModel {
             group_members,
             joint_levers,
@@ -468,6 +496,8 @@ impl LaneModel {
             pair_tables: checker.pair_tables.clone(),
             objects,
             continuous: robot.arms.iter().flat_map(|arm| arm.chain.joints.iter().map(|j| j.continuous)).collect(),
+            group_arm,
+            generation: GENERATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         }
     }
 
@@ -491,6 +521,10 @@ impl LaneModel {
             object_rates: [0.0; 2],
             margin: vec![Lanes::ZERO; self.bodies.len()],
             object_margin: [Lanes::ZERO; 2],
+            keep_placed: [false; 2],
+            skip_own: [false; 2],
+            arm_clear: [None, None],
+            placed_clear: [false; 2],
             suspect_pairs: Vec::new(),
             suspect_primitives: Vec::new(),
         }
@@ -544,9 +578,41 @@ impl LaneModel {
         data.sweeping = true;
     }
 
+    /// Within a sweep, for arms that do not move over the segment (`still[arm]`, its joints at
+    /// `q_arms[arm]`): skips their own tests (world, torso, themselves) where an earlier sweep
+    /// in this workspace proved that configuration free of them, in this model and `mode`, and
+    /// their placement too where no check has moved them since.
+    pub fn recall_still_arms(&self, data: &mut LaneData, still: [bool; 2], q_arms: [&[f64]; 2], mode: CheckMode) {
+        for arm in 0..2 {
+            data.skip_own[arm] = still[arm] && data.arm_clear[arm].as_ref().is_some_and(|clear| clear.generation == self.generation && clear.exact == (mode == CheckMode::Exact) && clear.q == q_arms[arm]);
+            data.keep_placed[arm] = data.skip_own[arm] && data.placed_clear[arm];
+        }
+    }
+
+    /// After a sweep's first check: arms that do not move keep their placement for the rest.
+    pub fn keep_still_arms(&self, data: &mut LaneData, still: [bool; 2]) {
+        data.keep_placed = still;
+    }
+
+    /// After a sweep found its segment free: remembers each arm that did not move as free of
+    /// all but the other arm at its configuration.
+    pub fn remember_still_arms(&self, data: &mut LaneData, still: [bool; 2], q_arms: [&[f64]; 2], mode: CheckMode) {
+        for arm in (0..2).filter(|&arm| still[arm]) {
+            let clear = data.arm_clear[arm].get_or_insert_with(|| ArmClear { generation: 0, exact: false, q: Vec::new() });
+            clear.generation = self.generation;
+            clear.exact = mode == CheckMode::Exact;
+            clear.q.clear();
+            clear.q.extend_from_slice(q_arms[arm]);
+            // Every check of this sweep placed the arm there, or kept it there.
+            data.placed_clear[arm] = true;
+        }
+    }
+
     /// Ends a sweep: checks are of the lanes' configurations alone again.
     pub fn end_sweep(&self, data: &mut LaneData) {
         data.sweeping = false;
+        data.keep_placed = [false; 2];
+        data.skip_own = [false; 2];
         data.half_width = Lanes::ZERO;
         data.margin.iter_mut().for_each(|m| *m = Lanes::ZERO);
         data.object_margin = [Lanes::ZERO; 2];
@@ -556,8 +622,14 @@ impl LaneModel {
     /// is definitely in collision (the other lanes' verdicts are then incomplete).
     pub fn check(&self, data: &mut LaneData, mode: CheckMode, stop_at_first: bool) -> LaneVerdict {
         let (left, right) = data.q.split_at(self.split);
-        self.chains[0].forward_kinematics(left, &mut data.frames[0]);
-        self.chains[1].forward_kinematics(right, &mut data.frames[1]);
+        if !data.keep_placed[0] {
+            self.chains[0].forward_kinematics(left, &mut data.frames[0]);
+            data.placed_clear[0] = false;
+        }
+        if !data.keep_placed[1] {
+            self.chains[1].forward_kinematics(right, &mut data.frames[1]);
+            data.placed_clear[1] = false;
+        }
         if data.sweeping {
             for (margin, rate) in data.margin.iter_mut().zip(data.body_rates.iter().flat_map(|bundle| bundle.0)) {
                 *margin = data.half_width * Lanes::splat(rate);
@@ -574,6 +646,9 @@ impl LaneModel {
         let count = self.primitives.len();
         'checks: {
             for group in 0..self.groups {
+                if data.skip_own[self.group_arm[group]] {
+                    continue;
+                }
                 for (p, primitive) in self.primitives.iter().enumerate() {
                     let members = &self.group_primitive_bodies[group * count + p];
                     if members.is_empty() {
@@ -636,6 +711,9 @@ impl LaneModel {
             }
             for group_pair in &self.group_pairs {
                 let (ga, gb) = group_pair.groups;
+                if self.group_arm[ga] == self.group_arm[gb] && data.skip_own[self.group_arm[ga]] {
+                    continue;
+                }
                 let near = if ga == gb { LaneMask::ALL } else { lane_boxes_overlap(&data.group_lower[ga], &data.group_upper[ga], &data.group_lower[gb], &data.group_upper[gb]) };
                 if !near.any() {
                     continue;
@@ -687,6 +765,9 @@ impl LaneModel {
     fn place_bounds(&self, data: &mut LaneData) {
         // A group's box is accumulated in registers and stored once.
         for (group, members) in self.group_members.iter().enumerate() {
+            if data.keep_placed[self.group_arm[group]] {
+                continue;
+            }
             let (mut lower, mut upper) = ([Lanes::splat(f32::INFINITY); 3], [Lanes::splat(f32::NEG_INFINITY); 3]);
             for &b in members {
                 let body = &self.bodies[b];

@@ -87,12 +87,25 @@ const SWEEP_SINGLES: usize = 3;
 pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>) -> (usize, bool) {
     let model = checker.lane_model();
     model.begin_sweep(&mut data.lanes, start, end);
-    let result = sweep_motion(checker, data, start, end, max_step, mode, scratch);
+    // An arm that does not move is placed once, and checked against all but the other arm once
+    // for as long as consecutive segments leave it at the same configuration (the paper's
+    // transit and transfer paths move one arm at a time).
+    let split = checker.robot.arms[0].chain.dof();
+    let arms = |q: &[f64]| -> [std::ops::Range<usize>; 2] { [0..split, split..q.len()] };
+    let [left, right] = arms(start);
+    let still = [start[left.clone()] == end[left.clone()], start[right.clone()] == end[right.clone()]];
+    let q_arms = [&start[left], &start[right]];
+    model.recall_still_arms(&mut data.lanes, still, q_arms, mode);
+    let result = sweep_motion(checker, data, start, end, max_step, mode, scratch, still);
+    if !result.1 {
+        model.remember_still_arms(&mut data.lanes, still, q_arms, mode);
+    }
     model.end_sweep(&mut data.lanes);
     result
 }
 
-fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>) -> (usize, bool) {
+#[allow(clippy::too_many_arguments)]
+fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>, still: [bool; 2]) -> (usize, bool) {
     // A plain comparison, not `f64::max`: the values are finite, and the NaN handling of `max`
     // made a serial chain that cost a sixth of this function.
     let span = start.iter().zip(end).map(|(a, b)| (b - a).abs()).fold(0.0, |largest, d| if d > largest { d } else { largest });
@@ -131,6 +144,7 @@ fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64
             *lanes = model.lane_values(j, &middles.map(|t| a + d * t));
         }
         let verdict = model.check(&mut data.lanes, mode, singles);
+        model.keep_still_arms(&mut data.lanes, still);
         let lanes = block.len();
         let single = (0..lanes).filter(|&l| stretch(l).0 == stretch(l).1).fold(0u32, |mask, l| mask | 1 << l);
         if verdict.definite & single != 0 {
