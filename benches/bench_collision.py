@@ -52,6 +52,32 @@ def short_segments(checker: CollisionChecker, free: np.ndarray, count: int, leng
     return starts[keep][:count], ends[keep][:count]
 
 
+def one_arm_segments(checker: CollisionChecker, free: np.ndarray, count: int, length: float, seed: int, run: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """Segments that move one arm only, in runs of ``run`` that hold the other arm at one free
+    configuration (the arm that moves alternates from run to run), as the paper's transit and
+    transfer paths do."""
+    rng = np.random.default_rng(seed)
+    split = len(checker.robot.arms["left"].lower)
+    lower = np.concatenate([checker.robot.arms[a].lower for a in ("left", "right")])
+    upper = np.concatenate([checker.robot.arms[a].upper for a in ("left", "right")])
+    starts, ends = [], []
+    for index in range(4 * count // run):
+        moving = slice(0, split) if index % 2 == 0 else slice(split, len(lower))
+        held = free[rng.integers(0, len(free))]
+        start = np.repeat(held[None, :], 8 * run, axis=0)
+        start[:, moving] = free[rng.integers(0, len(free), len(start)), moving]
+        direction = np.zeros_like(start)
+        direction[:, moving] = rng.uniform(-1, 1, (len(start), moving.stop - moving.start))
+        direction /= np.abs(direction).max(axis=1, keepdims=True)
+        end = np.clip(start + length * direction, lower, upper)
+        keep = ~checker.check_batch(start, "exact") & ~checker.check_batch(end, "exact")
+        starts.append(start[keep][:run])
+        ends.append(end[keep][:run])
+        if sum(len(s) for s in starts) >= count:
+            break
+    return np.concatenate(starts)[:count], np.concatenate(ends)[:count]
+
+
 def bench_robot(label: str, robot: twohands.Robot, obstacles: list, args, srdf=None) -> list[str]:
     lines = [f"\n## {label}"]
     checker = CollisionChecker(robot, srdf=srdf)
@@ -119,6 +145,12 @@ def bench_robot(label: str, robot: twohands.Robot, obstacles: list, args, srdf=N
                 _, states = checker.check_motions_counted(part_starts, part_ends, 0.01, "fast", 1)
                 seconds = best_of(args.repeats, lambda: checker.check_motions_counted(part_starts, part_ends, 0.01, "fast", 1))
                 lines.append(f"| fast, 1 thread, {keep.sum()} {label} | {states:,} | {seconds / states * 1e9:.0f} | {seconds / keep.sum() * 1e6:.2f} | |")
+        # One arm moving, the other held still over runs of 10 segments.
+        one_starts, one_ends = one_arm_segments(checker, free, args.segments, length, seed=3)
+        for mode in ("fast", "exact"):
+            flags, states = checker.check_motions_counted(one_starts, one_ends, 0.01, mode, 1)
+            seconds = best_of(args.repeats, lambda: checker.check_motions_counted(one_starts, one_ends, 0.01, mode, 1))
+            lines.append(f"| {mode}, 1 thread, {len(one_starts)} segments moving one arm (runs of 10 holding the other) | {states:,} | {seconds / states * 1e9:.0f} | {seconds / len(one_starts) * 1e6:.2f} | {flags.mean():.1%} |")
     # coal on the interpolated states of the shortest segments (all of them, in order: no early
     # exit), for scale: its cost per state does not depend on the segment.
     starts, ends = short_segments(checker, free, args.segments, min(args.segment_lengths), seed=2)
