@@ -156,6 +156,35 @@ def test_motion_checks(checker: CollisionChecker, home: np.ndarray, left_in_tabl
         assert checker.check_motions(home[None], stop[None], 0.0025, "exact").tolist() == [False]
 
 
+def test_single_motion_checks_match_batched_ones(checker: CollisionChecker, default_robot: twohands.Robot, home: np.ndarray, left_in_table: np.ndarray) -> None:
+    """``check_motion`` (one segment per call, on the checker's reused workspace) gives the
+    verdicts of ``check_motions``, also over runs of segments that hold one arm still, which the
+    workspace then checks once, with other calls in between."""
+    rng = np.random.default_rng(8)
+    split = default_robot.arms["left"].dof
+    starts, ends = [], []
+    for run in range(30):
+        held = home + rng.uniform(-0.3, 0.3, home.shape) * (2.5 if run % 6 == 5 else 1.0)
+        moving = slice(0, split) if run % 2 == 0 else slice(split, len(home))
+        for _ in range(6):
+            start, end = held.copy(), held.copy()
+            start[moving] = home[moving] + rng.uniform(-0.6, 0.6, split)
+            end[moving] = start[moving] + rng.uniform(-0.6, 0.6, split)
+            starts.append(start)
+            ends.append(end)
+    starts, ends = np.array(starts), np.array(ends)
+    for mode in ("fast", "exact"):
+        batched = checker.check_motions(starts, ends, 0.01, mode, threads=1)
+        assert 20 < batched.sum() < len(batched) - 20, batched.sum()
+        single = []
+        for k, (start, end) in enumerate(zip(starts, ends)):
+            single.append(checker.check_motion(start, end, 0.01, mode))
+            if k % 7 == 3:
+                checker.in_collision(left_in_table, mode)
+        assert np.array_equal(np.array(single), batched), mode
+    assert checker.check_motion(home, left_in_table, 0.01) and not checker.check_motion(home.tolist(), home, 0.01)
+
+
 def test_batch_matches_single(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
     configurations = random_dual(default_robot, 600, seed=41)
     for mode in ("fast", "exact"):
@@ -224,6 +253,10 @@ def test_obstacles_can_be_replaced(checker: CollisionChecker, scene: twohands.Sc
         (lambda c, q: c.check_motions(q[None], q[None], mode="Fast"), "mode"),
         (lambda c, q: c.check_motions(q[None], np.vstack([q, q])), "ends"),
         (lambda c, q: c.check_motions(q[None], q[None], max_step=0.0), "max_step"),
+        (lambda c, q: c.check_motion(q, q, max_step=float("nan")), "max_step"),
+        (lambda c, q: c.check_motion(q[:-1], q), "start"),
+        (lambda c, q: c.check_motion(q, np.where(np.arange(len(q)) == 2, np.nan, q)), "end[2]"),
+        (lambda c, q: c.check_motion(q, q, mode="slow"), "mode"),
         (lambda c, q: c.attach("middle", BOTTLE, np.eye(4)), "arm"),
         (lambda c, q: c.detach("both"), "arm"),
         (lambda c, q: c.attach("left", BOTTLE, np.eye(3)), "object_in_tcp"),

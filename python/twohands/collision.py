@@ -179,6 +179,13 @@ class CollisionChecker:
         """In-collision flags (N,) for configurations (N, dof)."""
         return self._core.check_batch(_arrays.rows(configurations, "configurations", self.dof), self._mode(mode), threads)
 
+    def check_motion(self, start: ArrayLike, end: ArrayLike, max_step: float = 0.02, mode: Optional[Mode] = None) -> bool:
+        """Whether the segment from ``start`` to ``end`` collides at any state interpolated every
+        ``max_step`` (largest joint step): one segment, in a few microseconds, for planners that
+        check their motions one at a time. Runs of segments that hold one arm still check that arm
+        once (the checker remembers it from call to call)."""
+        return self._core.check_motion(start, end, max_step, mode)
+
     def check_motions(self, starts: ArrayLike, ends: ArrayLike, max_step: float = 0.02, mode: Optional[Mode] = None, threads: int = 0) -> NDArray[np.bool_]:
         """Per segment, whether any state interpolated every ``max_step`` (largest joint step) collides."""
         flags, _ = self.check_motions_counted(starts, ends, max_step, mode, threads)

@@ -138,6 +138,8 @@ pub fn wrap_to_pi(angle: f64) -> f64 {
 #[inline(always)]
 #[allow(clippy::excessive_precision)] // the published coefficients, digit for digit
 pub fn sin_cos(x: f64) -> (f64, f64) {
+    // Negated so that NaN takes libm's path too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if !(x.abs() <= 1e4) {
         return x.sin_cos();
     }

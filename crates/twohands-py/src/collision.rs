@@ -20,6 +20,12 @@ use crate::robot::PyRobot;
 use twohands_core::ik::{self, IkSettings, Ranking};
 
 type MeshArrays<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>);
+/// An obstacle as the Python wrapper passes it: name, shape kind, parameters, row-major pose, mesh.
+type ObstacleArguments<'py> = (String, String, Vec<f64>, Vec<f64>, Option<MeshArrays<'py>>);
+/// IK solutions: joint values, manipulability, distance to the seed.
+type IkSolutions<'py> = Vec<(Bound<'py, PyArray1<f64>>, f64, f64)>;
+/// Batched IK: one solution per target (rows), and which targets were solved.
+type IkBatch<'py> = (Bound<'py, numpy::PyArray2<f64>>, Bound<'py, PyArray1<bool>>);
 
 fn triangle_mesh(vertices: &PyReadonlyArray2<'_, f64>, faces: &PyReadonlyArray2<'_, i64>, field: &str) -> PyResult<TriangleMesh> {
     if vertices.shape()[1] != 3 || faces.shape()[1] != 3 {
@@ -79,14 +85,52 @@ fn pose16(values: &[f64], field: &str) -> PyResult<Frame> {
 pub struct PyCollisionChecker {
     inner: RwLock<CollisionChecker>,
     cache_json: String,
-    /// Workspace reused by single-configuration calls, so that they allocate nothing.
-    scratch: std::sync::Mutex<Option<twohands_core::collision::CheckerData>>,
+    /// Workspace reused by single calls (configurations and segments), so that they allocate
+    /// nothing; a motion check's workspace also remembers arms it proved free (see
+    /// `collision::check_motion`), which then carries over from call to call.
+    scratch: std::sync::Mutex<Option<Workspace>>,
     exact_by_default: std::sync::atomic::AtomicBool,
     /// The checker's joint count, fixed by its robot.
     dof: usize,
 }
 
+/// The checker's workspace, with the scratch state of motion checks.
+struct Workspace {
+    data: twohands_core::collision::CheckerData,
+    state: Vec<f64>,
+}
+
 impl PyCollisionChecker {
+    /// The mode named, or the checker's default one.
+    fn mode_or_default(&self, mode: Option<&str>) -> PyResult<CheckMode> {
+        match mode {
+            Some(name) => self::mode(name),
+            None if self.exact_by_default.load(std::sync::atomic::Ordering::Relaxed) => Ok(CheckMode::Exact),
+            None => Ok(CheckMode::Fast),
+        }
+    }
+
+    /// `value` as a float64 vector: as it is where it is one, else converted (or refused, naming
+    /// `field`) as the rest of the package does.
+    fn float_vector<'py>(&self, value: &Bound<'py, PyAny>, field: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        if let Ok(array) = value.cast::<PyArray1<f64>>() {
+            return Ok(array.clone());
+        }
+        // Looked up once: an import per call costs several microseconds.
+        static VECTOR: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
+        let py = value.py();
+        let vector = VECTOR.get_or_try_init(py, || py.import("twohands._arrays")?.getattr("vector").map(Bound::unbind))?;
+        Ok(vector.bind(py).call1((value, field, self.dof))?.cast_into::<PyArray1<f64>>()?)
+    }
+
+    /// Runs `f` on the reused workspace (made on first use), the checker read-locked.
+    fn with_workspace<T>(&self, f: impl FnOnce(&CollisionChecker, &mut Workspace) -> PyResult<T>) -> PyResult<T> {
+        let checker = self.read()?;
+        let mut scratch = self.scratch.lock().map_err(|_| PyRuntimeError::new_err("collision workspace poisoned"))?;
+        let workspace = scratch.get_or_insert_with(|| Workspace { data: checker.data(), state: Vec::with_capacity(self.dof) });
+        f(&checker, workspace)
+    }
+
     fn read(&self) -> PyResult<std::sync::RwLockReadGuard<'_, CollisionChecker>> {
         self.inner.read().map_err(|_| PyRuntimeError::new_err("collision checker poisoned by an earlier panic"))
     }
@@ -181,7 +225,7 @@ impl PyCollisionChecker {
     }
 
     /// Replaces the obstacles: (name, type, params, pose 4x4 flat, optional (vertices, faces)).
-    fn set_obstacles(&self, obstacles: Vec<(String, String, Vec<f64>, Vec<f64>, Option<MeshArrays<'_>>)>) -> PyResult<()> {
+    fn set_obstacles(&self, obstacles: Vec<ObstacleArguments<'_>>) -> PyResult<()> {
         let mut built = Vec::new();
         for (name, kind, params, pose, mesh) in obstacles {
             let field = format!("obstacles['{name}']");
@@ -232,31 +276,38 @@ impl PyCollisionChecker {
     /// so it takes what the wrapper would: any array-like `q`, and no mode for the default one.
     #[pyo3(signature = (q, mode = None))]
     fn in_collision(&self, q: &Bound<'_, PyAny>, mode: Option<&str>) -> PyResult<bool> {
-        let mode = match mode {
-            Some(name) => self::mode(name)?,
-            None if self.exact_by_default.load(std::sync::atomic::Ordering::Relaxed) => CheckMode::Exact,
-            None => CheckMode::Fast,
-        };
-        let dof = self.dof;
-        let array = match q.cast::<PyArray1<f64>>() {
-            Ok(array) => array.clone(),
-            // Lists, other dtypes, wrong shapes: converted (or refused, naming the field) as the
-            // rest of the package does, before any lock is taken.
-            Err(_) => {
-                // Looked up once: an import per call costs several microseconds.
-                static VECTOR: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
-                let py = q.py();
-                let vector = VECTOR.get_or_try_init(py, || py.import("twohands._arrays")?.getattr("vector").map(Bound::unbind))?;
-                vector.bind(py).call1((q, "q", dof))?.cast_into::<PyArray1<f64>>()?
-            }
-        };
-        let checker = self.read()?;
-        let mut scratch = self.scratch.lock().map_err(|_| PyRuntimeError::new_err("collision workspace poisoned"))?;
-        with_vector(&array, "q", dof, |q| {
-            guarded(|| {
-                checker.check_configuration(q)?;
-                let data = scratch.get_or_insert_with(|| checker.data());
-                Ok(checker.in_collision(data, q, mode))
+        let mode = self.mode_or_default(mode)?;
+        // Converted before any lock is taken.
+        let array = self.float_vector(q, "q")?;
+        self.with_workspace(|checker, workspace| {
+            with_vector(&array, "q", self.dof, |q| {
+                guarded(|| {
+                    checker.check_configuration(q)?;
+                    Ok(checker.in_collision(&mut workspace.data, q, mode))
+                })
+            })
+        })
+    }
+
+    /// Whether the segment from `start` to `end` collides at any state interpolated every
+    /// `max_step` (largest joint motion). A single segment takes microseconds, so the call keeps
+    /// the GIL and reuses the checker's workspace, as `in_collision` does.
+    #[pyo3(signature = (start, end, max_step = 0.02, mode = None))]
+    fn check_motion(&self, start: &Bound<'_, PyAny>, end: &Bound<'_, PyAny>, max_step: f64, mode: Option<&str>) -> PyResult<bool> {
+        let mode = self.mode_or_default(mode)?;
+        if !(max_step.is_finite() && max_step > 0.0) {
+            return Err(PyValueError::new_err(format!("max_step: must be positive, got {max_step}")));
+        }
+        let (start, end) = (self.float_vector(start, "start")?, self.float_vector(end, "end")?);
+        self.with_workspace(|checker, workspace| {
+            with_vector(&start, "start", self.dof, |start| {
+                with_vector(&end, "end", self.dof, |end| {
+                    guarded(|| {
+                        twohands_core::error::check_finite("start", start)?;
+                        twohands_core::error::check_finite("end", end)?;
+                        Ok(collision::check_motion(checker, &mut workspace.data, start, end, max_step, mode, &mut workspace.state).1)
+                    })
+                })
             })
         })
     }
@@ -369,7 +420,7 @@ impl PyCollisionChecker {
         ranking: &str,
         max_solutions: usize,
         mode_name: &str,
-    ) -> PyResult<Vec<(Bound<'py, PyArray1<f64>>, f64, f64)>> {
+    ) -> PyResult<IkSolutions<'py>> {
         let checker = self.read()?;
         let (own, other) = arm_dofs(&checker, arm)?;
         let (t, rows) = matrix(&target, "target", 4)?;
@@ -411,7 +462,7 @@ impl PyCollisionChecker {
         ranking: &str,
         max_solutions: usize,
         mode_name: &str,
-    ) -> PyResult<(Bound<'py, numpy::PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+    ) -> PyResult<IkBatch<'py>> {
         use rayon::prelude::*;
         let checker = self.read()?;
         let (own, other) = arm_dofs(&checker, arm)?;

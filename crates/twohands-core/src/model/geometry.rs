@@ -71,6 +71,7 @@ impl PackageResolver {
     }
 }
 
+#[allow(clippy::too_many_arguments)] // one URDF geometry element's fields, named at the call
 pub(crate) fn convert_geometry(
     link: &str,
     kind: &str,
