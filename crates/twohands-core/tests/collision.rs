@@ -28,16 +28,16 @@ fn checker() -> CollisionChecker {
 #[test]
 fn acm_disables_adjacent_and_closed_fingers() {
     let checker = checker();
-    assert!(checker.acm.count(DisableReason::Adjacent) >= 16);
-    assert!(checker.acm.is_disabled("left_finger_1_link", "left_finger_2_link"));
-    assert!(!checker.acm.is_disabled("left_gripper_palm", "right_gripper_palm"));
+    assert!(checker.acm().count(DisableReason::Adjacent) >= 16);
+    assert!(checker.acm().is_disabled("left_finger_1_link", "left_finger_2_link"));
+    assert!(!checker.acm().is_disabled("left_gripper_palm", "right_gripper_palm"));
     assert!(checker.sphere_count() > 20);
 }
 
 #[test]
 fn home_is_free_and_exact_agrees_with_fast_when_free() {
     let checker = checker();
-    let robot = &checker.robot;
+    let robot = checker.robot();
     let mut q = robot.arms[0].home.clone();
     q.extend_from_slice(&robot.arms[1].home);
     let mut data = checker.data();
@@ -70,7 +70,7 @@ fn home_is_free_and_exact_agrees_with_fast_when_free() {
 #[ignore]
 fn probe_check_cost() {
     let checker = checker();
-    let robot = &checker.robot;
+    let robot = checker.robot();
     let mut seed = 5u64;
     let mut free = Vec::new();
     let mut data = checker.data();
@@ -101,7 +101,7 @@ fn probe_check_cost() {
 /// the left hand, so that held objects take part in the motion checks.
 fn scene_checker(holding: bool) -> CollisionChecker {
     let mut checker = checker();
-    let mut obstacles = checker.obstacles.clone();
+    let mut obstacles = checker.obstacles().to_vec();
     obstacles.push(Obstacle::new("cart", Primitive::Box { half: [0.3, 0.3, 0.3] }, Frame::from_translation([0.2, -0.8, 0.3])).unwrap());
     checker.set_obstacles(obstacles);
     if holding {
@@ -122,7 +122,7 @@ fn lcg(seed: u64) -> impl FnMut() -> f64 {
 fn motion_checks_equal_checking_every_state() {
     for holding in [false, true] {
         let checker = scene_checker(holding);
-        let robot = checker.robot.clone();
+        let robot = checker.robot().clone();
         let mut data = checker.data();
         let mut next = lcg(21);
         let mut home = robot.arms[0].home.clone();
@@ -181,7 +181,7 @@ fn brute_motion(checker: &CollisionChecker, data: &mut collision::CheckerData, s
 fn one_arm_motions_equal_checking_every_state() {
     for holding in [false, true] {
         let mut checker = scene_checker(holding);
-        let robot = checker.robot.clone();
+        let robot = checker.robot().clone();
         let split = robot.arms[0].chain.dof();
         let mut data = checker.data();
         let mut next = lcg(31);
@@ -227,7 +227,7 @@ fn one_arm_motions_equal_checking_every_state() {
         let (_, before) = collision::check_motion(&checker, &mut data, &start, &end, 0.01, CheckMode::Fast, &mut scratch);
         assert!(!before, "home moves must be free");
         let hand = checker.world_spheres(&mut data, &held).into_iter().find(|(name, _, _)| name.starts_with("right_gripper_palm")).expect("the right palm has spheres").1;
-        let mut obstacles = checker.obstacles.clone();
+        let mut obstacles = checker.obstacles().to_vec();
         obstacles.push(Obstacle::new("post", Primitive::Box { half: [0.05; 3] }, Frame::from_translation([hand.x, hand.y, hand.z])).unwrap());
         checker.set_obstacles(obstacles);
         let (_, after) = collision::check_motion(&checker, &mut data, &start, &end, 0.01, CheckMode::Fast, &mut scratch);
@@ -253,7 +253,7 @@ fn swept_lanes_only_clear_stretches_without_collisions() {
 /// Sweeps random stretches and checks every cleared one at random configurations of its joint
 /// box; returns the lanes cleared and their mean half-width.
 fn check_swept_lanes(checker: &CollisionChecker) -> (usize, f64) {
-    let robot = checker.robot.clone();
+    let robot = checker.robot().clone();
     let model = checker.lane_model();
     let mut data = checker.data();
     let mut next = lcg(5);
@@ -303,7 +303,7 @@ fn mixed_configurations(robot: &Robot, count: usize, seed: u64) -> Vec<Vec<f64>>
 #[test]
 fn kernel_never_clears_what_the_f64_checker_flags() {
     let checker = checker();
-    let robot = checker.robot.clone();
+    let robot = checker.robot().clone();
     let mut data = checker.data();
     for mode in [CheckMode::Fast, CheckMode::Exact] {
         let configurations = mixed_configurations(&robot, 20_000, 5);
@@ -327,7 +327,7 @@ fn kernel_never_clears_what_the_f64_checker_flags() {
 #[test]
 fn clearance_tables_only_certify_pairs_apart() {
     let checker = checker();
-    let robot = checker.robot.clone();
+    let robot = checker.robot().clone();
     assert!(checker.pair_tables().len() >= 6, "tables for the links across elbow and wrist joints");
     let mut data = checker.data();
     let (mut certified, mut checked) = (0, 0);
@@ -352,7 +352,7 @@ fn clearance_tables_only_certify_pairs_apart() {
 fn swept_clearance_tables_only_certify_pairs_apart_over_the_box() {
     use twohands_core::vector::{Lanes, LANES};
     let checker = checker();
-    let robot = checker.robot.clone();
+    let robot = checker.robot().clone();
     let split = robot.arms[0].chain.dof();
     let mut data = checker.data();
     let mut next = lcg(17);
@@ -437,10 +437,10 @@ fn world_mesh_with_grid_agrees_with_its_boxes() {
     }
     let mut with_mesh = checker();
     with_mesh.set_obstacles(vec![Obstacle::new("shelf", Primitive::Mesh(Arc::new(mesh)), Frame::from_translation([0.0, 0.0, 0.0])).unwrap()]);
-    assert!(with_mesh.obstacles[0].grid.is_some(), "a world mesh gets a distance grid");
+    assert!(with_mesh.obstacles()[0].grid.is_some(), "a world mesh gets a distance grid");
     let mut with_boxes = checker();
     with_boxes.set_obstacles(boards.iter().enumerate().map(|(i, (size, centre))| Obstacle::new(&format!("board {i}"), Primitive::Box { half: size.map(|s| s / 2.0) }, Frame::from_translation(*centre)).unwrap()).collect());
-    let configurations: Vec<f64> = mixed_configurations(&with_mesh.robot, 3000, 29).concat();
+    let configurations: Vec<f64> = mixed_configurations(with_mesh.robot(), 3000, 29).concat();
     let count = configurations.len() / with_mesh.dof();
     let run = |checker: &CollisionChecker, mode| {
         let mut flags = vec![false; count];

@@ -204,7 +204,7 @@ impl PyCollisionChecker {
     fn bodies<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let checker = self.read()?;
         checker
-            .bodies
+            .bodies()
             .iter()
             .map(|b| {
                 let d = PyDict::new(py);
@@ -221,7 +221,7 @@ impl PyCollisionChecker {
     /// Disabled pairs: {(a, b): reason}.
     fn allowed_pairs(&self) -> PyResult<HashMap<(String, String), String>> {
         let checker = self.read()?;
-        Ok(checker.acm.pairs.iter().map(|(k, v)| (k.clone(), format!("{v:?}").to_lowercase())).collect())
+        Ok(checker.acm().pairs.iter().map(|(k, v)| (k.clone(), format!("{v:?}").to_lowercase())).collect())
     }
 
     /// Replaces the obstacles: (name, type, params, pose 4x4 flat, optional (vertices, faces)).
@@ -238,7 +238,7 @@ impl PyCollisionChecker {
     }
 
     fn obstacle_names(&self) -> PyResult<Vec<String>> {
-        Ok(self.read()?.obstacles.iter().map(|o| o.name.clone()).collect())
+        Ok(self.read()?.obstacles().iter().map(|o| o.name.clone()).collect())
     }
 
     #[pyo3(signature = (arm, name, kind, params, object_in_tcp, max_error = 0.005, mesh = None))]
@@ -320,7 +320,7 @@ impl PyCollisionChecker {
         let mode = mode(mode_name)?;
         guarded(|| {
             twohands_core::error::check_finite("q", q_arm)?;
-            let robot = &checker.robot;
+            let robot = checker.robot();
             let mut full = robot.arms[0].home.clone();
             full.extend_from_slice(&robot.arms[1].home);
             let split = robot.arms[0].chain.dof();
@@ -501,7 +501,7 @@ fn arm_dofs(checker: &CollisionChecker, arm: usize) -> PyResult<(usize, usize)> 
     if arm > 1 {
         return Err(PyValueError::new_err(format!("arm: expected 0 (left) or 1 (right), got {arm}")));
     }
-    let dofs = [checker.robot.arms[0].chain.dof(), checker.robot.arms[1].chain.dof()];
+    let dofs = [checker.robot().arms[0].chain.dof(), checker.robot().arms[1].chain.dof()];
     Ok((dofs[arm], dofs[1 - arm]))
 }
 

@@ -105,13 +105,14 @@ pub(super) struct MovingBody {
     pub(super) parts: Vec<(Frame, Primitive)>,
 }
 
-/// The checker: immutable once built (obstacles and held objects are set before queries).
+/// The checker: immutable once built (obstacles and held objects are set before queries, through
+/// the setters, which compile them for the kernel). Its parts are read through accessors.
 #[derive(Clone)]
 pub struct CollisionChecker {
-    pub robot: Arc<Robot>,
-    pub bodies: Vec<CollisionBody>,
-    pub acm: AllowedCollisions,
-    pub obstacles: Vec<Obstacle>,
+    pub(super) robot: Arc<Robot>,
+    pub(super) bodies: Vec<CollisionBody>,
+    pub(super) acm: AllowedCollisions,
+    pub(super) obstacles: Vec<Obstacle>,
     /// Static robot bodies' parts as obstacles, with the body each comes from.
     pub(super) static_parts: Vec<(usize, Obstacle)>,
     pub(super) moving: Vec<MovingBody>,
@@ -130,7 +131,7 @@ pub struct CollisionChecker {
     /// Per moving body: its group, arm × 3 + stage (shoulder, elbow, wrist and hand); pairs across
     /// the arms are culled group against group before body against body.
     pub(super) group_of: Vec<usize>,
-    pub attached: [Option<AttachedObject>; 2],
+    pub(super) attached: [Option<AttachedObject>; 2],
     /// The same robot, world and held objects, compiled for the batch kernel; rebuilt whenever
     /// obstacles or held objects change. Boxed, like the workspace's lane data: their 32-byte
     /// alignment would not survive being embedded in memory that Python allocates.
@@ -289,6 +290,28 @@ impl CollisionChecker {
 
     pub fn dof(&self) -> usize {
         self.robot.arms[0].chain.dof() + self.robot.arms[1].chain.dof()
+    }
+
+    pub fn robot(&self) -> &Arc<Robot> {
+        &self.robot
+    }
+
+    /// The robot's links with their collision models.
+    pub fn bodies(&self) -> &[CollisionBody] {
+        &self.bodies
+    }
+
+    pub fn acm(&self) -> &AllowedCollisions {
+        &self.acm
+    }
+
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// The object held by `arm` (0 left, 1 right), if any.
+    pub fn attached(&self, arm: usize) -> Option<&AttachedObject> {
+        self.attached.get(arm).and_then(Option::as_ref)
     }
 
     pub fn sphere_count(&self) -> usize {

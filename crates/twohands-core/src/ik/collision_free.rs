@@ -53,7 +53,7 @@ pub fn collision_free_solutions(
     stream: u64,
 ) -> std::result::Result<Vec<RankedSolution>, IkFailure> {
     let chain = solver.chain();
-    let split = checker.robot.arms[0].chain.dof();
+    let split = checker.robot().arms[0].chain.dof();
     let dof = chain.dof();
     let mut full = vec![0.0; checker.dof()];
     let (own, other) = if arm == 0 { (0..split, split..full.len()) } else { (split..full.len(), 0..split) };

@@ -25,7 +25,7 @@ struct Scratch {
 
 impl SampleFilter for SelfCollisionFilter {
     fn workspace(&self) -> Box<dyn Any + Send> {
-        let robot = &self.checker.robot;
+        let robot = self.checker.robot();
         let mut full = robot.arms[0].home.clone();
         full.extend_from_slice(&robot.arms[1].home);
         Box::new(Scratch { data: self.checker.data(), full })
@@ -33,7 +33,7 @@ impl SampleFilter for SelfCollisionFilter {
 
     fn keep(&self, workspace: &mut dyn Any, arm: usize, q: &[f64], _: &ChainData) -> bool {
         let scratch = workspace.downcast_mut::<Scratch>().expect("the workspace this filter made");
-        let split = self.checker.robot.arms[0].chain.dof();
+        let split = self.checker.robot().arms[0].chain.dof();
         let own = if arm == 0 { 0..split } else { split..scratch.full.len() };
         scratch.full[own].copy_from_slice(q);
         self.checker.collision_in_scope(&mut scratch.data, &scratch.full, CheckMode::Exact, Scope::arm_self(arm)).is_none()
