@@ -116,6 +116,20 @@ fn main() {
         assert!(hits < count);
     }
     println!("single fast free: {:.0} ns", best / count as f64 * 1e9);
+    // Single checks holding the right arm still, as collision-free IK of the left arm does.
+    {
+        let split = robot.arms[0].chain.dof();
+        let held: Vec<Vec<f64>> = starts.chunks_exact(n).map(|q| [&q[..split], &starts[split..n]].concat()).collect();
+        let mut best = f64::INFINITY;
+        let mut hits = 0;
+        for _ in 0..single_reps {
+            hits = 0;
+            let t = Instant::now();
+            for q in &held { hits += checker.in_collision(&mut data, q, CheckMode::Fast) as usize; }
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        println!("single fast, right arm held: {:.0} ns ({} of {} collide)", best / count as f64 * 1e9, hits, count);
+    }
     {
         use twohands_core::vector::Lanes;
         let model = checker.lane_model();

@@ -235,6 +235,88 @@ fn one_arm_motions_equal_checking_every_state() {
     }
 }
 
+/// Single checks that hold one arm at one configuration while the other moves, as collision-free
+/// IK does (the workspace then checks the held arm once): the f64 checker's verdicts, with batches,
+/// motions and changes of the world in between, in both modes, with and without a held object.
+#[test]
+fn single_checks_holding_one_arm_agree_with_the_f64_checker() {
+    for holding in [false, true] {
+        let mut checker = scene_checker(holding);
+        let robot = checker.robot().clone();
+        let split = robot.arms[0].chain.dof();
+        let mut data = checker.data();
+        let mut next = lcg(41);
+        let mut home = robot.arms[0].home.clone();
+        home.extend_from_slice(&robot.arms[1].home);
+        let (mut hits, mut free, mut scratch) = (0, 0, Vec::new());
+        for mode in [CheckMode::Fast, CheckMode::Exact] {
+            for run in 0..60 {
+                let held_arm = run % 2;
+                let spread = if run % 4 == 3 { 2.5 } else { 0.8 };
+                let held: Vec<f64> = home.iter().map(|h| h + spread * (next() - 0.5)).collect();
+                for k in 0..25 {
+                    let mut q = held.clone();
+                    let moving = if held_arm == 0 { split..q.len() } else { 0..split };
+                    for j in moving {
+                        q[j] = home[j] + 2.0 * (next() - 0.5);
+                    }
+                    let fast = checker.in_collision(&mut data, &q, mode);
+                    let reference = checker.first_collision(&mut data, &q, mode).is_some();
+                    assert_eq!(fast, reference, "holding {holding}, {mode:?}, run {run}, check {k}");
+                    if reference { hits += 1 } else { free += 1 }
+                    match k % 9 {
+                        // Other kernel work in between moves both arms in the workspace.
+                        4 => {
+                            let mut out = [false; 3];
+                            let batch: Vec<f64> = (0..3 * home.len()).map(|i| home[i % home.len()] + 0.5 * (next() - 0.5)).collect();
+                            collision::check_batch(&checker, &batch, mode, Threads::Count(1), &mut out).unwrap();
+                        }
+                        7 => {
+                            let end: Vec<f64> = q.iter().map(|v| v + 0.2 * (next() - 0.5)).collect();
+                            collision::check_motion(&checker, &mut data, &q, &end, 0.01, mode, &mut scratch);
+                        }
+                        _ => {}
+                    }
+                }
+            }
+        }
+        assert!(hits > 300 && free > 300, "holding {holding}: hits {hits} free {free}");
+        // The left arm proven free at home; a batch places it elsewhere; then the right arm
+        // reaches into it at home: the workspace must place the left arm again to see that.
+        let touching = (0..20_000).find_map(|_| {
+            let mut q = home.clone();
+            for j in split..q.len() {
+                q[j] = home[j] + 2.5 * (next() - 0.5);
+            }
+            // Only contacts across the arms, so that nothing else could flag it.
+            let pairs = checker.all_collisions(&mut data, &q, CheckMode::Exact);
+            let across = |&(a, b): &(collision::Part, collision::Part)| {
+                let (a, b) = (checker.part_name(a), checker.part_name(b));
+                (a.starts_with("left_") && b.starts_with("right_")) || (a.starts_with("right_") && b.starts_with("left_"))
+            };
+            (!pairs.is_empty() && pairs.iter().all(across)).then_some(q)
+        });
+        let touching = touching.expect("a right arm configuration that reaches into the left arm at home");
+        assert!(!checker.in_collision(&mut data, &home, CheckMode::Fast));
+        // A motion of the left arm elsewhere, in the same workspace (which remembers the right
+        // arm, still there, but not the left one).
+        let (mut elsewhere, mut further) = (home.clone(), home.clone());
+        for (j, turn) in [(0, 1.5), (1, 0.8), (3, 1.0)] {
+            elsewhere[j] += turn;
+            further[j] += turn + 0.1;
+        }
+        collision::check_motion(&checker, &mut data, &elsewhere, &further, 0.01, CheckMode::Fast, &mut scratch);
+        assert!(checker.in_collision(&mut data, &touching, CheckMode::Fast), "holding {holding}: the left arm was not placed again");
+        // Proven free, then a box around the held arm's hand.
+        assert!(!checker.in_collision(&mut data, &home, CheckMode::Fast));
+        let hand = checker.world_spheres(&mut data, &home).into_iter().find(|(name, _, _)| name.starts_with("left_gripper_palm")).expect("the left palm has spheres").1;
+        let mut obstacles = checker.obstacles().to_vec();
+        obstacles.push(Obstacle::new("post", Primitive::Box { half: [0.05; 3] }, Frame::from_translation([hand.x, hand.y, hand.z])).unwrap());
+        checker.set_obstacles(obstacles);
+        assert!(checker.in_collision(&mut data, &home, CheckMode::Fast), "holding {holding}: a box on the held hand went unseen");
+    }
+}
+
 /// A lane that a sweep leaves free proves every configuration of its stretch free, including
 /// configurations between the segment's states (the bound is on the whole joint box).
 #[test]

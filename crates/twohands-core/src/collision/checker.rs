@@ -396,14 +396,24 @@ impl CollisionChecker {
     }
 
     /// Whether `q` collides (the caller checks `q`): the batch kernel with every lane holding
-    /// `q`, and the f64 checker only where the kernel's hit needs settling.
+    /// `q`, and the f64 checker only where the kernel's hit needs settling. An arm at the
+    /// configuration of this workspace's last free check of it (collision-free IK holds the other
+    /// arm still over many checks) is neither placed nor tested against the world, the torso and
+    /// itself again (see [`LaneModel::recall_clear_arms`]).
     pub fn in_collision(&self, data: &mut CheckerData, q: &[f64], mode: CheckMode) -> bool {
         let model = self.lane_model();
         for (j, (lanes, &value)) in data.lanes.q.iter_mut().zip(q).enumerate() {
             *lanes = Lanes::splat(model.lane_value(j, value));
         }
+        let (left, right) = q.split_at(self.robot.arms[0].chain.dof());
+        model.recall_clear_arms(&mut data.lanes, [true; 2], [left, right], mode);
         let verdict = model.check(&mut data.lanes, mode, true);
-        verdict.definite != 0 || (verdict.suspect | verdict.pairs_open != 0 && self.settle(data, q, &verdict, 0, mode))
+        model.release_arms(&mut data.lanes);
+        let collides = verdict.definite != 0 || (verdict.suspect | verdict.pairs_open != 0 && self.settle(data, q, &verdict, 0, mode));
+        if !collides {
+            model.remember_clear_arms(&mut data.lanes, [true; 2], [left, right], mode);
+        }
+        collides
     }
 
     /// Settles lane `lane` of the kernel's last `verdict` for configuration `q` (that lane's):

@@ -578,11 +578,13 @@ impl LaneModel {
         data.sweeping = true;
     }
 
-    /// Within a sweep, for arms that do not move over the segment (`still[arm]`, its joints at
-    /// `q_arms[arm]`): skips their own tests (world, torso, themselves) where an earlier sweep
-    /// in this workspace proved that configuration free of them, in this model and `mode`, and
-    /// their placement too where no check has moved them since.
-    pub fn recall_still_arms(&self, data: &mut LaneData, still: [bool; 2], q_arms: [&[f64]; 2], mode: CheckMode) {
+    /// For the next checks, of arms that hold one configuration in every lane (`still[arm]`, its
+    /// joints at `q_arms[arm]`: a motion sweep's arm that does not move, or a single check's):
+    /// skips their own tests (world, torso, themselves) where an earlier check in this workspace
+    /// proved that configuration free of them, in this model and `mode`, and their placement too
+    /// where no check has moved them since. [`LaneModel::release_arms`] or
+    /// [`LaneModel::end_sweep`] ends it.
+    pub fn recall_clear_arms(&self, data: &mut LaneData, still: [bool; 2], q_arms: [&[f64]; 2], mode: CheckMode) {
         for arm in 0..2 {
             data.skip_own[arm] = still[arm] && data.arm_clear[arm].as_ref().is_some_and(|clear| clear.generation == self.generation && clear.exact == (mode == CheckMode::Exact) && clear.q == q_arms[arm]);
             data.keep_placed[arm] = data.skip_own[arm] && data.placed_clear[arm];
@@ -590,20 +592,28 @@ impl LaneModel {
     }
 
     /// After a sweep's first check: arms that do not move keep their placement for the rest.
-    pub fn keep_still_arms(&self, data: &mut LaneData, still: [bool; 2]) {
+    pub fn keep_arms_placed(&self, data: &mut LaneData, still: [bool; 2]) {
         data.keep_placed = still;
     }
 
-    /// After a sweep found its segment free: remembers each arm that did not move as free of
-    /// all but the other arm at its configuration.
-    pub fn remember_still_arms(&self, data: &mut LaneData, still: [bool; 2], q_arms: [&[f64]; 2], mode: CheckMode) {
+    /// Ends [`LaneModel::recall_clear_arms`] and [`LaneModel::keep_arms_placed`]: every arm is
+    /// placed and tested again.
+    pub fn release_arms(&self, data: &mut LaneData) {
+        data.keep_placed = [false; 2];
+        data.skip_own = [false; 2];
+    }
+
+    /// After checks found free configurations that hold `still` arms at `q_arms` in every lane
+    /// (placed there by the last check): remembers each such arm as free of all but the other arm
+    /// at its configuration.
+    pub fn remember_clear_arms(&self, data: &mut LaneData, still: [bool; 2], q_arms: [&[f64]; 2], mode: CheckMode) {
         for arm in (0..2).filter(|&arm| still[arm]) {
             let clear = data.arm_clear[arm].get_or_insert_with(|| ArmClear { generation: 0, exact: false, q: Vec::new() });
             clear.generation = self.generation;
             clear.exact = mode == CheckMode::Exact;
             clear.q.clear();
             clear.q.extend_from_slice(q_arms[arm]);
-            // Every check of this sweep placed the arm there, or kept it there.
+            // The last check placed the arm there, or kept it there.
             data.placed_clear[arm] = true;
         }
     }
@@ -611,8 +621,7 @@ impl LaneModel {
     /// Ends a sweep: checks are of the lanes' configurations alone again.
     pub fn end_sweep(&self, data: &mut LaneData) {
         data.sweeping = false;
-        data.keep_placed = [false; 2];
-        data.skip_own = [false; 2];
+        self.release_arms(data);
         data.half_width = Lanes::ZERO;
         data.margin.iter_mut().for_each(|m| *m = Lanes::ZERO);
         data.object_margin = [Lanes::ZERO; 2];

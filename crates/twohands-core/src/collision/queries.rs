@@ -95,10 +95,10 @@ pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &
     let [left, right] = arms(start);
     let still = [start[left.clone()] == end[left.clone()], start[right.clone()] == end[right.clone()]];
     let q_arms = [&start[left], &start[right]];
-    model.recall_still_arms(&mut data.lanes, still, q_arms, mode);
+    model.recall_clear_arms(&mut data.lanes, still, q_arms, mode);
     let result = sweep_motion(checker, data, start, end, max_step, mode, scratch, still);
     if !result.1 {
-        model.remember_still_arms(&mut data.lanes, still, q_arms, mode);
+        model.remember_clear_arms(&mut data.lanes, still, q_arms, mode);
     }
     model.end_sweep(&mut data.lanes);
     result
@@ -144,7 +144,7 @@ fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64
             *lanes = model.lane_values(j, &middles.map(|t| a + d * t));
         }
         let verdict = model.check(&mut data.lanes, mode, singles);
-        model.keep_still_arms(&mut data.lanes, still);
+        model.keep_arms_placed(&mut data.lanes, still);
         let lanes = block.len();
         let single = (0..lanes).filter(|&l| stretch(l).0 == stretch(l).1).fold(0u32, |mask, l| mask | 1 << l);
         if verdict.definite & single != 0 {
