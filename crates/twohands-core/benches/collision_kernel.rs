@@ -116,6 +116,29 @@ fn main() {
         assert!(hits < count);
     }
     println!("single fast free: {:.0} ns", best / count as f64 * 1e9);
+    // Collision-free IK of the left arm (analytic), the right arm held at one configuration.
+    {
+        use twohands_core::ik::{collision_free_solutions, AnalyticSrsIk, IkSettings, IkSolver, Ranking};
+        use twohands_core::kinematics::{forward_kinematics, ChainData};
+        let split = robot.arms[0].chain.dof();
+        let chain = &robot.arms[0].chain;
+        let solver = AnalyticSrsIk::new(chain, IkSettings::default()).unwrap();
+        let mut workspace = solver.workspace();
+        let mut kinematics = ChainData::new(chain);
+        let targets: Vec<Frame> = starts.chunks_exact(n).take(1000).map(|q| { forward_kinematics(chain, &mut kinematics, &q[..split]); kinematics.tcp }).collect();
+        let (other, seed) = (&starts[split..n], &starts[..split]);
+        let mut best = f64::INFINITY;
+        let mut solved = 0;
+        for _ in 0..single_reps.min(3) {
+            solved = 0;
+            let t = Instant::now();
+            for target in &targets {
+                solved += collision_free_solutions(&solver, &checker, &mut data, &mut workspace, 0, target, other, seed, Ranking::Manipulability, 4, CheckMode::Exact, 0).is_ok() as usize;
+            }
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        println!("collision-free IK, left arm, 4 solutions: {:.1} us per target ({} of {} solved)", best / targets.len() as f64 * 1e6, solved, targets.len());
+    }
     // Single checks holding the right arm still, as collision-free IK of the left arm does.
     {
         let split = robot.arms[0].chain.dof();
