@@ -94,6 +94,9 @@ pub struct PyCollisionChecker {
     dof: usize,
 }
 
+/// Batches of motions this small run on the checker's reused workspace, without releasing the GIL.
+const SMALL_BATCH: usize = 8;
+
 /// The checker's workspace, with the scratch state of motion checks.
 struct Workspace {
     data: twohands_core::collision::CheckerData,
@@ -372,7 +375,14 @@ impl PyCollisionChecker {
         }
         let mode = mode(mode_name)?;
         let mut out = vec![false; rows];
-        let states = detached(py, || collision::check_motions(&checker, a, b, max_step, mode, Threads::from_count(threads), &mut out))?;
+        let states = if rows <= SMALL_BATCH {
+            // Microseconds of work: on the reused workspace (a new one costs more than a few
+            // segments), with the GIL kept, as single calls do.
+            drop(checker);
+            self.with_workspace(|checker, workspace| guarded(|| collision::check_motions_in(checker, &mut workspace.data, &mut workspace.state, a, b, max_step, mode, &mut out)))?
+        } else {
+            detached(py, || collision::check_motions(&checker, a, b, max_step, mode, Threads::from_count(threads), &mut out))?
+        };
         Ok((out.into_pyarray(py), states))
     }
 

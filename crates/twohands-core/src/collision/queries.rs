@@ -208,10 +208,8 @@ fn split_stretch(first: usize, end: usize, count: usize, out: &mut Vec<(usize, u
     out.extend((0..count).map(|i| (first + i * length / count, first + (i + 1) * length / count - 1)));
 }
 
-/// `out[i]` = the segment from `starts` row i to `ends` row i collides somewhere, with states
-/// every `max_step` radians (or metres) of the largest joint motion. Returns the states checked
-/// (fewer than the segments hold when early exits cut a colliding segment short).
-pub fn check_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], max_step: f64, mode: CheckMode, threads: Threads, out: &mut [bool]) -> Result<usize> {
+/// Checks the arguments of [`check_motions`] and [`check_motions_in`].
+fn validate_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], max_step: f64, out: &[bool]) -> Result<()> {
     let count = rows(checker, starts, "starts")?;
     if rows(checker, ends, "ends")? != count {
         return Err(Error::shape("ends", format!("{count} rows like starts"), (ends.len() / checker.dof()).to_string()));
@@ -222,15 +220,40 @@ pub fn check_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], m
     if out.len() != count {
         return Err(Error::shape("out", format!("{count} flags"), out.len().to_string()));
     }
-    let n = checker.dof();
+    Ok(())
+}
+
+/// `out[i]` = the segment from `starts` row i to `ends` row i collides somewhere, with states
+/// every `max_step` radians (or metres) of the largest joint motion. Returns the states checked
+/// (fewer than the segments hold when early exits cut a colliding segment short).
+pub fn check_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], max_step: f64, mode: CheckMode, threads: Threads, out: &mut [bool]) -> Result<usize> {
+    validate_motions(checker, starts, ends, max_step, out)?;
     let states = std::sync::atomic::AtomicUsize::new(0);
     run(threads, out, checker, |data, state, first, slots| {
-        for (k, slot) in slots.iter_mut().enumerate() {
-            let i = first + k;
-            let (checked, hit) = check_motion(checker, data, &starts[i * n..(i + 1) * n], &ends[i * n..(i + 1) * n], max_step, mode, state);
-            states.fetch_add(checked, std::sync::atomic::Ordering::Relaxed);
-            *slot = hit;
-        }
+        states.fetch_add(motions_into(checker, data, state, &starts[first * checker.dof()..], &ends[first * checker.dof()..], max_step, mode, slots), std::sync::atomic::Ordering::Relaxed);
     });
     Ok(states.into_inner())
+}
+
+/// As [`check_motions`], on one thread with the caller's workspace (`scratch` holds an
+/// interpolated state), which then keeps what the checks proved about still arms: for small
+/// batches, where making a workspace costs more than the checks.
+#[allow(clippy::too_many_arguments)]
+pub fn check_motions_in(checker: &CollisionChecker, data: &mut CheckerData, scratch: &mut Vec<f64>, starts: &[f64], ends: &[f64], max_step: f64, mode: CheckMode, out: &mut [bool]) -> Result<usize> {
+    validate_motions(checker, starts, ends, max_step, out)?;
+    Ok(motions_into(checker, data, scratch, starts, ends, max_step, mode, out))
+}
+
+/// Checks the first `out.len()` segments of `starts` and `ends` (validated) in turn; returns the
+/// states checked.
+#[allow(clippy::too_many_arguments)]
+fn motions_into(checker: &CollisionChecker, data: &mut CheckerData, scratch: &mut Vec<f64>, starts: &[f64], ends: &[f64], max_step: f64, mode: CheckMode, out: &mut [bool]) -> usize {
+    let n = checker.dof();
+    let mut states = 0;
+    for (i, slot) in out.iter_mut().enumerate() {
+        let (checked, hit) = check_motion(checker, data, &starts[i * n..(i + 1) * n], &ends[i * n..(i + 1) * n], max_step, mode, scratch);
+        states += checked;
+        *slot = hit;
+    }
+    states
 }
