@@ -182,6 +182,9 @@ def test_single_motion_checks_match_batched_ones(checker: CollisionChecker, defa
             if k % 7 == 3:
                 checker.in_collision(left_in_table, mode)
         assert np.array_equal(np.array(single), batched), mode
+        # Small batches run on the same reused workspace as single calls.
+        chunked = np.concatenate([checker.check_motions(starts[k : k + 5], ends[k : k + 5], 0.01, mode) for k in range(0, len(starts), 5)])
+        assert np.array_equal(chunked, batched), mode
     assert checker.check_motion(home, left_in_table, 0.01) and not checker.check_motion(home.tolist(), home, 0.01)
 
 
