@@ -353,13 +353,13 @@ pub struct LaneData {
     /// This check's widening per body and held object (zero outside sweeps).
     margin: Vec<Lanes>,
     object_margin: [Lanes; 2],
-    /// Per arm, set by motion sweeps for an arm that does not move: its frames, bounds and boxes
-    /// are still those of the last check (so it is not placed again), and its tests against the
-    /// world, the torso and itself are known to pass (so they are skipped). Its pairs with the
-    /// other arm and its held object are always tested.
+    /// Per arm, set for the checks of a motion sweep or a single check that hold the arm at one
+    /// configuration: its frames, bounds and boxes are still those of the last check (so it is not
+    /// placed again), and its tests against the world, the torso and itself are known to pass (so
+    /// they are skipped). Its pairs with the other arm and its held object are always tested.
     keep_placed: [bool; 2],
     skip_own: [bool; 2],
-    /// Per arm, the last configuration a sweep proved free of all but the other arm, and whether
+    /// Per arm, the last configuration a check proved free of all but the other arm, and whether
     /// the arm's frames, bounds and boxes are still placed at it (no check has moved it since).
     arm_clear: [Option<ArmClear>; 2],
     placed_clear: [bool; 2],

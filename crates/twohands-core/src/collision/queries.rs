@@ -91,10 +91,9 @@ pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &
     // for as long as consecutive segments leave it at the same configuration (the paper's
     // transit and transfer paths move one arm at a time).
     let split = checker.robot.arms[0].chain.dof();
-    let arms = |q: &[f64]| -> [std::ops::Range<usize>; 2] { [0..split, split..q.len()] };
-    let [left, right] = arms(start);
-    let still = [start[left.clone()] == end[left.clone()], start[right.clone()] == end[right.clone()]];
-    let q_arms = [&start[left], &start[right]];
+    let ((start_left, start_right), (end_left, end_right)) = (start.split_at(split), end.split_at(split));
+    let still = [start_left == end_left, start_right == end_right];
+    let q_arms = [start_left, start_right];
     model.recall_clear_arms(&mut data.lanes, still, q_arms, mode);
     let result = sweep_motion(checker, data, start, end, max_step, mode, scratch, still);
     if !result.1 {
