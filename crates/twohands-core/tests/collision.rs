@@ -110,6 +110,11 @@ fn scene_checker(holding: bool) -> CollisionChecker {
     checker
 }
 
+/// Both arms at home: the left arm's joints, then the right arm's.
+fn both_homes(robot: &Robot) -> Vec<f64> {
+    [&robot.arms[0].home[..], &robot.arms[1].home[..]].concat()
+}
+
 fn lcg(seed: u64) -> impl FnMut() -> f64 {
     let mut seed = seed;
     move || {
@@ -125,8 +130,7 @@ fn motion_checks_equal_checking_every_state() {
         let robot = checker.robot().clone();
         let mut data = checker.data();
         let mut next = lcg(21);
-        let mut home = robot.arms[0].home.clone();
-        home.extend_from_slice(&robot.arms[1].home);
+        let home = both_homes(&robot);
         for mode in [CheckMode::Fast, CheckMode::Exact] {
             let (mut hits, mut free, mut scratch) = (0, 0, Vec::new());
             let (mut starts, mut ends, mut expected) = (Vec::new(), Vec::new(), Vec::new());
@@ -185,8 +189,7 @@ fn one_arm_motions_equal_checking_every_state() {
         let split = robot.arms[0].chain.dof();
         let mut data = checker.data();
         let mut next = lcg(31);
-        let mut home = robot.arms[0].home.clone();
-        home.extend_from_slice(&robot.arms[1].home);
+        let home = both_homes(&robot);
         let (mut scratch, mut hits, mut free, mut still_hits) = (Vec::new(), 0, 0, 0);
         for mode in [CheckMode::Fast, CheckMode::Exact] {
             for run in 0..40 {
@@ -246,8 +249,7 @@ fn single_checks_holding_one_arm_agree_with_the_f64_checker() {
         let split = robot.arms[0].chain.dof();
         let mut data = checker.data();
         let mut next = lcg(41);
-        let mut home = robot.arms[0].home.clone();
-        home.extend_from_slice(&robot.arms[1].home);
+        let home = both_homes(&robot);
         let (mut hits, mut free, mut scratch) = (0, 0, Vec::new());
         for mode in [CheckMode::Fast, CheckMode::Exact] {
             for run in 0..60 {
@@ -339,8 +341,7 @@ fn check_swept_lanes(checker: &CollisionChecker) -> (usize, f64) {
     let model = checker.lane_model();
     let mut data = checker.data();
     let mut next = lcg(5);
-    let mut home = robot.arms[0].home.clone();
-    home.extend_from_slice(&robot.arms[1].home);
+    let home = both_homes(&robot);
     let (mut cleared, mut widths) = (0, 0.0);
     for _ in 0..1000 {
         let start: Vec<f64> = home.iter().map(|h| h + 0.8 * (next() - 0.5)).collect();
