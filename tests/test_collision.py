@@ -332,3 +332,24 @@ def test_spheres_cover_the_links(checker: CollisionChecker, default_robot: twoha
                 world = (poses[link] @ geometry["origin"] @ np.column_stack([local, np.ones(n)]).T).T[:, :3]
                 gap = np.linalg.norm(world[:, None, :] - centres[mine][None], axis=2) - radii[mine][None]
                 assert gap.min(axis=1).max() <= 1e-9, f"{link}: a point {gap.min(axis=1).max():.4f} m outside every sphere"
+
+
+def test_subclasses_keep_their_overrides(default_robot: twohands.Robot, scene: twohands.Scene, home: np.ndarray) -> None:
+    """Instances bind the core's single checks directly, except where a subclass overrides them."""
+
+    class Counting(CollisionChecker):
+        calls = 0
+
+        def in_collision(self, q, mode=None) -> bool:
+            Counting.calls += 1
+            return super().in_collision(q, mode)
+
+        def check_motion(self, start, end, max_step=0.02, mode=None) -> bool:
+            Counting.calls += 1
+            return super().check_motion(start, end, max_step, mode)
+
+    checker = Counting(default_robot, scene)
+    assert not checker.in_collision(home) and not checker.check_motion(home, home)
+    assert Counting.calls == 2
+    plain = CollisionChecker(default_robot, scene)
+    assert plain.check_motion == plain._core.check_motion and plain.in_collision == plain._core.in_collision

@@ -100,11 +100,13 @@ class CollisionChecker:
             temporary.write_text(self._core.cache_json)
             os.replace(temporary, cache_path)
         self.mode = mode
-        # The single check is the one call whose Python frame would cost a tenth of its time: an
-        # instance binds the core's method directly (it takes the same arguments), unless a
-        # subclass overrides it.
+        # Single checks (a configuration, a segment) are the calls whose Python frame would cost a
+        # tenth of their time: an instance binds the core's methods directly (they take the same
+        # arguments), unless a subclass overrides them.
         if type(self).in_collision is CollisionChecker.in_collision:
             self.in_collision = self._core.in_collision  # type: ignore[method-assign]
+        if type(self).check_motion is CollisionChecker.check_motion:
+            self.check_motion = self._core.check_motion  # type: ignore[method-assign]
         self.dof: int = self._core.dof
         self._split = robot.arms["left"].dof
         self._obstacle_specs: list = []
