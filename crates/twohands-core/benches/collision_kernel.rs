@@ -1,6 +1,7 @@
 //! The collision kernel in Rust, without Python: the motions of `benches/bench_collision.py`
 //! (default robot, table and cart, segments between free configurations at a 0.01 rad step),
-//! single checks, the kernel alone, and batches, on one thread; each figure is the best of `REPS`
+//! single checks, the kernel alone (on a segment's states, on unrelated configurations, and its
+//! forward kinematics), and batches, on one thread; each figure is the best of `REPS`
 //! repeats (default 7; `MREPS` and `SREPS` set the motions' and single checks' own, which is
 //! handy under `perf record`). Compare two builds by running them in turn, several times, on a quiet
 //! machine. Run: `cargo bench -p twohands-core --bench collision_kernel [-- SEGMENTS LENGTH]`.
@@ -158,6 +159,28 @@ fn main() {
         let model = checker.lane_model();
         let mut lanes = model.data();
         let blocks: Vec<Vec<Lanes>> = (0..count).map(|i| (0..n).map(|j| Lanes(std::array::from_fn(|l| { let t = l as f64 / 7.0; model.lane_value(j, starts[i * n + j] + t * (ends[i * n + j] - starts[i * n + j])) }))).collect()).collect();
+        // The same kernel on 8 unrelated configurations (rows of different segments), and the
+        // forward kinematics alone, which every block pays.
+        let scattered: Vec<Vec<Lanes>> = (0..count).map(|i| (0..n).map(|j| Lanes(std::array::from_fn(|l| model.lane_value(j, starts[((i + 97 * l) % count) * n + j])))).collect()).collect();
+        let mut unrelated = f64::INFINITY;
+        for _ in 0..reps {
+            let t = Instant::now();
+            for b in &scattered { lanes.q.copy_from_slice(b); std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false)); }
+            unrelated = unrelated.min(t.elapsed().as_secs_f64());
+        }
+        let split = robot.arms[0].chain.dof();
+        let chains = [twohands_core::kinematics::LaneChain::new(&robot.arms[0].chain), twohands_core::kinematics::LaneChain::new(&robot.arms[1].chain)];
+        let mut frames = [vec![twohands_core::kinematics::LaneFrame::ZERO; split], vec![twohands_core::kinematics::LaneFrame::ZERO; n - split]];
+        let mut kinematics = f64::INFINITY;
+        for _ in 0..reps {
+            let t = Instant::now();
+            for b in &blocks {
+                chains[0].forward_kinematics(&b[..split], &mut frames[0]);
+                chains[1].forward_kinematics(&b[split..], &mut frames[1]);
+                std::hint::black_box(&frames);
+            }
+            kinematics = kinematics.min(t.elapsed().as_secs_f64());
+        }
         let mut varying = f64::INFINITY;
         let mut same = f64::INFINITY;
         for _ in 0..reps {
@@ -182,6 +205,7 @@ fn main() {
         }
         println!("single kernel only: {:.0} ns, {:.1}% open", kernel_only / count as f64 * 1e9, open as f64 * 100.0 / count as f64);
         println!("kernel block: varying {:.0} ns, same block {:.0} ns", varying / count as f64 * 1e9, same / count as f64 * 1e9);
+        println!("kernel block of 8 unrelated configurations: {:.0} ns; lane forward kinematics of both arms: {:.0} ns", unrelated / count as f64 * 1e9, kinematics / count as f64 * 1e9);
     }
     let mut out = vec![false; count];
     let mut best = f64::INFINITY;
