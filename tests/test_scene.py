@@ -33,15 +33,15 @@ def test_default_scene_loads() -> None:
         ({"object": {"shape": {"type": "box", "size": [0.1, -0.1, 0.1]}}}, "object.shape.box.size.1"),
         ({"object": {"shape": {"type": "cone", "radius": 1}}}, "object.shape"),
         ({"obstacles": [{"name": "a", "shape": {"type": "sphere", "radius": 0.1}, "pose": {"position": [0, 0, 0]}}] * 2}, "unique"),
-        ({"goal": {"position": [0, 0, 0], "orientation": [0, 0, 0, 2]}}, "norm 2"),
-        ({"start": {"position": [0, float("nan"), 0]}}, "finite"),
+        ({"goal": {"position": [0, 0, 0], "orientation": [0, 0, 0, 2]}}, "goal.orientation: quaternion [0.0, 0.0, 0.0, 2.0] has norm 2,"),
+        ({"start": {"position": [0, float("nan"), 0]}}, "start.position: must be finite, got [0.0, nan, 0.0]\n"),
         ({"robot": {"urdf": "x.urdf"}}, "either 'shipped'"),
     ],
 )
 def test_invalid_scenes_name_the_field(change: dict, fragment: str) -> None:
     with pytest.raises(SceneError) as error:
         Scene.from_dict({**BASE, **change})
-    assert fragment in str(error.value), str(error.value)
+    assert fragment in str(error.value) + "\n", str(error.value)
     assert isinstance(error.value, ValueError)
 
 

@@ -150,7 +150,12 @@ class Scene(_Strict):
             lines = []
             for issue in error.errors():
                 location = ".".join(str(part) for part in issue["loc"])
-                lines.append(f"{location}: {issue['msg']} (got {issue.get('input')!r})")
+                if issue["type"] == "value_error":
+                    # The package's own validators name the value already.
+                    message = issue["msg"].removeprefix("Value error, ").removeprefix(f"{issue['loc'][-1]}: " if issue["loc"] else "")
+                    lines.append(f"{location}: {message}")
+                else:
+                    lines.append(f"{location}: {issue['msg']} (got {issue.get('input')!r})")
             raise SceneError(f"invalid scene {origin}:\n  " + "\n  ".join(lines)) from None
 
     @classmethod
