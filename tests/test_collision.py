@@ -348,8 +348,18 @@ def test_subclasses_keep_their_overrides(default_robot: twohands.Robot, scene: t
             Counting.calls += 1
             return super().check_motion(start, end, max_step, mode)
 
+        def check_motions(self, starts, ends, max_step=0.02, mode=None, threads=0):
+            Counting.calls += 1
+            return super().check_motions(starts, ends, max_step, mode, threads)
+
     checker = Counting(default_robot, scene)
     assert not checker.in_collision(home) and not checker.check_motion(home, home)
-    assert Counting.calls == 2
+    assert not checker.check_motions(home[None], home[None]).any()
+    assert Counting.calls == 3
     plain = CollisionChecker(default_robot, scene)
     assert plain.check_motion == plain._core.check_motion and plain.in_collision == plain._core.in_collision
+    assert plain.check_motions == plain._core.check_motions and plain.check_motions_counted == plain._core.check_motions_counted
+    # Lists are converted as the package converts them, and refused with the field's name.
+    assert plain.check_motions([home.tolist()], [home.tolist()], 0.01).tolist() == [False]
+    with pytest.raises(ValueError, match="starts: expected shape"):
+        plain.check_motions([home.tolist()[:5]], [home.tolist()])

@@ -100,13 +100,17 @@ class CollisionChecker:
             temporary.write_text(self._core.cache_json)
             os.replace(temporary, cache_path)
         self.mode = mode
-        # Single checks (a configuration, a segment) are the calls whose Python frame would cost a
-        # tenth of their time: an instance binds the core's methods directly (they take the same
+        # Single checks (a configuration, a segment, a few segments) are the calls whose Python
+        # frame would cost a tenth of their time or more: an instance binds the core's methods directly (they take the same
         # arguments), unless a subclass overrides them.
         if type(self).in_collision is CollisionChecker.in_collision:
             self.in_collision = self._core.in_collision  # type: ignore[method-assign]
         if type(self).check_motion is CollisionChecker.check_motion:
             self.check_motion = self._core.check_motion  # type: ignore[method-assign]
+        if type(self).check_motions is CollisionChecker.check_motions:
+            self.check_motions = self._core.check_motions  # type: ignore[method-assign]
+        if type(self).check_motions_counted is CollisionChecker.check_motions_counted:
+            self.check_motions_counted = self._core.check_motions_counted  # type: ignore[method-assign]
         self.dof: int = self._core.dof
         self._split = robot.arms["left"].dof
         self._obstacle_specs: list = []
@@ -190,14 +194,11 @@ class CollisionChecker:
 
     def check_motions(self, starts: ArrayLike, ends: ArrayLike, max_step: float = 0.02, mode: Optional[Mode] = None, threads: int = 0) -> NDArray[np.bool_]:
         """Per segment, whether any state interpolated every ``max_step`` (largest joint step) collides."""
-        flags, _ = self.check_motions_counted(starts, ends, max_step, mode, threads)
-        return flags
+        return self._core.check_motions(starts, ends, max_step, mode, threads)
 
     def check_motions_counted(self, starts: ArrayLike, ends: ArrayLike, max_step: float = 0.02, mode: Optional[Mode] = None, threads: int = 0) -> tuple[NDArray[np.bool_], int]:
         """As :meth:`check_motions`, also returning the number of interpolated states checked."""
-        return self._core.check_motions(
-            _arrays.rows(starts, "starts", self.dof), _arrays.rows(ends, "ends", self.dof), float(max_step), self._mode(mode), threads
-        )
+        return self._core.check_motions_counted(starts, ends, max_step, mode, threads)
 
     def min_distance(self, q: ArrayLike) -> tuple[float, Optional[tuple[str, str]]]:
         """The smallest exact distance (m) between any checked pair at ``q``, with the pair (0 in contact)."""

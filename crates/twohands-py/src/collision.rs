@@ -4,7 +4,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Arc, RwLock};
 
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -25,7 +25,7 @@ type ObstacleArguments<'py> = (String, String, Vec<f64>, Vec<f64>, Option<MeshAr
 /// IK solutions: joint values, manipulability, distance to the seed.
 type IkSolutions<'py> = Vec<(Bound<'py, PyArray1<f64>>, f64, f64)>;
 /// Batched IK: one solution per target (rows), and which targets were solved.
-type IkBatch<'py> = (Bound<'py, numpy::PyArray2<f64>>, Bound<'py, PyArray1<bool>>);
+type IkBatch<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>);
 
 fn triangle_mesh(vertices: &PyReadonlyArray2<'_, f64>, faces: &PyReadonlyArray2<'_, i64>, field: &str) -> PyResult<TriangleMesh> {
     if vertices.shape()[1] != 3 || faces.shape()[1] != 3 {
@@ -124,6 +124,18 @@ impl PyCollisionChecker {
         let py = value.py();
         let vector = VECTOR.get_or_try_init(py, || py.import("twohands._arrays")?.getattr("vector").map(Bound::unbind))?;
         Ok(vector.bind(py).call1((value, field, self.dof))?.cast_into::<PyArray1<f64>>()?)
+    }
+
+    /// `value` as a float64 matrix of `dof` columns: as it is where it is one, else converted (or
+    /// refused, naming `field`) as the rest of the package does.
+    fn float_rows<'py>(&self, value: &Bound<'py, PyAny>, field: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if let Ok(array) = value.cast::<PyArray2<f64>>() {
+            return Ok(array.clone());
+        }
+        static ROWS: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
+        let py = value.py();
+        let rows = ROWS.get_or_try_init(py, || py.import("twohands._arrays")?.getattr("rows").map(Bound::unbind))?;
+        Ok(rows.bind(py).call1((value, field, self.dof))?.cast_into::<PyArray2<f64>>()?)
     }
 
     /// Runs `f` on the reused workspace (made on first use), the checker read-locked.
@@ -356,31 +368,40 @@ impl PyCollisionChecker {
         Ok(out.into_pyarray(py))
     }
 
-    /// Flags per segment, and the number of interpolated states checked.
-    #[pyo3(signature = (starts, ends, max_step, mode_name, threads = 0))]
-    fn check_motions<'py>(
+    /// Per segment, whether any state interpolated every `max_step` (largest joint motion)
+    /// collides.
+    #[pyo3(signature = (starts, ends, max_step = 0.02, mode = None, threads = 0))]
+    fn check_motions<'py>(&self, py: Python<'py>, starts: &Bound<'py, PyAny>, ends: &Bound<'py, PyAny>, max_step: f64, mode: Option<&str>, threads: usize) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        Ok(self.check_motions_counted(py, starts, ends, max_step, mode, threads)?.0)
+    }
+
+    /// As `check_motions`, also returning the number of interpolated states checked.
+    #[pyo3(signature = (starts, ends, max_step = 0.02, mode = None, threads = 0))]
+    fn check_motions_counted<'py>(
         &self,
         py: Python<'py>,
-        starts: PyReadonlyArray2<'py, f64>,
-        ends: PyReadonlyArray2<'py, f64>,
+        starts: &Bound<'py, PyAny>,
+        ends: &Bound<'py, PyAny>,
         max_step: f64,
-        mode_name: &str,
+        mode: Option<&str>,
         threads: usize,
     ) -> PyResult<(Bound<'py, PyArray1<bool>>, usize)> {
-        let checker = self.read()?;
-        let (a, rows) = matrix(&starts, "starts", checker.dof())?;
-        let (b, rows_b) = matrix(&ends, "ends", checker.dof())?;
+        let mode = self.mode_or_default(mode)?;
+        // Converted before any lock is taken.
+        let (starts, ends) = (self.float_rows(starts, "starts")?, self.float_rows(ends, "ends")?);
+        let (starts, ends) = (starts.readonly(), ends.readonly());
+        let (a, rows) = matrix(&starts, "starts", self.dof)?;
+        let (b, rows_b) = matrix(&ends, "ends", self.dof)?;
         if rows != rows_b {
             return Err(PyValueError::new_err(format!("ends: expected {rows} rows like starts, got {rows_b}")));
         }
-        let mode = mode(mode_name)?;
         let mut out = vec![false; rows];
         let states = if rows <= SMALL_BATCH {
             // Microseconds of work: on the reused workspace (a new one costs more than a few
             // segments), with the GIL kept, as single calls do.
-            drop(checker);
             self.with_workspace(|checker, workspace| guarded(|| collision::check_motions_in(checker, &mut workspace.data, &mut workspace.state, a, b, max_step, mode, &mut out)))?
         } else {
+            let checker = self.read()?;
             detached(py, || collision::check_motions(&checker, a, b, max_step, mode, Threads::from_count(threads), &mut out))?
         };
         Ok((out.into_pyarray(py), states))
@@ -388,7 +409,7 @@ impl PyCollisionChecker {
 
     /// World spheres at `q`: (names, centres (S, 3), radii (S,)).
     #[allow(clippy::type_complexity)]
-    fn world_spheres<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<(Vec<String>, Bound<'py, numpy::PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn world_spheres<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<(Vec<String>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
         let checker = self.read()?;
         let q = vector(&q, "q", checker.dof())?;
         let spheres = guarded(|| {

@@ -319,7 +319,7 @@ static GENERATIONS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64:
 
 /// An arm configuration found free of everything but the other arm (the world, the torso and
 /// itself), in a given compiled model and check mode.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 struct ArmClear {
     generation: u64,
     exact: bool,
