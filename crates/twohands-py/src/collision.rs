@@ -113,29 +113,16 @@ impl PyCollisionChecker {
         }
     }
 
-    /// `value` as a float64 vector: as it is where it is one, else converted (or refused, naming
-    /// `field`) as the rest of the package does.
+    /// `value` as a float64 vector of `dof` values (see [`float_array`]).
     fn float_vector<'py>(&self, value: &Bound<'py, PyAny>, field: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        if let Ok(array) = value.cast::<PyArray1<f64>>() {
-            return Ok(array.clone());
-        }
-        // Looked up once: an import per call costs several microseconds.
-        static VECTOR: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
-        let py = value.py();
-        let vector = VECTOR.get_or_try_init(py, || py.import("twohands._arrays")?.getattr("vector").map(Bound::unbind))?;
-        Ok(vector.bind(py).call1((value, field, self.dof))?.cast_into::<PyArray1<f64>>()?)
+        static VECTOR: Converter = Converter::new();
+        float_array(value, field, self.dof, &VECTOR, "vector")
     }
 
-    /// `value` as a float64 matrix of `dof` columns: as it is where it is one, else converted (or
-    /// refused, naming `field`) as the rest of the package does.
+    /// `value` as a float64 matrix of `dof` columns (see [`float_array`]).
     fn float_rows<'py>(&self, value: &Bound<'py, PyAny>, field: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        if let Ok(array) = value.cast::<PyArray2<f64>>() {
-            return Ok(array.clone());
-        }
-        static ROWS: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
-        let py = value.py();
-        let rows = ROWS.get_or_try_init(py, || py.import("twohands._arrays")?.getattr("rows").map(Bound::unbind))?;
-        Ok(rows.bind(py).call1((value, field, self.dof))?.cast_into::<PyArray2<f64>>()?)
+        static ROWS: Converter = Converter::new();
+        float_array(value, field, self.dof, &ROWS, "rows")
     }
 
     /// Runs `f` on the reused workspace (made on first use), the checker read-locked.
@@ -152,6 +139,21 @@ impl PyCollisionChecker {
     fn write(&self) -> PyResult<std::sync::RwLockWriteGuard<'_, CollisionChecker>> {
         self.inner.write().map_err(|_| PyRuntimeError::new_err("collision checker poisoned by an earlier panic"))
     }
+}
+
+/// A converter of `twohands._arrays`, looked up once: an import per call costs several
+/// microseconds.
+type Converter = pyo3::sync::PyOnceLock<Py<PyAny>>;
+
+/// `value` as a float64 array: as it is where it is one, else converted (or refused, naming
+/// `field`) by `twohands._arrays.<name>(value, field, dof)`, as the rest of the package does.
+fn float_array<'py, D: numpy::ndarray::Dimension>(value: &Bound<'py, PyAny>, field: &str, dof: usize, converter: &Converter, name: &str) -> PyResult<Bound<'py, numpy::PyArray<f64, D>>> {
+    if let Ok(array) = value.cast::<numpy::PyArray<f64, D>>() {
+        return Ok(array.clone());
+    }
+    let py = value.py();
+    let convert = converter.get_or_try_init(py, || py.import("twohands._arrays")?.getattr(name).map(Bound::unbind))?;
+    Ok(convert.bind(py).call1((value, field, dof))?.cast_into::<numpy::PyArray<f64, D>>()?)
 }
 
 fn mode(name: &str) -> PyResult<CheckMode> {
