@@ -101,8 +101,8 @@ class CollisionChecker:
             os.replace(temporary, cache_path)
         self.mode = mode
         # Single checks (a configuration, a segment, a few segments) are the calls whose Python
-        # frame would cost a tenth of their time or more: an instance binds the core's methods directly (they take the same
-        # arguments), unless a subclass overrides them.
+        # frame would cost a tenth of their time or more: an instance binds the core's methods
+        # directly (they take the same arguments), unless a subclass overrides them.
         if type(self).in_collision is CollisionChecker.in_collision:
             self.in_collision = self._core.in_collision  # type: ignore[method-assign]
         if type(self).check_motion is CollisionChecker.check_motion:
