@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 import twohands
+from twohands.collision import CollisionChecker
 
 URDF_HEAD = '<robot name="r"><link name="world"/><link name="base"/><link name="tool"/>'
 GOOD_JOINTS = (
@@ -133,3 +134,21 @@ def test_inputs_need_no_copy_and_other_layouts_work(default_robot: twohands.Robo
     np.testing.assert_array_equal(arm.fk_batch(configurations.astype(np.float32).astype(np.float64)[:, :].copy()), arm.fk_batch(configurations.astype(np.float32)))
     np.testing.assert_array_equal(arm.fk_batch(np.repeat(configurations, 2, axis=0)[::2]), expected)
     assert arm.fk_batch(np.zeros((0, 7))).shape == (0, 4, 4)
+
+
+def test_checks_read_other_layouts_as_their_rows(default_robot: twohands.Robot) -> None:
+    """The checker's calls that read numpy arrays in place take Fortran-ordered and strided arrays
+    by their rows, as C-ordered ones."""
+    checker = CollisionChecker(default_robot)
+    starts = np.hstack([default_robot.arms["left"].random_configurations(40, seed=1), default_robot.arms["right"].random_configurations(40, seed=2)])
+    ends = np.roll(starts, 1, axis=0)
+    for rows in (3, 40):  # on the kept workspace, and batched
+        a, b = starts[:rows], ends[:rows]
+        expected = checker.check_motions(a, b, 0.05)
+        assert 0 < expected.sum() < rows or rows < 10
+        for layout in (np.asfortranarray, lambda x: np.repeat(x, 2, axis=0)[::2]):
+            np.testing.assert_array_equal(checker.check_motions(layout(a), layout(b), 0.05), expected)
+            np.testing.assert_array_equal(checker.check_motions_counted(layout(a), layout(b), 0.05)[0], expected)
+    verdicts = checker.check_batch(starts)
+    assert [checker.in_collision(np.repeat(q, 2)[::2]) for q in starts] == verdicts.tolist()
+    assert [checker.check_motion(np.repeat(q, 2)[::2], q) for q in starts] == verdicts.tolist()

@@ -20,9 +20,9 @@ pub fn matrix<'a>(array: &'a PyReadonlyArray2<'_, f64>, field: &str, columns: us
     if shape[1] != columns {
         return Err(PyValueError::new_err(format!("{field}: expected shape (N, {columns}), got ({}, {})", shape[0], shape[1])));
     }
-    let slice = array
-        .as_slice()
-        .map_err(|_| PyValueError::new_err(format!("{field}: expected a C-contiguous float64 array")))?;
+    // `as_slice` also takes a Fortran-ordered array, whose rows are not contiguous.
+    let slice = if array.is_c_contiguous() { array.as_slice().ok() } else { None };
+    let slice = slice.ok_or_else(|| PyValueError::new_err(format!("{field}: expected a C-contiguous float64 array")))?;
     Ok((slice, shape[0]))
 }
 

@@ -145,11 +145,14 @@ impl PyCollisionChecker {
 /// microseconds.
 type Converter = pyo3::sync::PyOnceLock<Py<PyAny>>;
 
-/// `value` as a float64 array: as it is where it is one, else converted (or refused, naming
-/// `field`) by `twohands._arrays.<name>(value, field, dof)`, as the rest of the package does.
+/// `value` as a float64 array: as it is where it is a C-contiguous one, else converted (or
+/// refused, naming `field`) by `twohands._arrays.<name>(value, field, dof)`, as the rest of the
+/// package does.
 fn float_array<'py, D: numpy::ndarray::Dimension>(value: &Bound<'py, PyAny>, field: &str, dof: usize, converter: &Converter, name: &str) -> PyResult<Bound<'py, numpy::PyArray<f64, D>>> {
     if let Ok(array) = value.cast::<numpy::PyArray<f64, D>>() {
-        return Ok(array.clone());
+        if array.is_c_contiguous() {
+            return Ok(array.clone());
+        }
     }
     let py = value.py();
     let convert = converter.get_or_try_init(py, || py.import("twohands._arrays")?.getattr(name).map(Bound::unbind))?;
