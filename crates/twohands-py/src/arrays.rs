@@ -20,10 +20,14 @@ pub fn matrix<'a>(array: &'a PyReadonlyArray2<'_, f64>, field: &str, columns: us
     if shape[1] != columns {
         return Err(PyValueError::new_err(format!("{field}: expected shape (N, {columns}), got ({}, {})", shape[0], shape[1])));
     }
-    // `as_slice` also takes a Fortran-ordered array, whose rows are not contiguous.
+    Ok((rows_slice(array, field)?, shape[0]))
+}
+
+/// The values of a 2-D array, row after row. `as_slice` alone also takes a Fortran-ordered
+/// array, whose rows are not contiguous: it would be read column by column.
+pub fn rows_slice<'a, T: numpy::Element>(array: &'a PyReadonlyArray2<'_, T>, field: &str) -> PyResult<&'a [T]> {
     let slice = if array.is_c_contiguous() { array.as_slice().ok() } else { None };
-    let slice = slice.ok_or_else(|| PyValueError::new_err(format!("{field}: expected a C-contiguous float64 array")))?;
-    Ok((slice, shape[0]))
+    slice.ok_or_else(|| PyValueError::new_err(format!("{field}: expected a C-contiguous array")))
 }
 
 /// Calls `f` with the values of a float64 vector of `len` values, for the hottest single calls:

@@ -13,7 +13,7 @@ use twohands_core::kinematics::Threads;
 use twohands_core::math::Frame;
 use twohands_core::Error;
 
-use crate::arrays::{matrix, vector, with_vector};
+use crate::arrays::{matrix, rows_slice, vector, with_vector};
 use crate::errors::{detached, guarded};
 use crate::ik::{IkError, PyArmIk};
 use crate::robot::PyRobot;
@@ -31,8 +31,8 @@ fn triangle_mesh(vertices: &PyReadonlyArray2<'_, f64>, faces: &PyReadonlyArray2<
     if vertices.shape()[1] != 3 || faces.shape()[1] != 3 {
         return Err(PyValueError::new_err(format!("{field}: expected vertices (N, 3) and faces (M, 3)")));
     }
-    let v = vertices.as_slice().map_err(|_| PyValueError::new_err(format!("{field}: vertices must be C-contiguous")))?;
-    let f = faces.as_slice().map_err(|_| PyValueError::new_err(format!("{field}: faces must be C-contiguous")))?;
+    let v = rows_slice(vertices, &format!("{field} vertices"))?;
+    let f = rows_slice(faces, &format!("{field} faces"))?;
     if f.iter().any(|&i| i < 0 || i > u32::MAX as i64) {
         return Err(PyValueError::new_err(format!("{field}: face indices must be non-negative")));
     }

@@ -7,6 +7,7 @@ use pyo3::types::PyDict;
 use twohands_core::handover::{self, ArmAtPose, HandoverCriterion, HandoverSelection, HandoverSettings};
 use twohands_core::math::Frame;
 
+use crate::arrays::rows_slice;
 use crate::errors::guarded;
 use crate::reach::PyReachMap;
 
@@ -14,7 +15,7 @@ fn pose(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Frame> {
     if array.shape() != [4, 4] {
         return Err(PyValueError::new_err(format!("{field}: expected a 4x4 transform, got shape {:?}", array.shape())));
     }
-    let slice = array.as_slice().map_err(|_| PyValueError::new_err(format!("{field}: expected a C-contiguous array")))?;
+    let slice = rows_slice(array, field)?;
     guarded(|| Frame::from_matrix_row_major(field, slice))
 }
 
