@@ -152,3 +152,25 @@ def test_checks_read_other_layouts_as_their_rows(default_robot: twohands.Robot) 
     verdicts = checker.check_batch(starts)
     assert [checker.in_collision(np.repeat(q, 2)[::2]) for q in starts] == verdicts.tolist()
     assert [checker.check_motion(np.repeat(q, 2)[::2], q) for q in starts] == verdicts.tolist()
+
+
+def test_joint_values_far_outside_the_limits_are_refused_by_name(default_robot: twohands.Robot) -> None:
+    """A limited joint more than a turn outside its limits is no pose of the arm: every check
+    refuses it, naming the entry and the joint, rather than answer for links it cannot place."""
+    checker = CollisionChecker(default_robot)
+    q = checker.configuration(default_robot.arms["left"].home, default_robot.arms["right"].home)
+    far = q.copy()
+    far[9] = 1e12
+    message = "1000000000000 is more than a turn outside the limits .* of joint 'right_arm_3_joint'"
+    for call, field in (
+        (lambda: checker.in_collision(far), r"q\[9\]"),
+        (lambda: checker.check_motion(q, far), r"end\[9\]"),
+        (lambda: checker.check_motions(q[None], far[None]), r"ends\[0, 9\]"),
+        (lambda: checker.check_batch(far[None]), r"configurations\[0, 9\]"),
+        (lambda: checker.ik("left", default_robot.arms["left"].fk(default_robot.arms["left"].home), other_q=far[7:]), r"other_q\[2\]"),
+    ):
+        with pytest.raises(ValueError, match=f"{field}: {message}"):
+            call()
+    within = q.copy()
+    within[9] += 2 * np.pi  # a turn out: the same links, checked where they are
+    assert checker.in_collision(within) == checker.in_collision(q)

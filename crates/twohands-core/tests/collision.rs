@@ -482,14 +482,41 @@ fn continuous_joints_far_from_zero_are_checked_modulo_a_turn() {
     let (bodies, acm, _) = collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
     let mut checker = CollisionChecker::new(robot.clone(), bodies, acm).unwrap();
     checker.set_obstacles(vec![Obstacle::new("table", Primitive::Box { half: [0.35, 0.5, 0.36] }, Frame::from_translation([0.75, 0.45, 0.36])).unwrap()]);
-    let mut data = checker.data();
     let turns = std::f64::consts::TAU * 10_000_000.0;
+    assert_checked_modulo_a_turn(&checker, &[(4, turns), (6, -turns)]);
+}
+
+/// Revolute joints with limits, given values a whole turn outside them: the links are where they
+/// were, and the kernel checks them there, in single checks and batches. Farther out a value is
+/// refused, naming it and the joint.
+#[test]
+fn limited_joints_a_turn_outside_their_limits_are_checked_where_their_links_are() {
+    let checker = checker();
+    let turn = std::f64::consts::TAU;
+    assert_checked_modulo_a_turn(&checker, &[(0, turn), (3, -turn), (9, turn)]);
+    let mut q = both_homes(checker.robot());
+    q[2] = 1e7 * turn;
+    let error = collision::check_batch(&checker, &q, CheckMode::Fast, Threads::Count(1), &mut [false]).unwrap_err().to_string();
+    assert!(error.contains("configurations[0, 2]") && error.contains("more than a turn outside") && error.contains("left_arm_3_joint"), "{error}");
+    let error = checker.check_configuration(&q).unwrap_err().to_string();
+    assert!(error.contains("q[2]"), "{error}");
+    q[2] = checker.robot().arms[0].chain.upper[2] + 6.0;
+    checker.check_configuration(&q).unwrap();
+}
+
+/// Configurations with joints shifted by `shifts` (joint, offset by whole turns) collide where
+/// the unshifted ones do, for the kernel (single checks and batches: never clearing a collision,
+/// and agreeing on 99%) and for the f64 checker (always).
+fn assert_checked_modulo_a_turn(checker: &CollisionChecker, shifts: &[(usize, f64)]) {
+    let mut data = checker.data();
     let (mut colliding, mut agree) = (0, 0);
-    let configurations = mixed_configurations(&robot, 5000, 13);
+    let configurations = mixed_configurations(checker.robot(), 5000, 13);
+    let mut far_rows = Vec::new();
     for q in &configurations {
         let mut far = q.clone();
-        far[4] += turns;
-        far[6] -= turns;
+        for &(joint, offset) in shifts {
+            far[joint] += offset;
+        }
         let truth = checker.first_collision(&mut data, q, CheckMode::Fast).is_some();
         let kernel = checker.in_collision(&mut data, &far, CheckMode::Fast);
         assert!(kernel || !truth, "cleared a collision at {far:?}");
@@ -497,9 +524,15 @@ fn continuous_joints_far_from_zero_are_checked_modulo_a_turn() {
         assert_eq!(checker.first_collision(&mut data, &far, CheckMode::Fast).is_some(), truth, "f64 checker at {far:?}");
         colliding += truth as usize;
         agree += (kernel == truth) as usize;
+        far_rows.extend(far);
     }
     println!("{colliding} colliding, {agree} agree");
     assert!(colliding > 500 && agree * 100 >= configurations.len() * 99, "{colliding} colliding, {agree} agree");
+    let mut batch = vec![false; configurations.len()];
+    collision::check_batch(checker, &far_rows, CheckMode::Fast, Threads::Count(1), &mut batch).unwrap();
+    for (q, flagged) in configurations.iter().zip(&batch) {
+        assert!(*flagged || checker.first_collision(&mut data, q, CheckMode::Fast).is_none(), "a batch cleared a collision at {q:?} shifted");
+    }
 }
 
 /// A concave world mesh (a shelf of six thin boards) gets a distance grid, and checks against it

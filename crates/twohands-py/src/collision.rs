@@ -323,8 +323,8 @@ impl PyCollisionChecker {
             with_vector(&start, "start", self.dof, |start| {
                 with_vector(&end, "end", self.dof, |end| {
                     guarded(|| {
-                        twohands_core::error::check_finite("start", start)?;
-                        twohands_core::error::check_finite("end", end)?;
+                        checker.check_joint_values("start", start, 0)?;
+                        checker.check_joint_values("end", end, 0)?;
                         Ok(collision::check_motion(checker, &mut workspace.data, start, end, max_step, mode, &mut workspace.state).1)
                     })
                 })
@@ -339,7 +339,7 @@ impl PyCollisionChecker {
         let q_arm = vector(&q_arm, "q", own)?;
         let mode = mode(mode_name)?;
         guarded(|| {
-            twohands_core::error::check_finite("q", q_arm)?;
+            checker.check_joint_values("q", q_arm, if arm == 0 { 0 } else { checker.robot().arms[0].chain.dof() })?;
             let robot = checker.robot();
             let mut full = robot.arms[0].home.clone();
             full.extend_from_slice(&robot.arms[1].home);
@@ -470,7 +470,7 @@ impl PyCollisionChecker {
         let mode = mode(mode_name)?;
         let result = detached(py, || {
             let target = Frame::from_matrix_row_major("target", t)?;
-            twohands_core::error::check_finite("other_q", other_q)?;
+            checker.check_joint_values("other_q", other_q, if arm == 0 { checker.robot().arms[0].chain.dof() } else { 0 })?;
             twohands_core::error::check_finite("seed", seed)?;
             let mut data = checker.data();
             let mut workspace = solver.workspace();
@@ -515,7 +515,7 @@ impl PyCollisionChecker {
         let mut success = vec![false; rows];
         detached(py, || {
             let frames = (0..rows).map(|i| Frame::from_matrix_row_major(&format!("targets[{i}]"), &t[i * 16..(i + 1) * 16])).collect::<twohands_core::Result<Vec<_>>>()?;
-            twohands_core::error::check_finite("other_q", other_q)?;
+            checker.check_joint_values("other_q", other_q, if arm == 0 { checker.robot().arms[0].chain.dof() } else { 0 })?;
             solutions.par_chunks_mut(own).zip(success.par_iter_mut()).enumerate().for_each_init(
                     || (checker.data(), solver.workspace()),
                     |(data, workspace), (i, (out, ok))| {

@@ -132,10 +132,25 @@ pub struct CollisionChecker {
     /// the arms are culled group against group before body against body.
     pub(super) group_of: Vec<usize>,
     pub(super) attached: [Option<AttachedObject>; 2],
+    /// Per joint (left arm, then right): the values a check takes (see
+    /// [`CollisionChecker::check_joint_values`]).
+    value_bounds: Vec<(f64, f64)>,
     /// The same robot, world and held objects, compiled for the batch kernel; rebuilt whenever
     /// obstacles or held objects change. Boxed, like the workspace's lane data: their 32-byte
     /// alignment would not survive being embedded in memory that Python allocates.
     lanes: Option<Box<LaneModel>>,
+}
+
+/// The values of joint `j` of `chain` that a check takes: within a turn of its limits for a
+/// limited revolute joint, within ±1e9 for the others (continuous joints are taken modulo 2π in
+/// f64, which that keeps exact to about 1e-7 rad).
+fn joint_value_bounds(chain: &crate::kinematics::ArmChain, j: usize) -> (f64, f64) {
+    const FAR: f64 = 1e9;
+    if chain.joints[j].prismatic || chain.joints[j].continuous {
+        (-FAR, FAR)
+    } else {
+        (chain.lower[j] - std::f64::consts::TAU, chain.upper[j] + std::f64::consts::TAU)
+    }
 }
 
 /// Workspace for one thread.
@@ -256,7 +271,9 @@ impl CollisionChecker {
             .iter()
             .map(|&(a, b)| pair_tables.iter().position(|t| (t.a, t.b) == (a, b) || (t.a, t.b) == (b, a)))
             .collect();
+        let value_bounds = robot.arms.iter().flat_map(|arm| (0..arm.chain.dof()).map(|j| joint_value_bounds(&arm.chain, j))).collect();
         let mut checker = Self {
+            value_bounds,
             lanes: None,
             pair_tables,
             pair_table_of,
@@ -447,7 +464,37 @@ impl CollisionChecker {
         if q.len() != self.dof() {
             return Err(Error::shape("q", format!("{} values (left arm then right arm)", self.dof()), q.len().to_string()));
         }
-        crate::error::check_finite("q", q)
+        self.check_joint_values("q", q, 0)
+    }
+
+    /// Checks joint values that a check will take: `values[i]` is joint `first + i` (left arm,
+    /// then right), or, with `first` = 0, rows of `dof` values. Each must be finite, and a revolute joint
+    /// with limits within a turn of them. The batch kernel holds joints in f32, exact to the
+    /// cover's margins up to about 30 rad; a continuous joint is taken modulo 2π there, and a
+    /// limited one more than a turn outside its limits is not a pose the arm takes (nor one the
+    /// kernel could place exactly once it is thousands of turns out).
+    pub fn check_joint_values(&self, field: &str, values: &[f64], first: usize) -> Result<()> {
+        match self.bad_joint_value(values, first) {
+            None => Ok(()),
+            Some((i, problem)) => Err(Error::invalid(format!("{field}[{i}]"), problem)),
+        }
+    }
+
+    /// The first of `values` that [`CollisionChecker::check_joint_values`] refuses, and why.
+    pub(super) fn bad_joint_value(&self, values: &[f64], first: usize) -> Option<(usize, String)> {
+        let outside = |values: &[f64], bounds: &[(f64, f64)]| values.iter().zip(bounds).position(|(v, &(lower, upper))| !(*v >= lower && *v <= upper));
+        let i = if first == 0 {
+            values.chunks(self.dof()).enumerate().find_map(|(row, values)| outside(values, &self.value_bounds).map(|k| row * self.dof() + k))
+        } else {
+            outside(values, &self.value_bounds[first..])
+        }?;
+        if !values[i].is_finite() {
+            return Some((i, format!("must be finite, got {}", values[i])));
+        }
+        let joint = (first + i) % self.dof();
+        let split = self.robot.arms[0].chain.dof();
+        let (chain, k) = if joint < split { (&self.robot.arms[0].chain, joint) } else { (&self.robot.arms[1].chain, joint - split) };
+        Some((i, format!("{} is more than a turn outside the limits [{}, {}] of joint '{}'", values[i], chain.lower[k], chain.upper[k], chain.joint_names[k])))
     }
 
     /// Places every sphere for configuration `q` (left joints, then right joints).

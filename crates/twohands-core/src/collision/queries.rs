@@ -12,8 +12,8 @@ fn rows(checker: &CollisionChecker, values: &[f64], field: &str) -> Result<usize
     if !values.len().is_multiple_of(n) {
         return Err(Error::shape(field, format!("(N, {n}) values"), format!("{} values", values.len())));
     }
-    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-        return Err(Error::invalid(format!("{field}[{}, {}]", i / n, i % n), format!("must be finite, got {}", values[i])));
+    if let Some((i, problem)) = checker.bad_joint_value(values, 0) {
+        return Err(Error::invalid(format!("{field}[{}, {}]", i / n, i % n), problem));
     }
     Ok(values.len() / n)
 }
