@@ -504,6 +504,29 @@ fn limited_joints_a_turn_outside_their_limits_are_checked_where_their_links_are(
     checker.check_configuration(&q).unwrap();
 }
 
+/// Obstacles kilometres across (a floor as a box, its top among the arms): the kernel's f32
+/// round-off grows with them, and the kernel still never clears a contact the f64 checker finds.
+#[test]
+fn huge_obstacles_are_checked_as_exactly_as_small_ones() {
+    let mut checker = checker();
+    let robot = checker.robot().clone();
+    let configurations = mixed_configurations(&robot, 4000, 21);
+    for half in [1.0, 1e3, 1e5, 1e6] {
+        checker.set_obstacles(vec![Obstacle::new("floor", Primitive::Box { half: [half; 3] }, Frame::from_translation([0.0, 0.0, 0.5 - half])).unwrap()]);
+        let mut data = checker.data();
+        let rows: Vec<f64> = configurations.concat();
+        let mut batch = vec![false; configurations.len()];
+        collision::check_batch(&checker, &rows, CheckMode::Fast, Threads::Count(1), &mut batch).unwrap();
+        let mut touching = 0;
+        for (q, flagged) in configurations.iter().zip(&batch) {
+            let truth = checker.first_collision(&mut data, q, CheckMode::Exact).is_some();
+            touching += truth as usize;
+            assert!(!truth || (*flagged && checker.in_collision(&mut data, q, CheckMode::Exact)), "a floor {half} m across cleared at {q:?}");
+        }
+        assert!(touching > 1000, "{touching} configurations touch the floor");
+    }
+}
+
 /// Configurations with joints shifted by `shifts` (joint, offset by whole turns) collide where
 /// the unshifted ones do, for the kernel (single checks and batches: never clearing a collision,
 /// and agreeing on 99%) and for the f64 checker (always).

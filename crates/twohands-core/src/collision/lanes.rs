@@ -125,7 +125,8 @@ struct LaneGrid {
 }
 
 impl LaneGrid {
-    fn new(grid: &DistanceGrid, centre: [f64; 3]) -> LaneGrid {
+    /// The grid in f32, its clearances lowered by `round_off` as well (see [`LanePrimitive::new`]).
+    fn new(grid: &DistanceGrid, centre: [f64; 3], round_off: f32) -> LaneGrid {
         let f = |x: f64| x as f32;
         let [nx, ny, nz] = grid.counts;
         LaneGrid {
@@ -135,7 +136,7 @@ impl LaneGrid {
             strides: [1.0, nx as f32, (nx * ny) as f32],
             words: grid.packed(),
             unit: f(grid.unit),
-            slack: f(grid.slack) + LANE_MARGIN,
+            slack: f(grid.slack) + LANE_MARGIN + round_off,
         }
     }
 
@@ -180,21 +181,43 @@ struct LanePrimitive {
     confirm: bool,
     /// A mesh's distance grid, which clears most box hits.
     grid: Option<LaneGrid>,
+    /// How much deeper a sphere must sink than its body's cover error to prove a contact: the
+    /// f32 round-off at this primitive's scale (see [`LanePrimitive::new`]).
+    deep_slack: f32,
 }
 
 impl LanePrimitive {
-    fn new(obstacle: &Obstacle) -> LanePrimitive {
+    /// The obstacle in f32, for a robot whose points stay within `reach` of the world origin.
+    ///
+    /// [`LANE_MARGIN`] covers the f32 round-off of the robot's chain, but a point's coordinates in
+    /// the primitive's frame, and its distance to the shape, round in proportion to their size:
+    /// at a 100 m floor that is already the margin, and a box kilometres across would clear
+    /// spheres that touch it. So the shape is grown by a few ulps of that size (a few µm for a
+    /// table, 0.4 mm for a floor 1 km wide), which moves its surface out by at least as much.
+    fn new(obstacle: &Obstacle, reach: f64) -> LanePrimitive {
         let (shape, centre) = LaneShape::new(&obstacle.shape);
         let inverse = &obstacle.inverse;
         let f = |x: f64| x as f32;
+        let shift: [f64; 3] = std::array::from_fn(|i| inverse.translation[i] - centre[i]);
+        let (lower, upper) = obstacle.shape.local_bounds();
+        let size = shift.iter().map(|s| s.abs()).sum::<f64>() + (upper - lower).norm() + 3.0 * reach;
+        let slack = 8.0 * f32::EPSILON * f(size);
+        let shape = match shape {
+            LaneShape::Sphere { radius } => LaneShape::Sphere { radius: radius + slack },
+            LaneShape::Box { half } => LaneShape::Box { half: half.map(|h| h + slack) },
+            LaneShape::Cylinder { radius, half_length } => LaneShape::Cylinder { radius: radius + slack, half_length: half_length + slack },
+            LaneShape::Capsule { radius, half_length } => LaneShape::Capsule { radius: radius + slack, half_length },
+        };
         LanePrimitive {
             rows: std::array::from_fn(|i| std::array::from_fn(|k| f(inverse.rotation[(i, k)]))),
-            shift: std::array::from_fn(|i| f(inverse.translation[i] - centre[i])),
+            shift: shift.map(f),
             shape,
-            lower: std::array::from_fn(|i| f(obstacle.lower[i]) - LANE_MARGIN),
-            upper: std::array::from_fn(|i| f(obstacle.upper[i]) + LANE_MARGIN),
+            lower: std::array::from_fn(|i| f(obstacle.lower[i]) - LANE_MARGIN - slack),
+            upper: std::array::from_fn(|i| f(obstacle.upper[i]) + LANE_MARGIN + slack),
             confirm: matches!(obstacle.shape, Primitive::Mesh(_)),
-            grid: obstacle.grid.as_ref().map(|grid| LaneGrid::new(grid, centre)),
+            grid: obstacle.grid.as_ref().map(|grid| LaneGrid::new(grid, centre, slack)),
+            // Growing the shape by s moves a distance by s to s·√3, and round-off by s more.
+            deep_slack: 3.0 * slack,
         }
     }
 
@@ -429,8 +452,20 @@ impl LaneModel {
         let sphere_local = (0..checker.radius.len()).map(|i| [f(checker.local_x[i]), f(checker.local_y[i]), f(checker.local_z[i])]).collect();
         let sphere_radius = checker.radius.iter().map(|&r| f(r) + LANE_MARGIN).collect();
         // World obstacles first, then the torso's parts.
-        let mut primitives: Vec<LanePrimitive> = checker.obstacles.iter().map(LanePrimitive::new).collect();
-        primitives.extend(checker.static_parts.iter().map(|(_, part)| LanePrimitive::new(part)));
+        // How far any point of the robot or a held object can be from the world origin.
+        let reach = robot
+            .arms
+            .iter()
+            .enumerate()
+            .map(|(arm, a)| {
+                let links: f64 = a.chain.joints.iter().map(|j| j.pre.translation.norm()).sum();
+                let bodies = checker.moving.iter().filter(|m| m.arm == arm).map(|m| checker.bodies[m.body].bound.centre.norm() + checker.bodies[m.body].bound.radius).fold(0.0, f64::max);
+                let object = checker.attached[arm].as_ref().map_or(0.0, |o| a.chain.tcp_offset.translation.norm() + o.bound.centre.norm() + o.bound.radius);
+                a.chain.base_pose.translation.norm() + links + bodies.max(object)
+            })
+            .fold(0.0, f64::max);
+        let mut primitives: Vec<LanePrimitive> = checker.obstacles.iter().map(|o| LanePrimitive::new(o, reach)).collect();
+        primitives.extend(checker.static_parts.iter().map(|(_, part)| LanePrimitive::new(part, reach)));
         let world = checker.obstacles.len();
         let mut group_primitive_bodies = vec![Vec::new(); groups * primitives.len()];
         for (index, body) in bodies.iter().enumerate() {
@@ -695,7 +730,7 @@ impl LaneModel {
                                 // Within the touches, so that stopping once every candidate is
                                 // deep never drops a touch (a grid may clear a sphere deep in a
                                 // mesh's box).
-                                deep |= distance.le(r - Lanes::splat(body.deep)) & touch;
+                                deep |= distance.le(r - Lanes::splat(body.deep + primitive.deep_slack)) & touch;
                                 if candidates.within(deep) {
                                     break 'spheres;
                                 }
