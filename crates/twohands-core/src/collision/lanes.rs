@@ -193,7 +193,7 @@ impl LanePrimitive {
     /// the primitive's frame, and its distance to the shape, round in proportion to their size:
     /// at a 100 m floor that is already the margin, and a box kilometres across would clear
     /// spheres that touch it. So the shape is grown by a few ulps of that size (a few µm for a
-    /// table, 0.4 mm for a floor 1 km wide), which moves its surface out by at least as much.
+    /// table, 2 mm for a floor 1 km wide), which moves its surface out by at least as much.
     fn new(obstacle: &Obstacle, reach: f64) -> LanePrimitive {
         let (shape, centre) = LaneShape::new(&obstacle.shape);
         let inverse = &obstacle.inverse;
