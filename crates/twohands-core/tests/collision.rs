@@ -527,6 +527,32 @@ fn huge_obstacles_are_checked_as_exactly_as_small_ones() {
     }
 }
 
+/// A robot far from the world's origin (its arms' bases moved together, the torso left behind):
+/// the kernel's f32 coordinates round in proportion, and it still never clears a contact between
+/// the arms that the f64 checker finds.
+#[test]
+fn robots_far_from_the_origin_are_checked_as_exactly_as_near_ones() {
+    for distance in [0.0, 1e2, 1e4] {
+        let mut robot = (*shipped()).clone();
+        for arm in &mut robot.arms {
+            arm.chain.base_pose.translation += nalgebra::Vector3::new(distance, 0.6 * distance, 0.0);
+        }
+        let robot = Arc::new(robot);
+        let (bodies, acm, _) = collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 2000, seed: 0 }, &no_meshes, None, &[]).unwrap();
+        let checker = CollisionChecker::new(robot.clone(), bodies, acm).unwrap();
+        let mut data = checker.data();
+        let (mut touching, mut cleared) = (0, 0);
+        for q in mixed_configurations(&robot, 4000, 23) {
+            if checker.first_collision(&mut data, &q, CheckMode::Exact).is_some() {
+                touching += 1;
+                cleared += !checker.in_collision(&mut data, &q, CheckMode::Exact) as usize;
+            }
+        }
+        println!("{distance} m: {touching} touching, {cleared} cleared");
+        assert!(touching > 500 && cleared == 0, "{distance} m away: {cleared} of {touching} contacts cleared");
+    }
+}
+
 /// Configurations with joints shifted by `shifts` (joint, offset by whole turns) collide where
 /// the unshifted ones do, for the kernel (single checks and batches: never clearing a collision,
 /// and agreeing on 99%) and for the f64 checker (always).
