@@ -174,3 +174,21 @@ def test_joint_values_far_outside_the_limits_are_refused_by_name(default_robot: 
     within = q.copy()
     within[9] += 2 * np.pi  # a turn out: the same links, checked where they are
     assert checker.in_collision(within) == checker.in_collision(q)
+
+
+def test_srdf_errors_and_unknown_links(default_robot: twohands.Robot, tmp_path: Path) -> None:
+    """A malformed SRDF is an error naming the file; pairs naming links the robot lacks are left
+    out with a warning, and the rest still apply."""
+    broken = tmp_path / "broken.srdf"
+    broken.write_text('<robot name="x"><disable_collisions link1="left_arm_1_link"')
+    with pytest.raises(ValueError, match="broken.srdf: .*malformed XML"):
+        CollisionChecker(default_robot, srdf=broken, use_cache=False)
+    partial = tmp_path / "partial.srdf"
+    partial.write_text(
+        '<robot name="dual_lwa4d"><disable_collisions link1="left_gripper_palm" link2="right_gripper_palm" reason="User"/>'
+        '<disable_collisions link1="left_arm_1_link" link2="no_such_link" reason="Never"/></robot>'
+    )
+    with pytest.warns(UserWarning, match="partial.srdf: .*lacks, ignored: no_such_link"):
+        checker = CollisionChecker(default_robot, srdf=partial, use_cache=False)
+    allowed = checker.allowed_pairs()
+    assert allowed.get(("left_gripper_palm", "right_gripper_palm"), allowed.get(("right_gripper_palm", "left_gripper_palm"))) == "user"

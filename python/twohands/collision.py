@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable, Literal, Optional, Sequence
@@ -40,6 +41,20 @@ def load_mesh(path: str) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     if len(mesh.faces) == 0:
         raise _core.TwohandsError(f"mesh {path}: has no triangles")
     return np.ascontiguousarray(mesh.vertices, dtype=np.float64), np.ascontiguousarray(mesh.faces, dtype=np.int64)
+
+
+def _srdf_pairs(path: Path, robot: Robot) -> list[tuple[str, str]]:
+    """The SRDF's disabled pairs. Pairs naming links the robot lacks are kept out, with a warning
+    (an SRDF is often written for a variant of the robot), as MoveIt does."""
+    try:
+        pairs = _core.srdf_disabled_pairs(path.read_text())
+    except _core.TwohandsError as error:
+        raise _core.TwohandsError(f"{path}: {error}") from None
+    links = set(robot.link_names)
+    unknown = sorted({name for pair in pairs for name in pair if name not in links})
+    if unknown:
+        warnings.warn(f"{path}: disable_collisions names links that robot '{robot.name}' lacks, ignored: {', '.join(unknown)}", stacklevel=3)
+    return [pair for pair in pairs if pair[0] in links and pair[1] in links]
 
 
 def _shape_arguments(shape: dict, base_dir: Optional[str]) -> tuple[str, list[float], Optional[tuple]]:
@@ -88,9 +103,7 @@ class CollisionChecker:
             for geometry in robot.link_geometry(link, "collision"):
                 if geometry["type"] == "mesh":
                     meshes[geometry["path"]] = load_mesh(str(geometry["path"]))
-        disabled = []
-        if srdf is not None:
-            disabled = _core.srdf_disabled_pairs(Path(srdf).read_text())
+        disabled = [] if srdf is None else _srdf_pairs(Path(srdf), robot)
         cache_path = cache_dir() / "collision" / f"collision-v{CACHE_VERSION}-{robot.hash[:16]}-e{max_error:g}-g{gripper_max_error:g}-n{acm_samples}-s{acm_seed}.json"
         cached = cache_path.read_text() if use_cache and cache_path.exists() else None
         self._core = _core.CollisionChecker(robot._core, max_error, gripper_max_error, acm_samples, acm_seed, meshes, cached, disabled)

@@ -549,8 +549,8 @@ impl PyCollisionChecker {
 }
 
 #[pyfunction]
-pub fn srdf_disabled_pairs(text: &str) -> Vec<(String, String)> {
-    collision::srdf_disabled_pairs(text)
+pub fn srdf_disabled_pairs(text: &str) -> PyResult<Vec<(String, String)>> {
+    guarded(|| collision::srdf_disabled_pairs(text))
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

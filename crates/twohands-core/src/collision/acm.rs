@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::robot_model::{Anchor, CollisionBody};
 use crate::model::Robot;
+use crate::{Error, Result};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "snake_case")]
@@ -116,23 +117,52 @@ pub fn structural(robot: &Robot, bodies: &[CollisionBody]) -> AllowedCollisions 
     acm
 }
 
-/// Parses the `<disable_collisions link1="a" link2="b" .../>` elements of an SRDF.
-pub fn srdf_disabled_pairs(text: &str) -> Vec<(String, String)> {
-    let mut pairs = Vec::new();
-    for element in text.split("<disable_collisions").skip(1) {
-        let end = element.find('>').unwrap_or(element.len());
-        let attributes = &element[..end];
-        let value = |name: &str| {
-            let start = attributes.find(&format!("{name}="))? + name.len() + 1;
-            let quote = attributes[start..].chars().next()?;
-            let rest = &attributes[start + 1..];
-            rest.find(quote).map(|stop| rest[..stop].to_string())
+/// The pairs of the `<disable_collisions link1="a" link2="b" .../>` elements of an SRDF, in order.
+/// Malformed XML, a root other than `<robot>`, or an element without both links is an error
+/// that says where.
+pub fn srdf_disabled_pairs(text: &str) -> Result<Vec<(String, String)>> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(text);
+    let bad = |position: u64, message: String| Error::invalid("srdf", format!("{message} (at byte {position})"));
+    let (mut pairs, mut depth) = (Vec::new(), 0usize);
+    loop {
+        let event = reader.read_event().map_err(|error| bad(reader.error_position(), format!("malformed XML: {error}")))?;
+        let element = match &event {
+            Event::Start(element) | Event::Empty(element) => element,
+            Event::End(_) => {
+                depth -= 1;
+                continue;
+            }
+            Event::Eof if depth > 0 => return Err(bad(reader.buffer_position(), "ends inside an element".into())),
+            Event::Eof => break,
+            _ => continue,
         };
-        if let (Some(a), Some(b)) = (value("link1"), value("link2")) {
-            pairs.push((a, b));
+        let name = String::from_utf8_lossy(element.name().as_ref()).into_owned();
+        if depth == 0 && name != "robot" {
+            return Err(bad(reader.buffer_position(), format!("the root element is <{name}>, not <robot>")));
+        }
+        if matches!(event, Event::Start(_)) {
+            depth += 1;
+        }
+        if name == "disable_collisions" {
+            let mut links = [None, None];
+            for attribute in element.attributes() {
+                let attribute = attribute.map_err(|error| bad(reader.buffer_position(), format!("malformed attribute: {error}")))?;
+                let slot = match attribute.key.as_ref() {
+                    b"link1" => 0,
+                    b"link2" => 1,
+                    _ => continue,
+                };
+                let value = attribute.unescape_value().map_err(|error| bad(reader.buffer_position(), format!("malformed attribute: {error}")))?;
+                links[slot] = Some(value.into_owned());
+            }
+            match links {
+                [Some(a), Some(b)] => pairs.push((a, b)),
+                _ => return Err(bad(reader.buffer_position(), format!("<disable_collisions> number {} needs both link1 and link2", pairs.len() + 1))),
+            }
         }
     }
-    pairs
+    Ok(pairs)
 }
 
 #[cfg(test)]
@@ -143,6 +173,20 @@ mod tests {
     fn srdf_pairs() {
         let text = r#"<robot name="r"><disable_collisions link1="a" link2="b" reason="Adjacent"/>
             <disable_collisions link2='d' link1='c' reason="Never" /></robot>"#;
-        assert_eq!(srdf_disabled_pairs(text), vec![("a".into(), "b".into()), ("c".into(), "d".into())]);
+        assert_eq!(srdf_disabled_pairs(text).unwrap(), vec![("a".into(), "b".into()), ("c".into(), "d".into())]);
+    }
+
+    #[test]
+    fn malformed_srdfs_say_what_is_wrong() {
+        for (text, fragment) in [
+            (r#"<robot name="x"><disable_collisions link1="a""#, "malformed XML"),
+            (r#"<robot name="x"><disable_collisions link1="a" link2="b"/>"#, "ends inside an element"),
+            (r#"<robot name="x"><disable_collisions link1="a"/></robot>"#, "number 1 needs both link1 and link2"),
+            (r#"<urdf><disable_collisions link1="a" link2="b"/></urdf>"#, "not <robot>"),
+            (r#"<robot><group></robot>"#, "malformed XML"),
+        ] {
+            let error = srdf_disabled_pairs(text).unwrap_err().to_string();
+            assert!(error.contains("srdf") && error.contains(fragment), "{text}: {error}");
+        }
     }
 }
