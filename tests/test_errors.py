@@ -192,3 +192,18 @@ def test_srdf_errors_and_unknown_links(default_robot: twohands.Robot, tmp_path: 
         checker = CollisionChecker(default_robot, srdf=partial, use_cache=False)
     allowed = checker.allowed_pairs()
     assert allowed.get(("left_gripper_palm", "right_gripper_palm"), allowed.get(("right_gripper_palm", "left_gripper_palm"))) == "user"
+
+
+def test_ik_errors_name_the_seed_and_the_other_arm(default_robot: twohands.Robot) -> None:
+    arm = default_robot.arms["left"]
+    target = arm.fk(arm.home)
+    checker = CollisionChecker(default_robot)
+    for call, field in (
+        (lambda: arm.ik(target, seed=np.zeros(3)), "seed"),
+        (lambda: arm.ik_batch(np.stack([target, target]), seeds=np.zeros((2, 3))), "seeds"),
+        (lambda: checker.ik("left", target, seed=np.zeros(2)), "seed"),
+        (lambda: checker.ik("left", target, other_q=np.zeros(2)), "other_q"),
+        (lambda: checker.ik_batch("left", np.stack([target, target]), seeds=np.zeros((2, 3))), "seeds"),
+    ):
+        with pytest.raises(ValueError, match=rf"^{field}: expected shape"):
+            call()

@@ -58,11 +58,11 @@ class Arm:
     def __repr__(self) -> str:
         return f"Arm({self.name!r}, dof={self.dof}, {self.base_link} -> {self.tcp_link})"
 
-    def _q(self, q: ArrayLike) -> NDArray[np.float64]:
-        return _arrays.vector(q, "q", self.dof)
+    def _q(self, q: ArrayLike, field: str = "q") -> NDArray[np.float64]:
+        return _arrays.vector(q, field, self.dof)
 
-    def _batch(self, configurations: ArrayLike) -> NDArray[np.float64]:
-        return _arrays.rows(configurations, "configurations", self.dof)
+    def _batch(self, configurations: ArrayLike, field: str = "configurations") -> NDArray[np.float64]:
+        return _arrays.rows(configurations, field, self.dof)
 
     def fk(self, q: ArrayLike) -> NDArray[np.float64]:
         """TCP pose in the world (URDF root) frame, a 4x4 homogeneous matrix."""
@@ -133,7 +133,7 @@ class Arm:
         ``TwohandsError`` for a malformed target or seed, or a solver the arm does not have.
         """
         target = _arrays.transform(target, "target")
-        seed_array = None if seed is None else self._q(seed)
+        seed_array = None if seed is None else self._q(seed, "seed")
         q, _ = self._ik_core().solve(
             target, seed_array, solver, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed
         )
@@ -145,7 +145,7 @@ class Arm:
         """Analytic IK branch solutions within the joint limits (SRS arms only): all branches at the
         swivel (arm) angle ``arm_angle`` (radians), or at ``samples`` angles around the circle.
         Returns (solutions (k, dof), their arm angles (k,)); k may be 0."""
-        seed_q = None if seed is None else self._q(seed)
+        seed_q = None if seed is None else self._q(seed, "seed")
         return self._ik_core().analytic_solutions(_arrays.transform(target, "target"), arm_angle, samples, seed_q)
 
     def ik_batch(
@@ -175,7 +175,7 @@ class Arm:
         seed_rows = None
         if seeds is not None:
             seed_array = _arrays._as_float64(seeds, "seeds")
-            seed_rows = self._batch(seed_array[None, :] if seed_array.ndim == 1 else seed_array)
+            seed_rows = self._batch(seed_array[None, :] if seed_array.ndim == 1 else seed_array, "seeds")
         return self._ik_core().solve_batch(
             flat, seed_rows, solver, threads, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed
         )
