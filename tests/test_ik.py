@@ -137,7 +137,7 @@ def test_malformed_input(default_robot: twohands.Robot, baxter: twohands.Robot) 
         arm.ik(skewed)
     with pytest.raises(ValueError, match=r"target: expected a 4x4 homogeneous transform, got shape \(3, 4\)"):
         arm.ik(target[:3])
-    with pytest.raises(ValueError, match=r"q: expected shape \(7,\)"):
+    with pytest.raises(ValueError, match=r"seed: expected shape \(7,\)"):
         arm.ik(target, seed=np.zeros(6))
     batch = np.stack([target, skewed])
     with pytest.raises(twohands.TwohandsError, match=r"targets\[1\]: rotation part is not a proper rotation"):
