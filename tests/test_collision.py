@@ -6,6 +6,10 @@ The comparison against coal is in test_collision_oracle.py.
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import textwrap
+
 import numpy as np
 import pytest
 
@@ -363,3 +367,29 @@ def test_subclasses_keep_their_overrides(default_robot: twohands.Robot, scene: t
     assert plain.check_motions([home.tolist()], [home.tolist()], 0.01).tolist() == [False]
     with pytest.raises(ValueError, match="starts: expected shape"):
         plain.check_motions([home.tolist()[:5]], [home.tolist()])
+
+
+def test_threads_that_wait_for_a_busy_checker_do_not_deadlock() -> None:
+    """A batch computes with the GIL released, holding the checker; another thread's call that
+    waits for the checker must wait without the GIL, or the batch can never take the GIL back to
+    return. Run in a child process, so that a deadlock fails the test instead of hanging it."""
+    script = textwrap.dedent(
+        """
+        import threading, time
+        import numpy as np, twohands
+        from twohands.collision import CollisionChecker
+        robot = twohands.Robot.default()
+        scene = twohands.Scene.default()
+        checker = CollisionChecker(robot, scene)
+        q = np.hstack([robot.arms["left"].random_configurations(300_000, seed=1), robot.arms["right"].random_configurations(300_000, seed=2)])
+        batch = threading.Thread(target=lambda: checker.check_batch(q, threads=1))
+        batch.start()
+        time.sleep(0.02)
+        checker.set_obstacles(list(scene.obstacles))  # waits for the batch, as a writer
+        checker.in_collision(q[0])
+        batch.join()
+        print("done")
+        """
+    )
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0 and result.stdout.strip() == "done", result.stderr

@@ -14,6 +14,7 @@ use twohands_core::math::Frame;
 use twohands_core::Error;
 
 use crate::arrays::{matrix, rows_slice, vector, with_vector};
+use crate::locks;
 use crate::errors::{detached, guarded};
 use crate::ik::{IkError, PyArmIk};
 use crate::robot::PyRobot;
@@ -134,10 +135,10 @@ impl PyCollisionChecker {
     }
 
     fn read(&self) -> PyResult<std::sync::RwLockReadGuard<'_, CollisionChecker>> {
-        self.inner.read().map_err(|_| PyRuntimeError::new_err("collision checker poisoned by an earlier panic"))
+        locks::read(&self.inner, "collision checker")
     }
     fn write(&self) -> PyResult<std::sync::RwLockWriteGuard<'_, CollisionChecker>> {
-        self.inner.write().map_err(|_| PyRuntimeError::new_err("collision checker poisoned by an earlier panic"))
+        locks::write(&self.inner, "collision checker")
     }
 }
 

@@ -6,6 +6,7 @@ mod collision;
 mod errors;
 mod handover;
 mod ik;
+mod locks;
 mod reach;
 mod robot;
 

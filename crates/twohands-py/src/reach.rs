@@ -12,6 +12,7 @@ use twohands_core::reach::{self, ArmReach, KeepAll, ReachBuilder, ReachMap, Reac
 
 use crate::arrays::matrix;
 use crate::errors::{detached, guarded};
+use crate::locks;
 use crate::collision::PyCollisionChecker;
 use crate::robot::PyRobot;
 
@@ -30,7 +31,7 @@ fn grid_dict<'py>(py: Python<'py>, grid: &VoxelGrid) -> PyResult<Bound<'py, PyDi
 
 impl PyReachBuilder {
     fn with<T>(&self, f: impl FnOnce(&mut ReachBuilder) -> T) -> PyResult<T> {
-        let mut guard = self.builder.lock().map_err(|_| PyRuntimeError::new_err("reach builder poisoned by an earlier panic"))?;
+        let mut guard = locks::lock(&self.builder, "reach builder")?;
         let builder = guard.as_mut().ok_or_else(|| PyRuntimeError::new_err("reach builder already finished"))?;
         Ok(f(builder))
     }
@@ -66,7 +67,7 @@ impl PyReachBuilder {
         if arm > 1 {
             return Err(PyValueError::new_err(format!("arm: expected 0 (left) or 1 (right), got {arm}")));
         }
-        let mut guard = self.builder.lock().map_err(|_| PyRuntimeError::new_err("reach builder poisoned by an earlier panic"))?;
+        let mut guard = locks::lock(&self.builder, "reach builder")?;
         let builder = guard.as_mut().ok_or_else(|| PyRuntimeError::new_err("reach builder already finished"))?;
         detached(py, || Ok(builder.add_chunks(arm, chunks)))
     }
