@@ -468,11 +468,11 @@ impl CollisionChecker {
     }
 
     /// Checks joint values that a check will take: `values[i]` is joint `first + i` (left arm,
-    /// then right), or, with `first` = 0, rows of `dof` values. Each must be finite, and a revolute joint
-    /// with limits within a turn of them. The batch kernel holds joints in f32, exact to the
-    /// cover's margins up to about 30 rad; a continuous joint is taken modulo 2π there, and a
-    /// limited one more than a turn outside its limits is not a pose the arm takes (nor one the
-    /// kernel could place exactly once it is thousands of turns out).
+    /// then right), or, with `first` = 0, rows of `dof` values. Each must be finite, and a
+    /// revolute joint with limits within a turn of them. The batch kernel holds joints in f32,
+    /// exact to the cover's margins up to about 30 rad; a continuous joint is taken modulo 2π
+    /// there, and a limited one more than a turn outside its limits is not a pose the arm takes
+    /// (nor one the kernel could place exactly once it is thousands of turns out).
     pub fn check_joint_values(&self, field: &str, values: &[f64], first: usize) -> Result<()> {
         match self.bad_joint_value(values, first) {
             None => Ok(()),

@@ -451,7 +451,6 @@ impl LaneModel {
             .collect();
         let sphere_local = (0..checker.radius.len()).map(|i| [f(checker.local_x[i]), f(checker.local_y[i]), f(checker.local_z[i])]).collect();
         let sphere_radius = checker.radius.iter().map(|&r| f(r) + LANE_MARGIN).collect();
-        // World obstacles first, then the torso's parts.
         // How far any point of the robot or a held object can be from the world origin.
         let reach = robot
             .arms
@@ -464,6 +463,7 @@ impl LaneModel {
                 a.chain.base_pose.translation.norm() + links + bodies.max(object)
             })
             .fold(0.0, f64::max);
+        // World obstacles first, then the torso's parts.
         let mut primitives: Vec<LanePrimitive> = checker.obstacles.iter().map(|o| LanePrimitive::new(o, reach)).collect();
         primitives.extend(checker.static_parts.iter().map(|(_, part)| LanePrimitive::new(part, reach)));
         let world = checker.obstacles.len();
