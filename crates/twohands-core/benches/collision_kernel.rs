@@ -3,7 +3,7 @@
 //! single checks, the kernel alone (on a segment's states, on unrelated configurations, and its
 //! forward kinematics), and batches, on one thread; each figure is the best of `REPS`
 //! repeats (default 7; `MREPS` and `SREPS` set the motions' and single checks' own, which is
-//! handy under `perf record`). Compare two builds by running them in turn, several times, on a quiet
+//! handy under `perf record`; `STEP` sets the motions' step, 0.01 rad by default). Compare two builds by running them in turn, several times, on a quiet
 //! machine. Run: `cargo bench -p twohands-core --bench collision_kernel [-- SEGMENTS LENGTH]`.
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -57,11 +57,20 @@ fn main() {
     let motion_reps: usize = std::env::var("MREPS").map_or(reps, |s| s.parse().unwrap());
     for _ in 0..motion_reps {
         let t = Instant::now();
-        states = collision::check_motions(&checker, &starts, &ends, 0.01, CheckMode::Fast, Threads::Count(1), &mut flags).unwrap();
+        states = collision::check_motions(&checker, &starts, &ends, std::env::var("STEP").map_or(0.01, |s| s.parse().unwrap()), CheckMode::Fast, Threads::Count(1), &mut flags).unwrap();
         best = best.min(t.elapsed().as_secs_f64());
     }
     let flagged = flags.iter().filter(|f| **f).count();
     println!("motions: {} segments, {} states, {} flagged, {:.1} ns/state, {:.0} ns/segment", count, states, flagged, best / states as f64 * 1e9, best / count as f64 * 1e9);
+    // VAMP counts a segment's states as its L2 length times the robot's resolution (64 for its
+    // Baxter, 32 for its Panda), rounded up to a multiple of its 8 lanes.
+    for resolution in [64.0, 32.0] {
+        let vamp_states: f64 = (0..count).map(|i| {
+            let length = (0..n).map(|j| (ends[i * n + j] - starts[i * n + j]).powi(2)).sum::<f64>().sqrt();
+            (length * resolution / 8.0).ceil().max(1.0) * 8.0
+        }).sum();
+        println!("  counted as VAMP counts at resolution {resolution}: {vamp_states:.0} states, {:.1} ns/state", best / vamp_states * 1e9);
+    }
     for want in [false, true] {
         let (mut s2, mut e2) = (Vec::new(), Vec::new());
         for i in 0..count { if flags[i] == want { s2.extend_from_slice(&starts[i * n..(i + 1) * n]); e2.extend_from_slice(&ends[i * n..(i + 1) * n]); } }
