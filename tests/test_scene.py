@@ -50,7 +50,18 @@ def test_nearly_unit_quaternion_is_normalised_with_a_warning() -> None:
         warnings.simplefilter("always")
         scene = Scene.from_dict({**BASE, "goal": {"position": [0, 0, 0], "orientation": [0, 0, 0, 1.001]}})
     assert scene.goal.orientation == (0.0, 0.0, 0.0, 1.0)
-    assert any("normalised" in str(w.message) for w in caught)
+    assert [str(w.message) for w in caught] == ["<dict>: goal.orientation: quaternion [0.0, 0.0, 0.0, 1.001] has norm 1.001; normalised"]
+
+
+def test_normalisation_warnings_name_the_file_and_the_pose(tmp_path: Path) -> None:
+    obstacle = {"name": "shelf", "shape": {"type": "sphere", "radius": 0.1}, "pose": {"position": [1, 0, 0], "orientation": [0, 0, 0.999, 0]}}
+    path = tmp_path / "scene.yaml"
+    path.write_text(yaml.safe_dump({**BASE, "obstacles": [{**obstacle, "name": "post", "pose": {"position": [0, 1, 0]}}, obstacle]}))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scene = Scene.from_yaml(path)
+    assert scene.obstacles[1].pose.orientation == (0.0, 0.0, 1.0, 0.0)
+    assert [str(w.message) for w in caught] == [f"{path}: obstacles.1.pose.orientation: quaternion [0.0, 0.0, 0.999, 0.0] has norm 0.999; normalised"]
 
 
 def test_scene_file_errors(tmp_path: Path) -> None:

@@ -145,7 +145,7 @@ class Scene(_Strict):
     @classmethod
     def from_dict(cls, data: dict, origin: str = "<dict>", base_dir: str | None = None) -> "Scene":
         try:
-            return cls.model_validate({**data, "base_dir": base_dir})
+            return cls.model_validate({**_normalize_orientations(data, origin), "base_dir": base_dir})
         except ValidationError as error:
             lines = []
             for issue in error.errors():
@@ -185,3 +185,27 @@ class Scene(_Strict):
             if obstacle.name == name:
                 return obstacle
         raise KeyError(f"obstacle: no obstacle named {name!r} (have {[o.name for o in self.obstacles]})")
+
+
+def _normalize_orientations(data: dict, origin: str) -> dict:
+    """`data` with every near-unit quaternion of its poses normalised, each with a warning that
+    names the scene and the pose (a pose's own validator cannot tell where it sits). Anything
+    malformed is left for validation to report."""
+
+    def normalized(pose: object, location: str) -> object:
+        if not isinstance(pose, dict) or "orientation" not in pose:
+            return pose
+        try:
+            orientation = normalized_quaternion(pose["orientation"], f"{origin}: {location}.orientation")
+        except (ValueError, TypeError):
+            return pose
+        return {**pose, "orientation": orientation}
+
+    data = {**data, **{key: normalized(data[key], key) for key in ("start", "goal") if key in data}}
+    obstacles = data.get("obstacles")
+    if isinstance(obstacles, list):
+        data["obstacles"] = [
+            {**obstacle, "pose": normalized(obstacle["pose"], f"obstacles.{i}.pose")} if isinstance(obstacle, dict) and "pose" in obstacle else obstacle
+            for i, obstacle in enumerate(obstacles)
+        ]
+    return data
