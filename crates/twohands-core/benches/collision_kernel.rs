@@ -3,8 +3,9 @@
 //! single checks, the kernel alone (on a segment's states, on unrelated configurations, and its
 //! forward kinematics), and batches, on one thread; each figure is the best of `REPS`
 //! repeats (default 7; `MREPS` and `SREPS` set the motions' and single checks' own, which is
-//! handy under `perf record`; `STEP` sets the motions' step, 0.01 rad by default). Compare two builds by running them in turn, several times, on a quiet
-//! machine. Run: `cargo bench -p twohands-core --bench collision_kernel [-- SEGMENTS LENGTH]`.
+//! handy under `perf record`; `STEP` sets the motions' step, 0.01 rad by default). Compare two
+//! builds by running them in turn, several times, on a quiet machine.
+//! Run: `cargo bench -p twohands-core --bench collision_kernel [-- SEGMENTS LENGTH]`.
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -55,9 +56,10 @@ fn main() {
     let mut states = 0;
     let reps: usize = std::env::var("REPS").map_or(7, |s| s.parse().unwrap());
     let motion_reps: usize = std::env::var("MREPS").map_or(reps, |s| s.parse().unwrap());
+    let step: f64 = std::env::var("STEP").map_or(0.01, |s| s.parse().expect("STEP: radians"));
     for _ in 0..motion_reps {
         let t = Instant::now();
-        states = collision::check_motions(&checker, &starts, &ends, std::env::var("STEP").map_or(0.01, |s| s.parse().unwrap()), CheckMode::Fast, Threads::Count(1), &mut flags).unwrap();
+        states = collision::check_motions(&checker, &starts, &ends, step, CheckMode::Fast, Threads::Count(1), &mut flags).unwrap();
         best = best.min(t.elapsed().as_secs_f64());
     }
     let flagged = flags.iter().filter(|f| **f).count();
@@ -79,7 +81,7 @@ fn main() {
         let mut f2 = vec![false; k];
         let mut best2 = f64::INFINITY;
         let mut st = 0;
-        for _ in 0..motion_reps { let t = Instant::now(); st = collision::check_motions(&checker, &s2, &e2, 0.01, CheckMode::Fast, Threads::Count(1), &mut f2).unwrap(); best2 = best2.min(t.elapsed().as_secs_f64()); }
+        for _ in 0..motion_reps { let t = Instant::now(); st = collision::check_motions(&checker, &s2, &e2, step, CheckMode::Fast, Threads::Count(1), &mut f2).unwrap(); best2 = best2.min(t.elapsed().as_secs_f64()); }
         println!("  {} segments colliding={want}: {:.0} ns/segment, {:.1} ns/state ({} states)", k, best2 / k as f64 * 1e9, best2 / st as f64 * 1e9, st);
     }
     // One arm moving, the other held still for runs of 10 segments (the paper's transit and
@@ -112,7 +114,7 @@ fn main() {
         let mut f1 = vec![false; count];
         let mut best1 = f64::INFINITY;
         let mut st = 0;
-        for _ in 0..motion_reps { let t = Instant::now(); st = collision::check_motions(&checker, &s1, &e1, 0.01, CheckMode::Fast, Threads::Count(1), &mut f1).unwrap(); best1 = best1.min(t.elapsed().as_secs_f64()); }
+        for _ in 0..motion_reps { let t = Instant::now(); st = collision::check_motions(&checker, &s1, &e1, step, CheckMode::Fast, Threads::Count(1), &mut f1).unwrap(); best1 = best1.min(t.elapsed().as_secs_f64()); }
         println!("one arm moving: {} segments, {} states, {} flagged, {:.1} ns/state, {:.0} ns/segment", count, st, f1.iter().filter(|f| **f).count(), best1 / st as f64 * 1e9, best1 / count as f64 * 1e9);
     }
     // Single checks.
