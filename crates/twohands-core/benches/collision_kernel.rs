@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use twohands_core::collision::{self, AcmSettings, CheckMode, CollisionChecker, Obstacle, Primitive, SphereModelSettings, TriangleMesh};
+use twohands_core::collision::{self, AcmSettings, CheckMode, CollisionChecker, MotionCheck, Obstacle, Primitive, SphereModelSettings, TriangleMesh};
 use twohands_core::kinematics::Threads;
 use twohands_core::math::Frame;
 use twohands_core::model::Robot;
@@ -64,7 +64,7 @@ fn main() {
     let step: f64 = std::env::var("STEP").map_or(0.01, |s| s.parse().expect("STEP: radians"));
     for _ in 0..motion_reps {
         let t = Instant::now();
-        states = collision::check_motions(&checker, &starts, &ends, step, CheckMode::Fast, Threads::Count(1), &mut flags).unwrap();
+        states = collision::check_motions(&checker, &starts, &ends, &MotionCheck::discrete(step, CheckMode::Fast), Threads::Count(1), &mut flags).unwrap();
         best = best.min(t.elapsed().as_secs_f64());
     }
     let flagged = flags.iter().filter(|f| **f).count();
@@ -104,7 +104,7 @@ fn main() {
         let mut st = 0;
         for _ in 0..motion_reps {
             let t = Instant::now();
-            st = collision::check_motions(&checker, &s2, &e2, step, CheckMode::Fast, Threads::Count(1), &mut f2).unwrap();
+            st = collision::check_motions(&checker, &s2, &e2, &MotionCheck::discrete(step, CheckMode::Fast), Threads::Count(1), &mut f2).unwrap();
             best2 = best2.min(t.elapsed().as_secs_f64());
         }
         println!("  {} segments colliding={want}: {:.0} ns/segment, {:.1} ns/state ({} states)", k, best2 / k as f64 * 1e9, best2 / st as f64 * 1e9, st);
@@ -147,7 +147,7 @@ fn main() {
         let mut st = 0;
         for _ in 0..motion_reps {
             let t = Instant::now();
-            st = collision::check_motions(&checker, &s1, &e1, step, CheckMode::Fast, Threads::Count(1), &mut f1).unwrap();
+            st = collision::check_motions(&checker, &s1, &e1, &MotionCheck::discrete(step, CheckMode::Fast), Threads::Count(1), &mut f1).unwrap();
             best1 = best1.min(t.elapsed().as_secs_f64());
         }
         println!(

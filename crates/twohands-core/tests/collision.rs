@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use twohands_core::collision::{self, AcmSettings, CheckMode, CollisionChecker, DisableReason, Obstacle, Primitive, SphereModelSettings, TriangleMesh};
+use twohands_core::collision::{
+    self, AcmSettings, CheckMode, CollisionChecker, DisableReason, MotionCheck, Obstacle, Primitive, SphereModelSettings, TriangleMesh,
+};
 use twohands_core::kinematics::Threads;
 use twohands_core::math::Frame;
 use twohands_core::model::Robot;
@@ -141,7 +143,7 @@ fn motion_checks_equal_checking_every_state() {
                 let start: Vec<f64> = home.iter().map(|h| h + scale * 0.3 * (next() - 0.5)).collect();
                 let end: Vec<f64> = start.iter().map(|s| s + scale * (next() - 0.5)).collect();
                 let step = 0.01;
-                let (checked, swept) = collision::check_motion(&checker, &mut data, &start, &end, step, mode, &mut scratch);
+                let (checked, swept) = collision::check_motion(&checker, &mut data, &start, &end, &MotionCheck::discrete(step, mode), &mut scratch);
                 let span = start.iter().zip(&end).map(|(a, b)| (b - a).abs()).fold(0.0, f64::max);
                 let steps = (span / step).ceil().max(1.0) as usize;
                 let brute = (0..=steps).any(|k| {
@@ -163,7 +165,7 @@ fn motion_checks_equal_checking_every_state() {
             assert!(hits > 40 && free > 40, "holding {holding}, {mode:?}: hits {hits} free {free}");
             for threads in [Threads::Count(1), Threads::All] {
                 let mut flags = vec![false; expected.len()];
-                collision::check_motions(&checker, &starts, &ends, 0.01, mode, threads, &mut flags).unwrap();
+                collision::check_motions(&checker, &starts, &ends, &MotionCheck::discrete(0.01, mode), threads, &mut flags).unwrap();
                 assert_eq!(flags, expected, "holding {holding}, {mode:?}: batched motions disagree");
             }
         }
@@ -210,7 +212,7 @@ fn one_arm_motions_equal_checking_every_state() {
                         start[j] = home[j] + 0.8 * (next() - 0.5);
                         end[j] = start[j] + 1.2 * (next() - 0.5);
                     }
-                    let (_, swept) = collision::check_motion(&checker, &mut data, &start, &end, 0.01, mode, &mut scratch);
+                    let (_, swept) = collision::check_motion(&checker, &mut data, &start, &end, &MotionCheck::discrete(0.01, mode), &mut scratch);
                     let brute = brute_motion(&checker, &mut data, &start, &end, 0.01, mode);
                     assert_eq!(swept, brute, "holding {holding}, {mode:?}, run {run}");
                     if brute {
@@ -236,7 +238,7 @@ fn one_arm_motions_equal_checking_every_state() {
         let mut end = held.clone();
         start[0] += 0.1;
         end[0] -= 0.1;
-        let (_, before) = collision::check_motion(&checker, &mut data, &start, &end, 0.01, CheckMode::Fast, &mut scratch);
+        let (_, before) = collision::check_motion(&checker, &mut data, &start, &end, &MotionCheck::discrete(0.01, CheckMode::Fast), &mut scratch);
         assert!(!before, "home moves must be free");
         let hand = checker
             .world_spheres(&mut data, &held)
@@ -247,7 +249,7 @@ fn one_arm_motions_equal_checking_every_state() {
         let mut obstacles = checker.obstacles().to_vec();
         obstacles.push(Obstacle::new("post", Primitive::Box { half: [0.05; 3] }, Frame::from_translation([hand.x, hand.y, hand.z])).unwrap());
         checker.set_obstacles(obstacles);
-        let (_, after) = collision::check_motion(&checker, &mut data, &start, &end, 0.01, CheckMode::Fast, &mut scratch);
+        let (_, after) = collision::check_motion(&checker, &mut data, &start, &end, &MotionCheck::discrete(0.01, CheckMode::Fast), &mut scratch);
         assert!(after, "holding {holding}: a box on the still hand went unseen");
     }
 }
@@ -293,7 +295,7 @@ fn single_checks_holding_one_arm_agree_with_the_f64_checker() {
                         }
                         7 => {
                             let end: Vec<f64> = q.iter().map(|v| v + 0.2 * (next() - 0.5)).collect();
-                            collision::check_motion(&checker, &mut data, &q, &end, 0.01, mode, &mut scratch);
+                            collision::check_motion(&checker, &mut data, &q, &end, &MotionCheck::discrete(0.01, mode), &mut scratch);
                         }
                         _ => {}
                     }
@@ -325,7 +327,7 @@ fn single_checks_holding_one_arm_agree_with_the_f64_checker() {
             elsewhere[j] += turn;
             further[j] += turn + 0.1;
         }
-        collision::check_motion(&checker, &mut data, &elsewhere, &further, 0.01, CheckMode::Fast, &mut scratch);
+        collision::check_motion(&checker, &mut data, &elsewhere, &further, &MotionCheck::discrete(0.01, CheckMode::Fast), &mut scratch);
         assert!(checker.in_collision(&mut data, &touching, CheckMode::Fast), "holding {holding}: the left arm was not placed again");
         // Proven free, then a box around the held arm's hand.
         assert!(!checker.in_collision(&mut data, &home, CheckMode::Fast));

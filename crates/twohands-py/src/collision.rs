@@ -8,7 +8,9 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, P
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use twohands_core::collision::{self, AcmSettings, CheckMode, CollisionChecker, CollisionModelCache, Obstacle, Primitive, SphereModelSettings, TriangleMesh};
+use twohands_core::collision::{
+    self, AcmSettings, CheckMode, CollisionChecker, CollisionModelCache, MotionCheck, Obstacle, Primitive, SphereModelSettings, TriangleMesh,
+};
 use twohands_core::kinematics::Threads;
 use twohands_core::math::Frame;
 use twohands_core::Error;
@@ -112,6 +114,13 @@ impl PyCollisionChecker {
             None if self.exact_by_default.load(std::sync::atomic::Ordering::Relaxed) => Ok(CheckMode::Exact),
             None => Ok(CheckMode::Fast),
         }
+    }
+
+    /// A motion check's settings, validated (errors name `max_step` or `depth_tolerance`).
+    fn motion_check(&self, max_step: f64, mode: Option<&str>, continuous: bool, depth_tolerance: f64) -> PyResult<MotionCheck> {
+        let mode = self.mode_or_default(mode)?;
+        let motion = if continuous { MotionCheck::continuous(max_step, mode, depth_tolerance) } else { MotionCheck::discrete(max_step, mode) };
+        guarded(|| motion.validate().map(|()| motion))
     }
 
     /// `value` as a float64 vector of `dof` values (see [`float_array`]).
@@ -334,12 +343,20 @@ impl PyCollisionChecker {
     /// Whether the segment from `start` to `end` collides at any state interpolated every
     /// `max_step` (largest joint motion). A single segment takes microseconds, so the call keeps
     /// the GIL and reuses the checker's workspace, as `in_collision` does.
-    #[pyo3(signature = (start, end, max_step = 0.02, mode = None))]
-    fn check_motion(&self, start: &Bound<'_, PyAny>, end: &Bound<'_, PyAny>, max_step: f64, mode: Option<&str>) -> PyResult<bool> {
-        let mode = self.mode_or_default(mode)?;
-        if !(max_step.is_finite() && max_step > 0.0) {
-            return Err(PyValueError::new_err(format!("max_step: must be positive, got {max_step}")));
-        }
+    /// With `continuous`, the whole segment between the states too, down to contacts shallower
+    /// than `depth_tolerance` metres (`collision::check_motion`).
+    #[pyo3(signature = (start, end, max_step = 0.02, mode = None, continuous = false, depth_tolerance = MotionCheck::DEPTH_TOLERANCE))]
+    #[allow(clippy::too_many_arguments)]
+    fn check_motion(
+        &self,
+        start: &Bound<'_, PyAny>,
+        end: &Bound<'_, PyAny>,
+        max_step: f64,
+        mode: Option<&str>,
+        continuous: bool,
+        depth_tolerance: f64,
+    ) -> PyResult<bool> {
+        let motion = self.motion_check(max_step, mode, continuous, depth_tolerance)?;
         let (start, end) = (self.float_vector(start, "start")?, self.float_vector(end, "end")?);
         self.with_workspace(|checker, workspace| {
             with_vector(&start, "start", self.dof, |start| {
@@ -347,7 +364,7 @@ impl PyCollisionChecker {
                     guarded(|| {
                         checker.check_joint_values("start", start, 0)?;
                         checker.check_joint_values("end", end, 0)?;
-                        Ok(collision::check_motion(checker, &mut workspace.data, start, end, max_step, mode, &mut workspace.state).1)
+                        Ok(collision::check_motion(checker, &mut workspace.data, start, end, &motion, &mut workspace.state).1)
                     })
                 })
             })
@@ -403,7 +420,9 @@ impl PyCollisionChecker {
 
     /// Per segment, whether any state interpolated every `max_step` (largest joint motion)
     /// collides.
-    #[pyo3(signature = (starts, ends, max_step = 0.02, mode = None, threads = 0))]
+    /// collides (with `continuous`, anywhere on it, as `check_motion`).
+    #[pyo3(signature = (starts, ends, max_step = 0.02, mode = None, threads = 0, continuous = false, depth_tolerance = MotionCheck::DEPTH_TOLERANCE))]
+    #[allow(clippy::too_many_arguments)]
     fn check_motions<'py>(
         &self,
         py: Python<'py>,
@@ -412,12 +431,15 @@ impl PyCollisionChecker {
         max_step: f64,
         mode: Option<&str>,
         threads: usize,
+        continuous: bool,
+        depth_tolerance: f64,
     ) -> PyResult<Bound<'py, PyArray1<bool>>> {
-        Ok(self.check_motions_counted(py, starts, ends, max_step, mode, threads)?.0)
+        Ok(self.check_motions_counted(py, starts, ends, max_step, mode, threads, continuous, depth_tolerance)?.0)
     }
 
     /// As `check_motions`, also returning the number of interpolated states checked.
-    #[pyo3(signature = (starts, ends, max_step = 0.02, mode = None, threads = 0))]
+    #[pyo3(signature = (starts, ends, max_step = 0.02, mode = None, threads = 0, continuous = false, depth_tolerance = MotionCheck::DEPTH_TOLERANCE))]
+    #[allow(clippy::too_many_arguments)]
     fn check_motions_counted<'py>(
         &self,
         py: Python<'py>,
@@ -426,8 +448,10 @@ impl PyCollisionChecker {
         max_step: f64,
         mode: Option<&str>,
         threads: usize,
+        continuous: bool,
+        depth_tolerance: f64,
     ) -> PyResult<(Bound<'py, PyArray1<bool>>, usize)> {
-        let mode = self.mode_or_default(mode)?;
+        let motion = self.motion_check(max_step, mode, continuous, depth_tolerance)?;
         // Converted before any lock is taken.
         let (starts, ends) = (self.float_rows(starts, "starts")?, self.float_rows(ends, "ends")?);
         let (starts, ends) = (starts.readonly(), ends.readonly());
@@ -441,11 +465,11 @@ impl PyCollisionChecker {
             // Microseconds of work: on the reused workspace (a new one costs more than a few
             // segments), with the GIL kept, as single calls do.
             self.with_workspace(|checker, workspace| {
-                guarded(|| collision::check_motions_in(checker, &mut workspace.data, &mut workspace.state, a, b, max_step, mode, &mut out))
+                guarded(|| collision::check_motions_in(checker, &mut workspace.data, &mut workspace.state, a, b, &motion, &mut out))
             })?
         } else {
             let checker = self.read()?;
-            detached(py, || collision::check_motions(&checker, a, b, max_step, mode, Threads::from_count(threads), &mut out))?
+            detached(py, || collision::check_motions(&checker, a, b, &motion, Threads::from_count(threads), &mut out))?
         };
         Ok((out.into_pyarray(py), states))
     }

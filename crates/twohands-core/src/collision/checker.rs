@@ -88,7 +88,7 @@ pub struct AttachedObject {
     pub spheres: Vec<Sphere>,
     pub bound: Sphere,
     pub sphere_error: f64,
-    parry: (SharedShape, Frame),
+    pub(super) parry: (SharedShape, Frame),
 }
 
 #[derive(Clone)]
@@ -162,15 +162,15 @@ pub struct CheckerData {
     world_x: Vec<f64>,
     world_y: Vec<f64>,
     world_z: Vec<f64>,
-    bounds: Vec<(Vector3<f64>, f64)>,
+    pub(super) bounds: Vec<(Vector3<f64>, f64)>,
     /// Whether a body's spheres are placed for the current query: they are placed on first use,
     /// so bodies that the bounding-sphere tests rule out never cost a transform.
     placed: Vec<bool>,
     /// World bounds of all spheres of each arm (held object included).
     arm_lower: [Vector3<f64>; 2],
     arm_upper: [Vector3<f64>; 2],
-    objects: [Vec<Sphere>; 2],
-    object_bounds: [(Vector3<f64>, f64); 2],
+    pub(super) objects: [Vec<Sphere>; 2],
+    pub(super) object_bounds: [(Vector3<f64>, f64); 2],
     /// World bounds of each body group: lower and upper corners.
     group_lower: [Vector3<f64>; 2 * GROUPS_PER_ARM],
     group_upper: [Vector3<f64>; 2 * GROUPS_PER_ARM],
@@ -491,7 +491,7 @@ impl CollisionChecker {
 
     /// Places every sphere for configuration `q` (left joints, then right joints).
     #[inline]
-    fn place(&self, data: &mut CheckerData, q: &[f64]) {
+    pub(super) fn place(&self, data: &mut CheckerData, q: &[f64]) {
         let split = self.robot.arms[0].chain.dof();
         forward_kinematics(&self.robot.arms[0].chain, &mut data.chains[0], &q[..split]);
         forward_kinematics(&self.robot.arms[1].chain, &mut data.chains[1], &q[split..]);
@@ -532,7 +532,7 @@ impl CollisionChecker {
 
     /// Places the spheres of moving body `index` (once per query).
     #[inline]
-    fn ensure_placed(&self, data: &mut CheckerData, index: usize) {
+    pub(super) fn ensure_placed(&self, data: &mut CheckerData, index: usize) {
         if data.placed[index] {
             return;
         }
@@ -553,11 +553,11 @@ impl CollisionChecker {
     }
 
     #[inline]
-    fn sphere(&self, data: &CheckerData, i: usize) -> (Vector3<f64>, f64) {
+    pub(super) fn sphere(&self, data: &CheckerData, i: usize) -> (Vector3<f64>, f64) {
         (Vector3::new(data.world_x[i], data.world_y[i], data.world_z[i]), self.radius[i])
     }
 
-    fn link_pose(&self, data: &CheckerData, m: &MovingBody) -> Frame {
+    pub(super) fn link_pose(&self, data: &CheckerData, m: &MovingBody) -> Frame {
         data.chains[m.arm].joint_frames[m.joint]
     }
 
@@ -596,7 +596,7 @@ impl CollisionChecker {
         })
     }
 
-    fn object_pose(&self, data: &CheckerData, arm: usize) -> parry3d_f64::math::Pose {
+    pub(super) fn object_pose(&self, data: &CheckerData, arm: usize) -> parry3d_f64::math::Pose {
         let object = self.attached[arm].as_ref().expect("attached");
         parry_pose(&data.chains[arm].tcp.compose(&object.parry.1))
     }
@@ -747,125 +747,6 @@ impl CollisionChecker {
         None
     }
 
-    /// The smallest exact distance between any checked pair at `q` (0 when in contact), and the pair.
-    /// Sphere models bound each pair's distance from below, so most pairs are never measured.
-    pub fn min_distance(&self, data: &mut CheckerData, q: &[f64]) -> (f64, Option<(Part, Part)>) {
-        self.place(data, q);
-        for index in 0..self.moving.len() {
-            self.ensure_placed(data, index);
-        }
-        // Candidates: (lower bound, pair kind).
-        enum Pair {
-            Obstacle(usize, usize),
-            Static(usize, usize),
-            Bodies(usize, usize),
-            Object(usize),
-        }
-        let sphere_gap = |c: &Vector3<f64>, r: f64, obstacle: &Obstacle| {
-            let d = match &obstacle.shape {
-                Primitive::Mesh(_) => (c - obstacle.centre).norm() - obstacle.radius,
-                shape => shape.signed_distance(&obstacle.inverse.transform_point(c)),
-            };
-            (d - r).max(0.0)
-        };
-        let mut pairs: Vec<(f64, Pair)> = Vec::new();
-        for (index, m) in self.moving.iter().enumerate() {
-            let lower = |obstacle: &Obstacle| {
-                m.spheres
-                    .clone()
-                    .map(|i| {
-                        let (c, r) = self.sphere(data, i);
-                        sphere_gap(&c, r, obstacle)
-                    })
-                    .fold(f64::INFINITY, f64::min)
-            };
-            for (o, obstacle) in self.obstacles.iter().enumerate() {
-                pairs.push((lower(obstacle), Pair::Obstacle(index, o)));
-            }
-            for &s in &self.static_checks[index] {
-                pairs.push((lower(&self.static_parts[s].1), Pair::Static(index, s)));
-            }
-        }
-        for &(a, b) in &self.self_pairs {
-            let ((ca, ra), (cb, rb)) = (data.bounds[a], data.bounds[b]);
-            pairs.push((((ca - cb).norm() - ra - rb).max(0.0), Pair::Bodies(a, b)));
-        }
-        for arm in 0..2 {
-            if self.attached[arm].is_some() {
-                pairs.push((0.0, Pair::Object(arm)));
-            }
-        }
-        pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
-        let mut best = (f64::INFINITY, None);
-        for (bound, pair) in pairs {
-            if bound >= best.0 {
-                break;
-            }
-            // Only distances below the best so far matter: parry prunes everything farther.
-            let limit = best.0;
-            let distance = |pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape| bounded_distance(pa, a, pb, b, limit);
-            let (d, parts) = match pair {
-                Pair::Obstacle(index, o) | Pair::Static(index, o) => {
-                    let m = &self.moving[index];
-                    let (obstacle, other) = match pair {
-                        Pair::Obstacle(..) => (&self.obstacles[o], Part::Obstacle(o)),
-                        _ => (&self.static_parts[o].1, Part::Body(self.static_parts[o].0)),
-                    };
-                    let anchor = self.link_pose(data, m);
-                    let d = m
-                        .parry_parts
-                        .iter()
-                        .map(|(shape, local)| distance(&parry_pose(&anchor.compose(local)), shape, &obstacle.parry_pose, &obstacle.parry))
-                        .fold(f64::INFINITY, f64::min);
-                    (d, (Part::Body(m.body), other))
-                }
-                Pair::Bodies(a, b) => {
-                    let (ma, mb) = (&self.moving[a], &self.moving[b]);
-                    let (pa, pb) = (self.link_pose(data, ma), self.link_pose(data, mb));
-                    let mut d = f64::INFINITY;
-                    for (sa, la) in &ma.parry_parts {
-                        let pose_a = parry_pose(&pa.compose(la));
-                        for (sb, lb) in &mb.parry_parts {
-                            d = d.min(distance(&pose_a, sa, &parry_pose(&pb.compose(lb)), sb));
-                        }
-                    }
-                    (d, (Part::Body(ma.body), Part::Body(mb.body)))
-                }
-                Pair::Object(arm) => {
-                    let object = self.attached[arm].as_ref().expect("attached");
-                    let pose = self.object_pose(data, arm);
-                    let mut d = f64::INFINITY;
-                    let mut with = Part::Object(arm);
-                    for (o, obstacle) in self.obstacles.iter().enumerate() {
-                        let x = distance(&pose, &object.parry.0, &obstacle.parry_pose, &obstacle.parry);
-                        if x < d {
-                            d = x;
-                            with = Part::Obstacle(o);
-                        }
-                    }
-                    for m in &self.moving {
-                        if m.arm == arm && self.bodies[m.body].is_gripper {
-                            continue;
-                        }
-                        let anchor = self.link_pose(data, m);
-                        for (shape, local) in &m.parry_parts {
-                            let x = distance(&parry_pose(&anchor.compose(local)), shape, &pose, &object.parry.0);
-                            if x < d {
-                                d = x;
-                                with = Part::Body(m.body);
-                            }
-                        }
-                    }
-                    (d, (Part::Object(arm), with))
-                }
-            };
-            if d < best.0 {
-                best = (d, Some(parts));
-            }
-        }
-        best
-    }
-
     fn object_collision(&self, data: &mut CheckerData, arm: usize, exact: bool) -> Option<(Part, Part)> {
         // Spheres of every body near the object, placed up front so the tests below can borrow.
         if self.attached[arm].is_some() {
@@ -994,7 +875,7 @@ fn exact_close(pose: &Frame, shape: &SharedShape, other_pose: &parry3d_f64::math
 
 /// The exact distance between two shapes where it is below `limit` (`limit` or more otherwise);
 /// 0 for a pair parry cannot measure, so that a margin is never overstated.
-fn bounded_distance(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape, limit: f64) -> f64 {
+pub(super) fn bounded_distance(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape, limit: f64) -> f64 {
     use parry3d_f64::query::ClosestPoints;
     let exact = || parry3d_f64::query::distance(pa, &**a, pb, &**b).map(|d| d.distance).unwrap_or(0.0);
     if !limit.is_finite() {

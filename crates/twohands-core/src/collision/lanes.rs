@@ -394,6 +394,39 @@ pub struct LaneData {
     pub suspect_primitives: Vec<(usize, usize, Mask)>,
 }
 
+/// f32 widenings read back in f64 are padded by this fraction (and [`F64_MARGIN_PAD`]), so that
+/// the kernel's rounding never makes an f64 certificate of a sweep narrower than the kernel's.
+const F64_MARGIN_SCALE: f64 = 1.0 + 1e-5;
+const F64_MARGIN_PAD: f64 = 1e-7;
+
+impl LaneData {
+    /// In a motion sweep: the most any moving body or held object moves over the whole segment
+    /// (metres), from the joints' lever arms.
+    pub fn sweep_reach(&self) -> f64 {
+        let bodies = self.body_rates.iter().flat_map(|bundle| bundle.0).fold(0.0f32, f32::max);
+        bodies.max(self.object_rates[0]).max(self.object_rates[1]) as f64 * F64_MARGIN_SCALE
+    }
+
+    /// How far the last check widened moving body `body`'s tests in lane `lane` (metres, rounded
+    /// up): the most the body moves within that lane's stretch of a sweep, 0 outside sweeps.
+    pub fn body_margin(&self, body: usize, lane: usize) -> f64 {
+        widened(self.margin[body].0[lane])
+    }
+
+    /// As [`LaneData::body_margin`], for the object held by `arm`.
+    pub fn object_margin(&self, arm: usize, lane: usize) -> f64 {
+        widened(self.object_margin[arm].0[lane])
+    }
+}
+
+fn widened(margin: f32) -> f64 {
+    if margin == 0.0 {
+        0.0
+    } else {
+        margin as f64 * F64_MARGIN_SCALE + F64_MARGIN_PAD
+    }
+}
+
 /// The kernel's verdict for a block: a bit per lane.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LaneVerdict {
@@ -594,6 +627,22 @@ impl LaneModel {
         } else {
             Lanes(values.map(|v| v as f32))
         }
+    }
+
+    /// In a motion sweep, how much the distance between moving bodies `a` and `b` can change
+    /// within lane `lane`'s stretch (metres, rounded up). Bodies of one arm move relative to each
+    /// other only by the joints between them, so their pair takes those joints' levers about the
+    /// farther body alone: far less than both bodies' own widenings, which count the shoulder.
+    pub fn pair_margin(&self, data: &LaneData, a: usize, b: usize, lane: usize) -> f64 {
+        let (body_a, body_b) = (&self.bodies[a], &self.bodies[b]);
+        if body_a.arm != body_b.arm {
+            return data.body_margin(a, lane) + data.body_margin(b, lane);
+        }
+        let (near, far) = if body_a.joint <= body_b.joint { (body_a, b) } else { (body_b, a) };
+        let offset = if near.arm == 0 { 0 } else { self.split };
+        let joints = offset + near.joint + 1..offset + self.bodies[far].joint + 1;
+        let rate: f32 = joints.map(|k| self.joint_levers[k][far / LANES].0[far % LANES] * data.sweep_rates[k]).sum();
+        widened(data.half_width.0[lane] * rate)
     }
 
     /// Starts a sweep of the segment from `start` to `end`: until [`LaneModel::end_sweep`], each

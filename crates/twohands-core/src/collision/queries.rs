@@ -70,8 +70,54 @@ pub fn check_batch(checker: &CollisionChecker, configurations: &[f64], mode: Che
 /// sweep over them cannot be certified; longer ones are split.
 const SWEEP_SINGLES: usize = 3;
 
-/// Whether any of the interpolated states `start + (end − start)·k/steps`, k = 0..=steps, collides,
-/// with `steps` set by `max_step` on the largest joint motion. Returns (states checked, collides).
+/// The most states a continuous check divides a segment into (a segment whose bodies move
+/// farther than this many depth tolerances is refused).
+const MAX_CONTINUOUS_STATES: f64 = (1u64 << 40) as f64;
+
+/// How a motion segment is checked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionCheck {
+    pub mode: CheckMode,
+    /// States every `max_step` radians (or metres) of the largest joint motion.
+    pub max_step: f64,
+    /// `Some(depth_tolerance)`: continuous. The whole segment between the states is proven
+    /// free too, down to contacts shallower than `depth_tolerance` metres (see [`check_motion`]).
+    pub continuous: Option<f64>,
+}
+
+impl MotionCheck {
+    /// States every `max_step`, as VAMP and OMPL check motions.
+    pub fn discrete(max_step: f64, mode: CheckMode) -> Self {
+        Self { mode, max_step, continuous: None }
+    }
+
+    /// Every configuration of the segment, down to contacts shallower than `depth_tolerance` (m).
+    pub fn continuous(max_step: f64, mode: CheckMode, depth_tolerance: f64) -> Self {
+        Self { mode, max_step, continuous: Some(depth_tolerance) }
+    }
+
+    /// The default depth tolerance of continuous checks: 10 µm.
+    pub const DEPTH_TOLERANCE: f64 = 1e-5;
+
+    /// An error naming `max_step` or `depth_tolerance` where one is not a positive number.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.max_step.is_finite() && self.max_step > 0.0) {
+            return Err(Error::invalid("max_step", format!("must be positive, got {}", self.max_step)));
+        }
+        match self.continuous {
+            Some(tolerance) if !(tolerance.is_finite() && tolerance > 0.0) => {
+                Err(Error::invalid("depth_tolerance", format!("must be a positive distance in metres, got {tolerance}")))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Whether the segment from `start` to `end` collides. Returns (states checked, collides).
+///
+/// **Discrete** (`motion.continuous` is `None`): whether any of the interpolated states
+/// `start + (end − start)·k/steps`, k = 0..=steps, collides, with `steps` set by `max_step` on
+/// the largest joint motion.
 ///
 /// The states are certified in stretches (conservative advancement): a lane holds a stretch's
 /// middle state with every test widened by the most the bodies move within the stretch (a
@@ -83,13 +129,23 @@ const SWEEP_SINGLES: usize = 3;
 /// middle state checked first, on its own: a colliding segment ends after a few blocks. The
 /// verdict is therefore the same as checking every state, and most states cost a fraction of a
 /// check.
+///
+/// **Continuous** (`Some(depth_tolerance)`): the states are as many as make no body or held
+/// object move more than `depth_tolerance` from one to the next (at least those of `max_step`),
+/// and each stretch stands for the whole interval of the segment around its states, half a
+/// state beyond its ends, so the stretches cover the segment without gaps. A stretch the kernel
+/// does not certify is first measured in f64: where every pair the kernel left open is farther
+/// apart, exactly, than its two parts move over the stretch, the stretch is free (fast mode's
+/// held objects excepted: their point checks use spheres, so they are only split). Single states
+/// are then checked as `in_collision` checks them; a free one is taken as free over its
+/// interval, in which nothing moves more than half the tolerance, so a contact missed there is
+/// shallower than `depth_tolerance`.
 pub fn check_motion(
     checker: &CollisionChecker,
     data: &mut CheckerData,
     start: &[f64],
     end: &[f64],
-    max_step: f64,
-    mode: CheckMode,
+    motion: &MotionCheck,
     scratch: &mut Vec<f64>,
 ) -> (usize, bool) {
     let model = checker.lane_model();
@@ -101,30 +157,35 @@ pub fn check_motion(
     let ((start_left, start_right), (end_left, end_right)) = (start.split_at(split), end.split_at(split));
     let still = [start_left == end_left, start_right == end_right];
     let q_arms = [start_left, start_right];
-    model.recall_clear_arms(&mut data.lanes, still, q_arms, mode);
-    let result = sweep_motion(checker, data, start, end, max_step, mode, scratch, still);
+    model.recall_clear_arms(&mut data.lanes, still, q_arms, motion.mode);
+    let result = sweep_motion(checker, data, start, end, motion, scratch, still);
     if !result.1 {
-        model.remember_clear_arms(&mut data.lanes, still, q_arms, mode);
+        model.remember_clear_arms(&mut data.lanes, still, q_arms, motion.mode);
     }
     model.end_sweep(&mut data.lanes);
     result
 }
 
-#[allow(clippy::too_many_arguments)]
 fn sweep_motion(
     checker: &CollisionChecker,
     data: &mut CheckerData,
     start: &[f64],
     end: &[f64],
-    max_step: f64,
-    mode: CheckMode,
+    motion: &MotionCheck,
     scratch: &mut Vec<f64>,
     still: [bool; 2],
 ) -> (usize, bool) {
+    let mode = motion.mode;
     // A plain comparison, not `f64::max`: the values are finite, and the NaN handling of `max`
     // made a serial chain that cost a sixth of this function.
     let span = start.iter().zip(end).map(|(a, b)| (b - a).abs()).fold(0.0, |largest, d| if d > largest { d } else { largest });
-    let steps = (span / max_step).ceil().max(1.0) as usize;
+    let mut steps = (span / motion.max_step).ceil().max(1.0) as usize;
+    // In continuous checks a stretch (first, last) stands for states first − ½ to last + ½.
+    let mut cover = 0;
+    if let Some(tolerance) = motion.continuous {
+        steps = steps.max((data.lanes.sweep_reach() / tolerance).ceil().min(MAX_CONTINUOUS_STATES) as usize);
+        cover = 1;
+    }
     let states = steps + 1;
     let model = checker.lane_model();
     scratch.resize(start.len(), 0.0);
@@ -153,20 +214,21 @@ fn sweep_motion(
         let middles: [f64; LANES] = std::array::from_fn(|l| (stretch(l).0 + stretch(l).1) as f64 / (2 * steps) as f64);
         let middle = |l: usize| middles[l];
         let per_state = 1.0 / (2 * steps) as f64;
-        data.lanes.half_width = Lanes(std::array::from_fn(|l| ((stretch(l).1 - stretch(l).0) as f64 * per_state * (1.0 + 1e-6)) as f32));
+        data.lanes.half_width = Lanes(std::array::from_fn(|l| ((stretch(l).1 - stretch(l).0 + cover) as f64 * per_state * (1.0 + 1e-6)) as f32));
         for (j, lanes) in data.lanes.q.iter_mut().enumerate() {
             let (a, d) = (start[j], end[j] - start[j]);
             *lanes = model.lane_values(j, &middles.map(|t| a + d * t));
         }
-        let verdict = model.check(&mut data.lanes, mode, singles);
+        // A continuous single still stands for an interval, so its definite hits are settled.
+        let verdict = model.check(&mut data.lanes, mode, singles && cover == 0);
         model.keep_arms_placed(&mut data.lanes, still);
         let lanes = block.len();
         let single = (0..lanes).filter(|&l| stretch(l).0 == stretch(l).1).fold(0u32, |mask, l| mask | 1 << l);
-        if verdict.definite & single != 0 {
+        if cover == 0 && verdict.definite & single != 0 {
             checked += (verdict.definite & single).trailing_zeros() as usize + 1;
             break true;
         }
-        let open = verdict.definite | verdict.suspect | verdict.pairs_open;
+        let mut open = verdict.definite | verdict.suspect | verdict.pairs_open;
         let mut settle = open & single;
         while settle != 0 {
             let l = settle.trailing_zeros() as usize;
@@ -175,9 +237,32 @@ fn sweep_motion(
             for ((q, a), e) in scratch.iter_mut().zip(start).zip(end) {
                 *q = a + (e - a) * t;
             }
-            if checker.settle(data, scratch, &verdict, l, mode) {
+            // A continuous single that its interval's widening certifies is free; one that it
+            // does not is checked at its state, as `in_collision` checks it.
+            let collides = if cover == 1 && checker.certifies_stretch(data, scratch, &verdict, l, mode) {
+                false
+            } else if verdict.definite >> l & 1 == 1 {
+                checker.first_collision(data, scratch, mode).is_some()
+            } else {
+                checker.settle(data, scratch, &verdict, l, mode)
+            };
+            if collides {
                 checked += 1;
                 break 'search true;
+            }
+        }
+        if cover == 1 {
+            let mut certify = open & !single;
+            while certify != 0 {
+                let l = certify.trailing_zeros() as usize;
+                certify &= certify - 1;
+                let t = middle(l);
+                for ((q, a), e) in scratch.iter_mut().zip(start).zip(end) {
+                    *q = a + (e - a) * t;
+                }
+                if checker.certifies_stretch(data, scratch, &verdict, l, mode) {
+                    open &= !(1 << l);
+                }
             }
         }
         // Stretches not certified are split, into as many pieces as fill the lanes the next block
@@ -196,9 +281,12 @@ fn sweep_motion(
             }
             let length = last - first + 1;
             let count = if length <= SWEEP_SINGLES { length } else { pieces.min(length) };
-            if verdict.definite >> l & 1 == 1 {
+            if verdict.definite >> l & 1 == 1 || cover == 1 {
                 // The middle state itself comes first, unwidened: a deep hit there is likely a
-                // collision, and then the search ends one block later.
+                // collision, and then the search ends one block later. Continuous checks do so
+                // for every stretch they split: their stretches hold thousands of states, and
+                // splitting all that overlap a collision, breadth first, would multiply them
+                // level after level before a single state showed it.
                 let middle = (first + last) / 2;
                 first_pieces.push((middle, middle));
                 let side = count.div_ceil(2);
@@ -224,37 +312,27 @@ fn split_stretch(first: usize, end: usize, count: usize, out: &mut Vec<(usize, u
 }
 
 /// Checks the arguments of [`check_motions`] and [`check_motions_in`].
-fn validate_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], max_step: f64, out: &[bool]) -> Result<()> {
+fn validate_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], motion: &MotionCheck, out: &[bool]) -> Result<()> {
     let count = rows(checker, starts, "starts")?;
     if rows(checker, ends, "ends")? != count {
         return Err(Error::shape("ends", format!("{count} rows like starts"), (ends.len() / checker.dof()).to_string()));
     }
-    if !(max_step.is_finite() && max_step > 0.0) {
-        return Err(Error::invalid("max_step", format!("must be positive, got {max_step}")));
-    }
+    motion.validate()?;
     if out.len() != count {
         return Err(Error::shape("out", format!("{count} flags"), out.len().to_string()));
     }
     Ok(())
 }
 
-/// `out[i]` = the segment from `starts` row i to `ends` row i collides somewhere, with states
-/// every `max_step` radians (or metres) of the largest joint motion. Returns the states checked
-/// (fewer than the segments hold when early exits cut a colliding segment short).
-pub fn check_motions(
-    checker: &CollisionChecker,
-    starts: &[f64],
-    ends: &[f64],
-    max_step: f64,
-    mode: CheckMode,
-    threads: Threads,
-    out: &mut [bool],
-) -> Result<usize> {
-    validate_motions(checker, starts, ends, max_step, out)?;
+/// `out[i]` = the segment from `starts` row i to `ends` row i collides somewhere, checked as
+/// `motion` says (see [`check_motion`]). Returns the states checked (fewer than the segments
+/// hold when early exits cut a colliding segment short).
+pub fn check_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], motion: &MotionCheck, threads: Threads, out: &mut [bool]) -> Result<usize> {
+    validate_motions(checker, starts, ends, motion, out)?;
     let states = std::sync::atomic::AtomicUsize::new(0);
     run(threads, out, checker, |data, state, first, slots| {
         states.fetch_add(
-            motions_into(checker, data, state, &starts[first * checker.dof()..], &ends[first * checker.dof()..], max_step, mode, slots),
+            motions_into(checker, data, state, &starts[first * checker.dof()..], &ends[first * checker.dof()..], motion, slots),
             std::sync::atomic::Ordering::Relaxed,
         );
     });
@@ -264,38 +342,34 @@ pub fn check_motions(
 /// As [`check_motions`], on one thread with the caller's workspace (`scratch` holds an
 /// interpolated state), which then keeps what the checks proved about still arms: for small
 /// batches, where making a workspace costs more than the checks.
-#[allow(clippy::too_many_arguments)]
 pub fn check_motions_in(
     checker: &CollisionChecker,
     data: &mut CheckerData,
     scratch: &mut Vec<f64>,
     starts: &[f64],
     ends: &[f64],
-    max_step: f64,
-    mode: CheckMode,
+    motion: &MotionCheck,
     out: &mut [bool],
 ) -> Result<usize> {
-    validate_motions(checker, starts, ends, max_step, out)?;
-    Ok(motions_into(checker, data, scratch, starts, ends, max_step, mode, out))
+    validate_motions(checker, starts, ends, motion, out)?;
+    Ok(motions_into(checker, data, scratch, starts, ends, motion, out))
 }
 
 /// Checks the first `out.len()` segments of `starts` and `ends` (validated) in turn; returns the
 /// states checked.
-#[allow(clippy::too_many_arguments)]
 fn motions_into(
     checker: &CollisionChecker,
     data: &mut CheckerData,
     scratch: &mut Vec<f64>,
     starts: &[f64],
     ends: &[f64],
-    max_step: f64,
-    mode: CheckMode,
+    motion: &MotionCheck,
     out: &mut [bool],
 ) -> usize {
     let n = checker.dof();
     let mut states = 0;
     for (i, slot) in out.iter_mut().enumerate() {
-        let (checked, hit) = check_motion(checker, data, &starts[i * n..(i + 1) * n], &ends[i * n..(i + 1) * n], max_step, mode, scratch);
+        let (checked, hit) = check_motion(checker, data, &starts[i * n..(i + 1) * n], &ends[i * n..(i + 1) * n], motion, scratch);
         states += checked;
         *slot = hit;
     }
