@@ -87,6 +87,31 @@ fn main() {
             .sum();
         println!("  counted as VAMP counts at resolution {resolution}: {vamp_states:.0} states, {:.1} ns/state", best / vamp_states * 1e9);
     }
+    // Continuous checks beside discrete ones, in each mode, on the same segments.
+    for mode in [CheckMode::Fast, CheckMode::Exact] {
+        let time = |motion: &MotionCheck, flags: &mut [bool]| {
+            (0..motion_reps)
+                .map(|_| {
+                    let t = Instant::now();
+                    collision::check_motions(&checker, &starts, &ends, motion, Threads::Count(1), flags).unwrap();
+                    t.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let (mut discrete_flags, mut continuous_flags) = (vec![false; count], vec![false; count]);
+        let discrete = time(&MotionCheck::discrete(step, mode), &mut discrete_flags);
+        let continuous = time(&MotionCheck::continuous(step, mode, MotionCheck::DEPTH_TOLERANCE), &mut continuous_flags);
+        let flagged = |flags: &[bool]| flags.iter().filter(|f| **f).count();
+        println!(
+            "  {mode:?}: discrete {:.0} ns/segment ({} flagged), continuous (depth tolerance {} m) {:.0} ns/segment ({} flagged): {:.2}x",
+            discrete / count as f64 * 1e9,
+            flagged(&discrete_flags),
+            MotionCheck::DEPTH_TOLERANCE,
+            continuous / count as f64 * 1e9,
+            flagged(&continuous_flags),
+            continuous / discrete
+        );
+    }
     for want in [false, true] {
         let (mut s2, mut e2) = (Vec::new(), Vec::new());
         for i in 0..count {

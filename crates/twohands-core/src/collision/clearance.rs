@@ -11,6 +11,40 @@ use super::environment::Obstacle;
 use super::lanes::LaneVerdict;
 use super::shapes::{parry_pose, Primitive};
 
+/// What an f64 measurement says of a stretch of a motion sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Stretch {
+    /// Every configuration of the stretch is free.
+    Free,
+    /// Neither proven free nor in contact at its middle: split it.
+    Open,
+    /// Its middle configuration collides.
+    Contact,
+}
+
+impl Stretch {
+    /// A pair at distance `d` (measured below `limit` = widening + exact margin).
+    fn of_distance(d: f64, limit: f64) -> Stretch {
+        // `limit` itself stands for "at least the limit", even where the widening is 0.
+        if d >= limit {
+            Stretch::Free
+        } else if d <= EXACT_MARGIN {
+            Stretch::Contact
+        } else {
+            Stretch::Open
+        }
+    }
+
+    /// Both stretches' pairs together.
+    fn and(self, other: Stretch) -> Stretch {
+        match (self, other) {
+            (Stretch::Contact, _) | (_, Stretch::Contact) => Stretch::Contact,
+            (Stretch::Open, _) | (_, Stretch::Open) => Stretch::Open,
+            _ => Stretch::Free,
+        }
+    }
+}
+
 impl CollisionChecker {
     /// The exact distance between moving body `m` and `obstacle` where below `limit` (`limit` or
     /// more otherwise). The body's frames must be placed.
@@ -153,17 +187,18 @@ impl CollisionChecker {
     }
 
     /// Lane `lane` of the kernel's last `verdict` in a motion sweep, at its stretch's middle `q`:
-    /// whether every pair the kernel left open there is farther apart than its two parts move
-    /// over the stretch (the kernel's widenings), which proves the whole stretch free. The kernel
-    /// leaves open the pairs it lists for the lane and, in a suspect lane, the held objects' pairs;
-    /// the rest it certified. Lanes it found definitely hit are never certified. Pairs are
-    /// measured as the point check of `mode` settles them: exactly, but for fast mode's held
-    /// objects, which that mode judges by their spheres (certifying them on the true geometry
-    /// could clear a stretch whose own states fast mode flags).
-    pub(super) fn certifies_stretch(&self, data: &mut CheckerData, q: &[f64], verdict: &LaneVerdict, lane: usize, mode: CheckMode) -> bool {
+    /// [`Stretch::Free`] where every pair the kernel left open there is farther apart than its two
+    /// parts move over the stretch (the kernel's widenings), which proves the whole stretch free;
+    /// [`Stretch::Contact`] where a pair touches at `q` itself. The kernel leaves open the pairs it
+    /// lists for the lane and, in a suspect lane, the held objects' pairs; the rest it certified.
+    /// Lanes it found definitely hit stay open. Pairs are measured as the point check of `mode`
+    /// settles them: exactly, but for fast mode's held objects, which that mode judges by their
+    /// spheres (certifying them on the true geometry could clear a stretch whose own states fast
+    /// mode flags). A contact is one in either mode, since fast mode never misses an exact one.
+    pub(super) fn stretch_clearance(&self, data: &mut CheckerData, q: &[f64], verdict: &LaneVerdict, lane: usize, mode: CheckMode) -> Stretch {
         let bit = |mask: u32| mask >> lane & 1 == 1;
         if bit(verdict.definite) {
-            return false;
+            return Stretch::Open;
         }
         self.place(data, q);
         if bit(verdict.suspect) {
@@ -174,34 +209,45 @@ impl CollisionChecker {
         let data: &CheckerData = data;
         let margin = |body: usize| data.lanes.body_margin(body, lane);
         let world = self.obstacles.len();
-        let primitives_apart = data.lanes.suspect_primitives.iter().filter(|&&(_, _, lanes)| bit(lanes)).all(|&(body, p, _)| {
+        let mut result = Stretch::Free;
+        for &(body, p, _) in data.lanes.suspect_primitives.iter().filter(|&&(_, _, lanes)| bit(lanes)) {
             let obstacle = if p < world { &self.obstacles[p] } else { &self.static_parts[p - world].1 };
             let limit = margin(body) + EXACT_MARGIN;
-            self.body_obstacle_distance(data, &self.moving[body], obstacle, limit) >= limit
-        });
-        let pairs_apart = || {
-            data.lanes.suspect_pairs.iter().filter(|&&(_, lanes)| bit(lanes)).all(|&(pair, _)| {
-                let (a, b) = self.self_pairs[pair];
-                let limit = self.lane_model().pair_margin(&data.lanes, a, b, lane) + EXACT_MARGIN;
-                self.body_body_distance(data, &self.moving[a], &self.moving[b], limit) >= limit
-            })
-        };
-        let objects_apart = || {
-            (0..2).filter(|&arm| self.attached[arm].is_some()).all(|arm| match mode {
-                CheckMode::Exact => self.object_apart(data, arm, lane),
-                CheckMode::Fast => self.object_spheres_apart(data, arm, lane),
-            })
-        };
-        primitives_apart && pairs_apart() && (!bit(verdict.suspect) || objects_apart())
+            result = result.and(Stretch::of_distance(self.body_obstacle_distance(data, &self.moving[body], obstacle, limit), limit));
+            if result == Stretch::Contact {
+                return result;
+            }
+        }
+        for &(pair, _) in data.lanes.suspect_pairs.iter().filter(|&&(_, lanes)| bit(lanes)) {
+            let (a, b) = self.self_pairs[pair];
+            let limit = self.lane_model().pair_margin(&data.lanes, a, b, lane) + EXACT_MARGIN;
+            result = result.and(Stretch::of_distance(self.body_body_distance(data, &self.moving[a], &self.moving[b], limit), limit));
+            if result == Stretch::Contact {
+                return result;
+            }
+        }
+        if bit(verdict.suspect) {
+            for arm in (0..2).filter(|&arm| self.attached[arm].is_some()) {
+                result = result.and(match mode {
+                    CheckMode::Exact => self.object_clearance(data, arm, lane),
+                    CheckMode::Fast => self.object_spheres_clearance(data, arm, lane),
+                });
+                if result == Stretch::Contact {
+                    return result;
+                }
+            }
+        }
+        result
     }
 
-    /// Whether the object held by `arm` is farther, exactly, from each part it is checked against
-    /// than the two move in lane `lane`'s stretch (plus the exact margin). Bodies must be placed.
-    fn object_apart(&self, data: &CheckerData, arm: usize, lane: usize) -> bool {
+    /// [`Self::stretch_clearance`] of the object held by `arm`, measured exactly against each part
+    /// it is checked against. Bodies must be placed.
+    fn object_clearance(&self, data: &CheckerData, arm: usize, lane: usize) -> Stretch {
         let pose = self.object_pose(data, arm);
         let shape = &self.attached[arm].as_ref().expect("attached").parry.0;
         let own = data.lanes.object_margin(arm, lane);
         let (centre, radius) = data.object_bounds[arm];
+        let mut result = Stretch::Free;
         self.for_object_pairs(data, arm, |part, other_pose, other, body| {
             let limit = own + self.part_margin(data, part, body, lane) + EXACT_MARGIN;
             // Bodies whose bounds are that far apart need no distance.
@@ -209,36 +255,67 @@ impl CollisionChecker {
                 let (c, r) = data.bounds[index];
                 (c - centre).norm() > r + radius + limit
             });
-            far || bounded_distance(&pose, shape, other_pose, other, limit) >= limit
-        })
+            if !far {
+                result = result.and(Stretch::of_distance(bounded_distance(&pose, shape, other_pose, other, limit), limit));
+            }
+            result != Stretch::Contact
+        });
+        result
     }
 
-    /// As [`Self::object_apart`], on the object's spheres, as fast mode checks it: each sphere
+    /// As [`Self::object_clearance`], on the object's spheres, as fast mode checks it: each sphere
     /// grown by the motions misses the obstacles and static links, and the other parts' spheres.
-    fn object_spheres_apart(&self, data: &CheckerData, arm: usize, lane: usize) -> bool {
+    fn object_spheres_clearance(&self, data: &CheckerData, arm: usize, lane: usize) -> Stretch {
         let own = data.lanes.object_margin(arm, lane);
         let spheres = &data.objects[arm];
         let (centre, radius) = data.object_bounds[arm];
+        // Per sphere pair: in contact at the middle, within the widening, or apart.
+        let judge = |gap: f64, reach: f64| {
+            if gap <= 0.0 {
+                Stretch::Contact
+            } else if gap <= reach {
+                Stretch::Open
+            } else {
+                Stretch::Free
+            }
+        };
+        let mut result = Stretch::Free;
         let world = self.obstacles.iter().chain(self.static_parts.iter().map(|(_, obstacle)| obstacle));
-        let world_apart = world
-            .filter(|obstacle| obstacle.touches_sphere(&centre, radius + own))
-            .all(|obstacle| !spheres.iter().any(|s| obstacle.touches_sphere(&s.centre, s.radius + own)));
-        let bodies_apart = || {
-            self.moving.iter().enumerate().filter(|(_, m)| !(m.arm == arm && self.bodies[m.body].is_gripper)).all(|(index, m)| {
-                let reach = own + data.lanes.body_margin(index, lane);
-                let (c, r) = data.bounds[index];
-                (c - centre).norm() > r + radius + reach
-                    || !spheres.iter().any(|s| m.spheres.clone().any(|i| (self.sphere(data, i).0 - s.centre).norm() <= self.radius[i] + s.radius + reach))
-            })
-        };
-        let objects_apart = || {
-            arm != 0
-                || self.attached[1].is_none()
-                || !spheres
-                    .iter()
-                    .any(|a| data.objects[1].iter().any(|b| (a.centre - b.centre).norm() <= a.radius + b.radius + own + data.lanes.object_margin(1, lane)))
-        };
-        world_apart && bodies_apart() && objects_apart()
+        for obstacle in world.filter(|obstacle| obstacle.touches_sphere(&centre, radius + own)) {
+            for s in spheres.iter().filter(|s| obstacle.touches_sphere(&s.centre, s.radius + own)) {
+                result = result.and(if obstacle.touches_sphere(&s.centre, s.radius) { Stretch::Contact } else { Stretch::Open });
+                if result == Stretch::Contact {
+                    return result;
+                }
+            }
+        }
+        for (index, m) in self.moving.iter().enumerate().filter(|(_, m)| !(m.arm == arm && self.bodies[m.body].is_gripper)) {
+            let reach = own + data.lanes.body_margin(index, lane);
+            let (c, r) = data.bounds[index];
+            if (c - centre).norm() > r + radius + reach {
+                continue;
+            }
+            for s in spheres {
+                for i in m.spheres.clone() {
+                    result = result.and(judge((self.sphere(data, i).0 - s.centre).norm() - self.radius[i] - s.radius, reach));
+                    if result == Stretch::Contact {
+                        return result;
+                    }
+                }
+            }
+        }
+        if let (0, Some(_)) = (arm, &self.attached[1]) {
+            let reach = own + data.lanes.object_margin(1, lane);
+            for a in spheres {
+                for b in &data.objects[1] {
+                    result = result.and(judge((a.centre - b.centre).norm() - a.radius - b.radius, reach));
+                    if result == Stretch::Contact {
+                        return result;
+                    }
+                }
+            }
+        }
+        result
     }
 
     /// The widening of the part an object is checked against: a moving body's, the other held

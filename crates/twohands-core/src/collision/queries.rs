@@ -3,6 +3,7 @@
 use rayon::prelude::*;
 
 use super::checker::{CheckMode, CheckerData, CollisionChecker};
+use super::clearance::Stretch;
 use crate::kinematics::{pool, Threads};
 use crate::vector::{Lanes, LANES};
 use crate::{Error, Result};
@@ -239,8 +240,9 @@ fn sweep_motion(
             }
             // A continuous single that its interval's widening certifies is free; one that it
             // does not is checked at its state, as `in_collision` checks it.
-            let collides = if cover == 1 && checker.certifies_stretch(data, scratch, &verdict, l, mode) {
-                false
+            let measured = if cover == 1 { checker.stretch_clearance(data, scratch, &verdict, l, mode) } else { Stretch::Open };
+            let collides = if measured != Stretch::Open {
+                measured == Stretch::Contact
             } else if verdict.definite >> l & 1 == 1 {
                 checker.first_collision(data, scratch, mode).is_some()
             } else {
@@ -260,8 +262,13 @@ fn sweep_motion(
                 for ((q, a), e) in scratch.iter_mut().zip(start).zip(end) {
                     *q = a + (e - a) * t;
                 }
-                if checker.certifies_stretch(data, scratch, &verdict, l, mode) {
-                    open &= !(1 << l);
+                match checker.stretch_clearance(data, scratch, &verdict, l, mode) {
+                    Stretch::Free => open &= !(1 << l),
+                    Stretch::Contact => {
+                        checked += 1;
+                        break 'search true;
+                    }
+                    Stretch::Open => {}
                 }
             }
         }
@@ -281,12 +288,10 @@ fn sweep_motion(
             }
             let length = last - first + 1;
             let count = if length <= SWEEP_SINGLES { length } else { pieces.min(length) };
-            if verdict.definite >> l & 1 == 1 || cover == 1 {
+            if verdict.definite >> l & 1 == 1 {
                 // The middle state itself comes first, unwidened: a deep hit there is likely a
-                // collision, and then the search ends one block later. Continuous checks do so
-                // for every stretch they split: their stretches hold thousands of states, and
-                // splitting all that overlap a collision, breadth first, would multiply them
-                // level after level before a single state showed it.
+                // collision, and then the search ends one block later. (Continuous checks measure
+                // every open stretch's middle in f64 instead, which finds such a contact at once.)
                 let middle = (first + last) / 2;
                 first_pieces.push((middle, middle));
                 let side = count.div_ceil(2);
