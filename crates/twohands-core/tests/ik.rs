@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use twohands_core::ik::{ik_batch, pose_errors, AnalyticSrsIk, IkSettings, IkSolver, NumericIk, Seeds};
+use twohands_core::ik::{ik_batch, pose_errors, AnalyticSrsIk, IkFailure, IkSettings, IkSolver, NumericIk, Seeds};
 use twohands_core::kinematics::{forward_kinematics, ArmChain, ChainData, Threads};
 use twohands_core::math::Frame;
 use twohands_core::model::Robot;
@@ -270,5 +270,109 @@ fn numeric_reach_bound_is_tight_on_the_default_robot() {
         let target = Frame::new(data.tcp.rotation, shoulder + direction * distance);
         let result = numeric.solve(&target, &arm.home, &mut |_| true).unwrap();
         assert_eq!(matches!(result, Err(ref f) if f.is_unreachable()), unreachable, "{distance}: {result:?}");
+    }
+}
+
+/// Configurations at the singularities of issue 12, half of each kind: the elbow straight
+/// (q4 = 0, the other joints uniform), and the arm stretched out (q2, q4, q6 uniform within
+/// ±0.02 rad, the others uniform). Joints 2, 4, 6 are the pitch joints of the LWA 4D.
+fn singular_configurations(chain: &ArmChain, count: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut configurations = random_configurations(chain, count, seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5157);
+    for (i, q) in configurations.iter_mut().enumerate() {
+        if i % 2 == 0 {
+            q[3] = 0.0;
+        } else {
+            for j in [1, 3, 5] {
+                q[j] = 0.02 * (2.0 * rng.random::<f64>() - 1.0);
+            }
+        }
+    }
+    configurations
+}
+
+/// Issue 12's targets at the default tolerances: 2,000 targets per arm, half with q4 = 0 and half
+/// stretched out; analytic ≥ 99.9%, numeric ≥ 98%, every solution within the tolerances and limits.
+#[test]
+fn singular_targets_are_solved_at_the_default_tolerances() {
+    let robot = shipped_robot();
+    for arm in &robot.arms {
+        let chain = &arm.chain;
+        let targets = targets_of(chain, &singular_configurations(chain, 2_000, 21));
+        let analytic = AnalyticSrsIk::new(chain, IkSettings::default()).unwrap();
+        let numeric = NumericIk::new(chain, IkSettings::default()).unwrap();
+        for (solver, required) in [(&analytic as &dyn IkSolver, 0.999), (&numeric, 0.98)] {
+            for (kind, parity) in [("q4 = 0", 0), ("stretched", 1)] {
+                let subset: Vec<Frame> = targets.iter().skip(parity).step_by(2).copied().collect();
+                let (rate, position, orientation) = round_trip(solver, &subset, &arm.home);
+                println!(
+                    "{} {} {kind}: success {:.2}%, worst {position:.1e} m {orientation:.1e} rad",
+                    arm.name,
+                    solver.name(),
+                    100.0 * rate
+                );
+                assert!(rate >= required, "{} {} {kind}: success {rate}", arm.name, solver.name());
+                assert!(position <= 1e-9 && orientation <= 1e-9);
+            }
+        }
+    }
+}
+
+#[test]
+fn failures_say_why() {
+    let robot = shipped_robot();
+    let arm = &robot.arms[0];
+    let mut data = ChainData::new(&arm.chain);
+    forward_kinematics(&arm.chain, &mut data, &[0.3, 0.5, -0.2, 0.0, 0.4, 0.6, 0.1]);
+    let target = data.tcp;
+    // No configuration can meet a tolerance below rounding: the closest residual is reported.
+    let settings = IkSettings {
+        position_tolerance: 1e-18,
+        orientation_tolerance: 1e-18,
+        ..IkSettings::default()
+    };
+    let failure = AnalyticSrsIk::new(&arm.chain, settings)
+        .unwrap()
+        .solve(&target, &arm.home, &mut |_| true)
+        .unwrap()
+        .unwrap_err();
+    let message = failure.message(&target);
+    assert!(
+        matches!(failure, IkFailure::AboveTolerance { .. }) && message.contains("above the tolerance (1.0e-18 m, 1.0e-18 rad)"),
+        "{message}"
+    );
+    // The elbow folded past its limit (|q4| ≤ 2.16): solutions exist, none within the limits.
+    forward_kinematics(&arm.chain, &mut data, &[0.0, 0.0, 0.0, 2.5, 0.0, 0.0, 0.0]);
+    let folded = data.tcp;
+    let failure = AnalyticSrsIk::new(&arm.chain, IkSettings::default())
+        .unwrap()
+        .solve(&folded, &arm.home, &mut |_| true)
+        .unwrap()
+        .unwrap_err();
+    assert!(
+        failure.message(&folded).ends_with("none found within the joint limits"),
+        "{}",
+        failure.message(&folded)
+    );
+}
+
+#[test]
+fn a_seed_outside_the_limits_is_clamped() {
+    let robot = shipped_robot();
+    let arm = &robot.arms[0];
+    let chain = &arm.chain;
+    let targets = targets_of(chain, &random_configurations(chain, 50, 23));
+    let mut outside = arm.home.clone();
+    outside[3] = chain.upper[3] + 3.0;
+    outside[0] = chain.lower[0] - 10.0;
+    let clamped: Vec<f64> = outside.iter().enumerate().map(|(j, v)| v.clamp(chain.lower[j], chain.upper[j])).collect();
+    let analytic = AnalyticSrsIk::new(chain, IkSettings::default()).unwrap();
+    let numeric = NumericIk::new(chain, IkSettings::default()).unwrap();
+    for solver in [&analytic as &dyn IkSolver, &numeric] {
+        for target in &targets {
+            let from_outside = solver.solve(target, &outside, &mut |_| true).unwrap();
+            let from_clamped = solver.solve(target, &clamped, &mut |_| true).unwrap();
+            assert_eq!(from_outside, from_clamped, "{}", solver.name());
+        }
     }
 }

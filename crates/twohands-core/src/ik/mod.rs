@@ -18,6 +18,7 @@ mod batch;
 mod collision_free;
 mod numeric;
 mod srs;
+mod step;
 
 pub use batch::{ik_batch, Seeds};
 pub use collision_free::{collision_free_solutions, RankedSolution, Ranking};
@@ -95,6 +96,16 @@ pub enum IkFailure {
         /// Human-readable reason (distances involved).
         reason: String,
     },
+    /// Analytic: configurations within the joint limits were found, but even after the polish
+    /// the closest one misses the tolerance (an unusually tight tolerance, or a degenerate target).
+    AboveTolerance {
+        /// Errors of the closest configuration (m, rad) and the tolerances it missed.
+        position_error: f64,
+        orientation_error: f64,
+        position_tolerance: f64,
+        orientation_tolerance: f64,
+        rejected: usize,
+    },
     /// No solution within the joint limits (and accepted by the caller) was found.
     NotFound {
         /// Best errors reached by the numeric solver; NaN for the analytic one.
@@ -121,11 +132,28 @@ impl IkFailure {
                 if best_position_error.is_finite() {
                     m += &format!(" (closest: {best_position_error:.3e} m, {best_orientation_error:.3e} rad)");
                 }
-                if *rejected > 0 {
-                    m += &format!("; {rejected} solution(s) were rejected by the accept predicate");
-                }
-                m
+                m + &Self::rejected_note(*rejected)
             }
+            IkFailure::AboveTolerance {
+                position_error,
+                orientation_error,
+                position_tolerance,
+                orientation_tolerance,
+                rejected,
+            } => {
+                format!(
+                    "{head}: the closest configuration within the joint limits is {position_error:.3e} m, {orientation_error:.3e} rad \
+                     from it, above the tolerance ({position_tolerance:.1e} m, {orientation_tolerance:.1e} rad)"
+                ) + &Self::rejected_note(*rejected)
+            }
+        }
+    }
+
+    fn rejected_note(rejected: usize) -> String {
+        if rejected > 0 {
+            format!("; {rejected} solution(s) were rejected by the accept predicate")
+        } else {
+            String::new()
         }
     }
 }
@@ -160,7 +188,7 @@ pub trait IkSolver: Send + Sync {
 
     /// Solves for `target` (world frame), writing the joint values into `q_out` (dof values).
     ///
-    /// `seed` (dof finite values) is where the search starts and what the solver stays close to;
+    /// `seed` (dof finite values, clamped into the joint limits) is where the search starts and what the solver stays close to;
     /// `stream` selects the random stream of the restarts (the batch passes the target index);
     /// `accept` may reject a valid solution, and the search then continues. Inputs are assumed
     /// valid (see [`IkSolver::solve`] for the checked entry point).

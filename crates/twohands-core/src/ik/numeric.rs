@@ -5,22 +5,26 @@
 //! the TCP in world axes. Step Δq = Jᵀ (J Jᵀ + μ I)⁻¹ e with μ = ½‖e‖² + μ₀ (Sugihara's damping,
 //! which grows far from the target and vanishes near it, so convergence ends quadratic), then q is
 //! clamped to the joint limits. A start ends on convergence (both tolerances met), after
-//! `max_iterations`, or when the error has not dropped by 1% in 12 iterations (stuck at a limit or a
+//! `max_iterations`, or when ‖e‖² has not dropped by 2% in 12 iterations (stuck at a limit or a
 //! local minimum); the next start is a uniform random configuration from the stream (seed, index).
 
-use nalgebra::{Matrix6, Vector6};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::{log3, reach_bound, stream_seed, IkFailure, IkSettings, IkSolver, IkStats, IkWorkspace};
+use super::step::{add_damped_step, error_norms, normal_matrix, pose_error};
+use super::{reach_bound, stream_seed, IkFailure, IkSettings, IkSolver, IkStats, IkWorkspace};
 use crate::kinematics::{forward_kinematics, jacobian, ArmChain};
 use crate::math::Frame;
 use crate::Result;
 
-/// Damping floor μ₀.
-const DAMPING_FLOOR: f64 = 1e-6;
-/// Give up a start when the error has not dropped by 1% over this many iterations.
+/// Damping floor μ₀ (m²). It must stay below σ_min² of J near the singular configurations that
+/// still have solutions: with the former 1e-6, the last steps near a stretched arm (q₂, q₄, q₆
+/// within 0.02 rad of 0) contracted the error only by σ²/(σ² + μ₀) each, and a start stalled
+/// before reaching 1e-9 (12% solved, 0.4% with q₄ = 0; 100% now, docs/ik.md).
+const DAMPING_FLOOR: f64 = 1e-12;
+/// Give up a start when ‖e‖² has not dropped below this ratio over this many iterations.
 const STALL_ITERATIONS: usize = 12;
+const STALL_RATIO: f64 = 0.98;
 
 #[derive(Clone, Debug)]
 pub struct NumericIk {
@@ -39,14 +43,6 @@ impl NumericIk {
         Ok(Self { chain: chain.clone(), settings, reach: reach_bound(chain) })
     }
 
-    /// The pose error vector [position; rotation vector] from the current `data.tcp` to `target`.
-    #[inline(always)]
-    fn error(reached: &Frame, target: &Frame) -> Vector6<f64> {
-        let ep = target.translation - reached.translation;
-        let er = log3(&(target.rotation * reached.rotation.transpose()));
-        Vector6::new(ep[0], ep[1], ep[2], er[0], er[1], er[2])
-    }
-
     #[inline(always)]
     fn clamp(&self, q: &mut [f64]) {
         for ((v, lo), hi) in q.iter_mut().zip(&self.chain.lower).zip(&self.chain.upper) {
@@ -54,58 +50,45 @@ impl NumericIk {
         }
     }
 
+    fn converged(&self, position_error: f64, orientation_error: f64) -> bool {
+        position_error <= self.settings.position_tolerance && orientation_error <= self.settings.orientation_tolerance
+    }
+
     /// One LM run from `workspace.q`; returns (converged, position error, orientation error, iterations).
     fn run(&self, workspace: &mut IkWorkspace, target: &Frame) -> (bool, f64, f64, usize) {
-        let settings = &self.settings;
         let chain = &self.chain;
+        let IkWorkspace { data, q, .. } = workspace;
         let mut history = [f64::INFINITY; STALL_ITERATIONS];
-        for iteration in 0..settings.max_iterations {
-            forward_kinematics(chain, &mut workspace.data, &workspace.q);
-            let e = Self::error(&workspace.data.tcp, target);
-            let position_error = e.fixed_rows::<3>(0).norm();
-            let orientation_error = e.fixed_rows::<3>(3).norm();
-            if position_error <= settings.position_tolerance && orientation_error <= settings.orientation_tolerance {
+        let mut boost = 1.0;
+        for iteration in 0..self.settings.max_iterations {
+            forward_kinematics(chain, data, q);
+            let e = pose_error(&data.tcp, target);
+            let (position_error, orientation_error) = error_norms(&e);
+            if self.converged(position_error, orientation_error) {
                 return (true, position_error, orientation_error, iteration);
             }
             let squared = e.norm_squared();
             let slot = iteration % STALL_ITERATIONS;
-            if iteration >= STALL_ITERATIONS && squared > 0.98 * history[slot] {
+            if iteration >= STALL_ITERATIONS && squared > STALL_RATIO * history[slot] {
                 return (false, position_error, orientation_error, iteration + 1);
             }
             history[slot] = squared;
-            jacobian(chain, &mut workspace.data);
-            let mut a = Matrix6::<f64>::zeros();
-            for column in &workspace.data.jacobian {
-                for r in 0..6 {
-                    for c in r..6 {
-                        a[(r, c)] += column[r] * column[c];
-                    }
-                }
+            jacobian(chain, data);
+            let normal = normal_matrix(&data.jacobian);
+            // Rounding can leave J Jᵀ + μ₀ I short of positive definite at an exact singularity.
+            while !add_damped_step(&data.jacobian, &normal, boost * (0.5 * squared + DAMPING_FLOOR), &e, q) {
+                boost *= 1e3;
             }
-            let damping = 0.5 * squared + DAMPING_FLOOR;
-            for r in 0..6 {
-                a[(r, r)] += damping;
-                for c in 0..r {
-                    a[(r, c)] = a[(c, r)];
-                }
-            }
-            let Some(cholesky) = a.cholesky() else {
-                return (false, position_error, orientation_error, iteration + 1);
-            };
-            let y = cholesky.solve(&e);
-            for (v, column) in workspace.q.iter_mut().zip(&workspace.data.jacobian) {
-                *v += column.iter().zip(y.iter()).map(|(j, y)| j * y).sum::<f64>();
-            }
-            let mut q = std::mem::take(&mut workspace.q);
-            self.clamp(&mut q);
-            workspace.q = q;
+            self.clamp(q);
         }
-        forward_kinematics(chain, &mut workspace.data, &workspace.q);
-        let e = Self::error(&workspace.data.tcp, target);
-        let position_error = e.fixed_rows::<3>(0).norm();
-        let orientation_error = e.fixed_rows::<3>(3).norm();
-        let converged = position_error <= settings.position_tolerance && orientation_error <= settings.orientation_tolerance;
-        (converged, position_error, orientation_error, settings.max_iterations)
+        forward_kinematics(chain, data, q);
+        let (position_error, orientation_error) = error_norms(&pose_error(&data.tcp, target));
+        (
+            self.converged(position_error, orientation_error),
+            position_error,
+            orientation_error,
+            self.settings.max_iterations,
+        )
     }
 }
 

@@ -22,8 +22,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::step::{add_damped_step, error_norms, normal_matrix, pose_error};
 use super::{pose_errors, wrap_into_limits, IkFailure, IkSettings, IkSolver, IkStats, IkWorkspace};
-use crate::kinematics::{forward_kinematics, ArmChain, ChainData};
+use crate::kinematics::{forward_kinematics, jacobian, ArmChain, ChainData};
 use crate::math::Frame;
 use crate::{Error, Result};
 
@@ -336,6 +337,8 @@ struct Scan<'a> {
     steps: usize,
     samples: usize,
     rejected: usize,
+    /// The smallest (position, orientation) error of a candidate within the limits that missed the tolerance.
+    closest: (f64, f64),
 }
 
 /// Everything one target needs, computed once before the swivel scan.
@@ -428,7 +431,55 @@ impl AnalyticSrsIk {
     }
 }
 
+/// Gauss–Newton steps of the polish, and the damping that keeps them finite at a singular Jacobian.
+const POLISH_STEPS: usize = 4;
+const POLISH_DAMPING: f64 = 1e-14;
+/// Candidates farther than this from the target (m or rad) are not closed-form rounding; not polished.
+const POLISH_RADIUS: f64 = 1e-4;
+
 impl AnalyticSrsIk {
+    #[inline(always)]
+    fn within_tolerance(&self, position_error: f64, orientation_error: f64) -> bool {
+        position_error <= self.settings.position_tolerance && orientation_error <= self.settings.orientation_tolerance
+    }
+
+    /// Carries a closed-form candidate the last digits to the target, where the closed form loses
+    /// them: at a straight elbow q₄ comes from acos near 1, which keeps only half the digits.
+    /// Damped Gauss–Newton steps from the candidate (a few suffice: the start is within rounding of
+    /// a solution), clamped to the limits; returns the errors reached, and `q` is left at the best.
+    #[cold]
+    fn polish(&self, data: &mut ChainData, target: &Frame, q: &mut [f64; 7]) -> (f64, f64) {
+        let mut e = pose_error(&data.tcp, target);
+        let (mut position_error, mut orientation_error) = error_norms(&e);
+        if position_error > POLISH_RADIUS || orientation_error > POLISH_RADIUS {
+            return (position_error, orientation_error);
+        }
+        let mut trial = *q;
+        for _ in 0..POLISH_STEPS {
+            jacobian(&self.chain, data);
+            let normal = normal_matrix(&data.jacobian);
+            if !add_damped_step(&data.jacobian, &normal, POLISH_DAMPING, &e, &mut trial) {
+                break;
+            }
+            for ((v, lo), hi) in trial.iter_mut().zip(&self.chain.lower).zip(&self.chain.upper) {
+                *v = v.clamp(*lo, *hi);
+            }
+            forward_kinematics(&self.chain, data, &trial);
+            let trial_e = pose_error(&data.tcp, target);
+            if trial_e.norm_squared() >= e.norm_squared() {
+                break;
+            }
+            (*q, e) = (trial, trial_e);
+            (position_error, orientation_error) = error_norms(&e);
+            if self.within_tolerance(position_error, orientation_error) {
+                break;
+            }
+        }
+        // Report the errors as the acceptance test measures them.
+        forward_kinematics(&self.chain, data, q);
+        pose_errors(&data.tcp, target)
+    }
+
     /// Tries the swivel angles ψ_seed ± m·step; the valid, accepted solution closest to the seed wins.
     #[allow(clippy::too_many_arguments)]
     fn try_offset(
@@ -457,10 +508,16 @@ impl AnalyticSrsIk {
         }
         workspace.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         for &(_, i) in &workspace.order {
-            let q = workspace.candidates[i];
+            let mut q = workspace.candidates[i];
             forward_kinematics(&self.chain, &mut workspace.data, &q);
-            let (position_error, orientation_error) = pose_errors(&workspace.data.tcp, target);
-            if position_error > self.settings.position_tolerance || orientation_error > self.settings.orientation_tolerance {
+            let (mut position_error, mut orientation_error) = pose_errors(&workspace.data.tcp, target);
+            if !self.within_tolerance(position_error, orientation_error) {
+                (position_error, orientation_error) = self.polish(&mut workspace.data, target, &mut q);
+            }
+            if !self.within_tolerance(position_error, orientation_error) {
+                if position_error + orientation_error < scan.closest.0 + scan.closest.1 {
+                    scan.closest = (position_error, orientation_error);
+                }
                 continue;
             }
             if !accept(&q) {
@@ -496,11 +553,25 @@ impl IkSolver for AnalyticSrsIk {
         accept: &mut dyn FnMut(&[f64]) -> bool,
         q_out: &mut [f64],
     ) -> std::result::Result<IkStats, IkFailure> {
+        // A seed outside the limits is clamped into them, as the numeric solver's first start is.
+        let mut clamped = [0.0; 7];
+        for (j, value) in clamped.iter_mut().enumerate() {
+            *value = seed[j].clamp(self.chain.lower[j], self.chain.upper[j]);
+        }
+        let seed = &clamped[..];
         let setup = self.setup(target, seed)?;
         let psi_seed = self.seed_swivel(&mut workspace.data, &setup, seed);
         let steps = self.settings.redundancy_steps;
         let half = steps / 2;
-        let mut scan = Scan { setup: &setup, psi_seed, step: std::f64::consts::TAU / steps as f64, steps, samples: 0, rejected: 0 };
+        let mut scan = Scan {
+            setup: &setup,
+            psi_seed,
+            step: std::f64::consts::TAU / steps as f64,
+            steps,
+            samples: 0,
+            rejected: 0,
+            closest: (f64::INFINITY, f64::INFINITY),
+        };
         // Near the seed's swivel angle, every step in order of distance; beyond, coarse to fine.
         for m in 0..=NEAR_STEPS.min(half) {
             if let Some(stats) = self.try_offset(&mut scan, workspace, target, seed, accept, q_out, m) {
@@ -529,7 +600,21 @@ impl IkSolver for AnalyticSrsIk {
             stride /= 2;
             first_level = false;
         }
-        let rejected = scan.rejected;
-        Err(IkFailure::NotFound { best_position_error: f64::NAN, best_orientation_error: f64::NAN, rejected })
+        let (rejected, (position_error, orientation_error)) = (scan.rejected, scan.closest);
+        Err(if position_error.is_finite() {
+            IkFailure::AboveTolerance {
+                position_error,
+                orientation_error,
+                position_tolerance: self.settings.position_tolerance,
+                orientation_tolerance: self.settings.orientation_tolerance,
+                rejected,
+            }
+        } else {
+            IkFailure::NotFound {
+                best_position_error: f64::NAN,
+                best_orientation_error: f64::NAN,
+                rejected,
+            }
+        })
     }
 }
