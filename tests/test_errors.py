@@ -207,3 +207,22 @@ def test_ik_errors_name_the_seed_and_the_other_arm(default_robot: twohands.Robot
     ):
         with pytest.raises(ValueError, match=rf"^{field}: expected shape"):
             call()
+
+
+def test_ik_counts_name_the_field(default_robot: twohands.Robot) -> None:
+    """Negative or zero counts raise TwohandsError naming the field (not pyo3's OverflowError)."""
+    arm = default_robot.arms["left"]
+    target = arm.fk(arm.home)
+    for call, message in (
+        (lambda: arm.ik(target, max_restarts=-1), "max_restarts: must be an integer of at least 0, got -1"),
+        (lambda: arm.ik_batch(target[None], max_restarts=-1), "max_restarts: must be an integer of at least 0, got -1"),
+        (lambda: arm.ik(target, max_iterations=0), "max_iterations: must be an integer of at least 1, got 0"),
+        (lambda: arm.ik(target, redundancy_steps=-5), "redundancy_steps: must be an integer of at least 1, got -5"),
+        (lambda: arm.ik(target, random_seed=-1), r"random_seed: must be an integer in 0\.\.2\^64, got -1"),
+        (lambda: arm.ik_batch(target[None], threads=-1), "threads: must be an integer of at least 0, got -1"),
+        (lambda: arm.ik_all(target, samples=0), "samples: must be an integer of at least 1, got 0"),
+        (lambda: arm.ik_all(target, samples=-3), "samples: must be an integer of at least 1, got -3"),
+    ):
+        with pytest.raises(twohands.TwohandsError, match=f"{message}$"):
+            call()
+    assert len(arm.ik_all(target, samples=8)[0]) >= 1

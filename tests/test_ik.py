@@ -194,3 +194,78 @@ def test_core_arm_ik_from_the_robot_model_matches(default_robot: twohands.Robot)
         b, b_ok = arm.ik_batch(targets, solver=solver)
         np.testing.assert_array_equal(a_ok, b_ok)
         np.testing.assert_allclose(a[a_ok], b[b_ok], atol=1e-7)
+
+
+def singular_configurations(arm: twohands.Arm, count: int, seed: int) -> np.ndarray:
+    """Issue 12's targets: half with the elbow straight (q4 = 0), half stretched out (q2, q4, q6
+    within ±0.02 rad of 0), the other joints uniform within the limits."""
+    configurations = arm.random_configurations(count, seed=seed)
+    rng = np.random.default_rng(seed + 1)
+    configurations[0::2, 3] = 0.0
+    configurations[1::2][:, [1, 3, 5]] = rng.uniform(-0.02, 0.02, size=(len(configurations[1::2]), 3))
+    return configurations
+
+
+def test_singular_configurations_are_what_they_say() -> None:
+    arm = twohands.Robot.default().arms["left"]
+    q = singular_configurations(arm, 10, seed=0)
+    assert np.all(q[0::2, 3] == 0.0) and np.all(np.abs(q[1::2][:, [1, 3, 5]]) <= 0.02)
+    assert np.all(np.abs(q[0::2, 1]) > 0) and np.all(q >= arm.lower) and np.all(q <= arm.upper)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_singular_targets_default_robot(default_robot: twohands.Robot, side: str) -> None:
+    """Issue 12: at the default tolerances, 2,000 targets per arm (half q4 = 0, half stretched out):
+    analytic ≥ 99.9%, numeric ≥ 98%, each solution within the default 1e-9 m / 1e-9 rad."""
+    arm = default_robot.arms[side]
+    targets = arm.fk_batch(singular_configurations(arm, 2_000, seed=31))
+    for solver, required in (("analytic", 0.999), ("numeric", 0.98)):
+        solutions, success = arm.ik_batch(targets, solver=solver)
+        for kind, rows in (("q4 = 0", slice(0, None, 2)), ("stretched", slice(1, None, 2))):
+            assert success[rows].mean() >= required, (solver, kind, success[rows].mean())
+        check_round_trip(arm, targets, solutions, success)
+        reached = arm.fk_batch(solutions[success])
+        assert np.linalg.norm(reached[:, :3, 3] - targets[success][:, :3, 3], axis=1).max() <= 1e-9
+        assert rotation_angles(reached, targets[success]).max() <= 1.5e-9  # chord formula vs log3: rounding
+
+
+def test_singular_targets_baxter(baxter: twohands.Robot) -> None:
+    """The same near-singular targets on an arm without an analytic solver (s1, e1, w1 near 0)."""
+    for side in ("left", "right"):
+        arm = baxter.arms[side]
+        targets = arm.fk_batch(singular_configurations(arm, 600, seed=32))
+        solutions, success = arm.ik_batch(targets)
+        assert success.mean() >= 0.98, (side, success.mean())
+        check_round_trip(arm, targets, solutions, success)
+
+
+def test_failures_say_why(default_robot: twohands.Robot) -> None:
+    arm = default_robot.arms["left"]
+    target = arm.fk(np.array([0.3, 0.5, -0.2, 0.0, 0.4, 0.6, 0.1]))
+    with pytest.raises(twohands.IkError, match=r"closest configuration within the joint limits is .* above the tolerance \(1\.0e-18 m"):
+        arm.ik(target, solver="analytic", position_tolerance=1e-18, orientation_tolerance=1e-18)
+    with pytest.raises(twohands.IkError, match=r"none found within the joint limits \(closest: .* m, .* rad\)"):
+        arm.ik(target, solver="numeric", position_tolerance=1e-18, orientation_tolerance=1e-18, max_restarts=2)
+
+
+def test_a_seed_outside_the_limits_is_clamped_with_a_warning(default_robot: twohands.Robot) -> None:
+    arm = default_robot.arms["left"]
+    checker = twohands.CollisionChecker(default_robot)
+    target = arm.fk(arm.random_configurations(1, seed=33)[0])
+    outside = arm.home.copy()
+    outside[3] = arm.upper[3] + 2.0
+    clamped = np.clip(outside, arm.lower, arm.upper)
+    message = rf"seed\[3\] = {outside[3]:.6g} is outside the limits \[{arm.lower[3]:.6g}, {arm.upper[3]:.6g}\] of joint '{arm.joint_names[3]}'.*clamped"
+    for solver in arm.ik_solvers:
+        with pytest.warns(UserWarning, match=message):
+            q = arm.ik(target, seed=outside, solver=solver)
+        np.testing.assert_array_equal(q, arm.ik(target, seed=clamped, solver=solver))
+    with pytest.warns(UserWarning, match=r"seeds\[1, 3\] = .* \(1 value\(s\) outside\); clamped"):
+        solutions, _ = arm.ik_batch(np.stack([target, target]), seeds=np.stack([clamped, outside]))
+    np.testing.assert_array_equal(solutions[0], solutions[1])
+    with pytest.warns(UserWarning, match=message):
+        arm.ik_all(target, seed=outside)
+    with pytest.warns(UserWarning, match=message):
+        checker.ik("left", target, seed=outside)
+    with pytest.warns(UserWarning, match=r"seeds\[0, 3\]"):
+        checker.ik_batch("left", target[None], seeds=outside[None])

@@ -239,7 +239,7 @@ class CollisionChecker:
         (default: home) and the held objects: up to ``max_solutions`` distinct solutions, best first,
         as (q, manipulability, distance to seed). Raises :class:`twohands.IkError` when there is none."""
         index, own, other = self._ik_arguments(arm, other_q)
-        seed_q = own.home if seed is None else own._q(seed, "seed")
+        seed_q = own.home if seed is None else own._ik_seed(seed, "seed")
         if max_solutions < 1:
             raise ValueError(f"max_solutions: must be at least 1, got {max_solutions}")
         return self._core.ik(own._ik_core(), index, _arrays.transform(target, "target"), other, seed_q, solver, ranking, max_solutions, mode)
@@ -260,7 +260,7 @@ class CollisionChecker:
         poses = np.ascontiguousarray(np.asarray(targets, dtype=np.float64))
         if poses.ndim != 3 or poses.shape[1:] != (4, 4):
             raise ValueError(f"targets: expected shape (N, 4, 4), got {poses.shape}")
-        seed_rows = np.tile(own.home, (len(poses), 1)) if seeds is None else own._batch(seeds, "seeds")
+        seed_rows = np.tile(own.home, (len(poses), 1)) if seeds is None else own._ik_seed(seeds, "seeds", batch=True)
         return self._core.ik_batch(own._ik_core(), index, poses.reshape(len(poses), 16), other, seed_rows, solver, ranking, max_solutions, mode)
 
     # ---- the model ------------------------------------------------------------------------

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -15,6 +16,8 @@ from numpy.typing import ArrayLike, NDArray
 from . import _arrays, _core
 
 DEFAULT_ROBOT = "dual_lwa4d"
+#: IK seeds this far outside a joint limit (rad or m) are clamped without a warning (rounding).
+SEED_SLACK = 1e-9
 
 
 def shipped_robot_dir(name: str = DEFAULT_ROBOT) -> Path:
@@ -63,6 +66,22 @@ class Arm:
 
     def _batch(self, configurations: ArrayLike, field: str = "configurations") -> NDArray[np.float64]:
         return _arrays.rows(configurations, field, self.dof)
+
+    def _ik_seed(self, seed: ArrayLike, field: str, batch: bool = False) -> NDArray[np.float64]:
+        """An IK seed (dof,) or seeds (N, dof); values outside the joint limits are clamped into them,
+        with a warning naming the first such value (docs/ik.md)."""
+        array = self._batch(seed, field) if batch else self._q(seed, field)
+        outside = (array < self.lower - SEED_SLACK) | (array > self.upper + SEED_SLACK)
+        if outside.any():
+            where = tuple(int(i) for i in np.argwhere(outside)[0])
+            joint = where[-1]
+            warnings.warn(
+                f"{field}[{', '.join(map(str, where))}] = {array[where]:.6g} is outside the limits "
+                f"[{self.lower[joint]:.6g}, {self.upper[joint]:.6g}] of joint '{self.joint_names[joint]}' "
+                f"({int(outside.sum())} value(s) outside); clamped into the limits",
+                stacklevel=3,
+            )
+        return np.clip(array, self.lower, self.upper)
 
     def fk(self, q: ArrayLike) -> NDArray[np.float64]:
         """TCP pose in the world (URDF root) frame, a 4x4 homogeneous matrix."""
@@ -128,12 +147,13 @@ class Arm:
 
         ``seed`` (default: ``home``) is where the search starts; the solution closest to it is preferred.
         ``solver``: ``"auto"`` (analytic when the arm is SRS, else numeric), ``"analytic"`` or ``"numeric"``.
+        A seed outside the joint limits is clamped into them, with a warning.
         The keyword settings override the defaults of docs/ik.md (tolerances 1e-9 m / 1e-9 rad).
         Raises ``IkError`` when there is no solution (saying whether the target is beyond reach) and
         ``TwohandsError`` for a malformed target or seed, or a solver the arm does not have.
         """
         target = _arrays.transform(target, "target")
-        seed_array = None if seed is None else self._q(seed, "seed")
+        seed_array = None if seed is None else self._ik_seed(seed, "seed")
         q, _ = self._ik_core().solve(
             target, seed_array, solver, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed
         )
@@ -143,9 +163,9 @@ class Arm:
         self, target: ArrayLike, arm_angle: float | None = None, samples: int = 64, seed: ArrayLike | None = None
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Analytic IK branch solutions within the joint limits (SRS arms only): all branches at the
-        swivel (arm) angle ``arm_angle`` (radians), or at ``samples`` angles around the circle.
+        swivel (arm) angle ``arm_angle`` (radians), or at ``samples`` (at least 1) angles around the circle.
         Returns (solutions (k, dof), their arm angles (k,)); k may be 0."""
-        seed_q = None if seed is None else self._q(seed, "seed")
+        seed_q = None if seed is None else self._ik_seed(seed, "seed")
         return self._ik_core().analytic_solutions(_arrays.transform(target, "target"), arm_angle, samples, seed_q)
 
     def ik_batch(
@@ -175,7 +195,7 @@ class Arm:
         seed_rows = None
         if seeds is not None:
             seed_array = _arrays._as_float64(seeds, "seeds")
-            seed_rows = self._batch(seed_array[None, :] if seed_array.ndim == 1 else seed_array, "seeds")
+            seed_rows = self._ik_seed(seed_array[None, :] if seed_array.ndim == 1 else seed_array, "seeds", batch=True)
         return self._ik_core().solve_batch(
             flat, seed_rows, solver, threads, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed
         )

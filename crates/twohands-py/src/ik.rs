@@ -97,24 +97,35 @@ impl std::ops::Deref for Solver<'_> {
     }
 }
 
+/// An integer argument as a count: Python ints may be negative (or huge), and pyo3's own
+/// conversion would raise an OverflowError that names no field.
+pub(crate) fn count(field: &str, value: i128, minimum: usize) -> PyResult<usize> {
+    match usize::try_from(value) {
+        Ok(v) if v >= minimum => Ok(v),
+        _ => Err(to_py(Error::invalid(field, format!("must be an integer of at least {minimum}, got {value}")))),
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn settings(
     position_tolerance: Option<f64>,
     orientation_tolerance: Option<f64>,
-    max_iterations: Option<usize>,
-    max_restarts: Option<usize>,
-    redundancy_steps: Option<usize>,
-    random_seed: u64,
-) -> IkSettings {
+    max_iterations: Option<i128>,
+    max_restarts: Option<i128>,
+    redundancy_steps: Option<i128>,
+    random_seed: i128,
+) -> PyResult<IkSettings> {
     let d = IkSettings::default();
-    IkSettings {
+    let or_default = |field: &str, value: Option<i128>, default: usize, minimum: usize| value.map_or(Ok(default), |v| count(field, v, minimum));
+    let seed = u64::try_from(random_seed).map_err(|_| to_py(Error::invalid("random_seed", format!("must be an integer in 0..2^64, got {random_seed}"))))?;
+    Ok(IkSettings {
         position_tolerance: position_tolerance.unwrap_or(d.position_tolerance),
         orientation_tolerance: orientation_tolerance.unwrap_or(d.orientation_tolerance),
-        max_iterations: max_iterations.unwrap_or(d.max_iterations),
-        max_restarts: max_restarts.unwrap_or(d.max_restarts),
-        redundancy_steps: redundancy_steps.unwrap_or(d.redundancy_steps),
-        seed: random_seed,
-    }
+        max_iterations: or_default("max_iterations", max_iterations, d.max_iterations, 1)?,
+        max_restarts: or_default("max_restarts", max_restarts, d.max_restarts, 0)?,
+        redundancy_steps: or_default("redundancy_steps", redundancy_steps, d.redundancy_steps, 1)?,
+        seed,
+    })
 }
 
 #[pymethods]
@@ -163,11 +174,14 @@ impl PyArmIk {
         py: Python<'py>,
         target: PyReadonlyArray2<'py, f64>,
         psi: Option<f64>,
-        samples: usize,
+        samples: i128,
         seed: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
-        let analytic =
-            self.analytic.as_ref().map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
+        let samples = count("samples", samples, 1)?;
+        let analytic = self
+            .analytic
+            .as_ref()
+            .map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
         let dof = self.chain().dof();
         let (t, seed) = self.target_and_seed(&target, seed.as_ref())?;
         if let Some(p) = psi {
@@ -201,13 +215,23 @@ impl PyArmIk {
         solver: &str,
         position_tolerance: Option<f64>,
         orientation_tolerance: Option<f64>,
-        max_iterations: Option<usize>,
-        max_restarts: Option<usize>,
-        redundancy_steps: Option<usize>,
-        random_seed: u64,
+        max_iterations: Option<i128>,
+        max_restarts: Option<i128>,
+        redundancy_steps: Option<i128>,
+        random_seed: i128,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, (f64, f64, usize))> {
         let (t, seed) = self.target_and_seed(&target, seed.as_ref())?;
-        let solver = self.solver(solver, settings(position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed))?;
+        let solver = self.solver(
+            solver,
+            settings(
+                position_tolerance,
+                orientation_tolerance,
+                max_iterations,
+                max_restarts,
+                redundancy_steps,
+                random_seed,
+            )?,
+        )?;
         let (frame, result) = guarded(|| {
             let frame = Frame::from_matrix_row_major("target", t)?;
             Ok((frame, solver.solve(&frame, &seed, &mut |_| true)?))
@@ -231,15 +255,16 @@ impl PyArmIk {
         targets: PyReadonlyArray2<'py, f64>,
         seeds: Option<PyReadonlyArray2<'py, f64>>,
         solver: &str,
-        threads: usize,
+        threads: i128,
         position_tolerance: Option<f64>,
         orientation_tolerance: Option<f64>,
-        max_iterations: Option<usize>,
-        max_restarts: Option<usize>,
-        redundancy_steps: Option<usize>,
-        random_seed: u64,
+        max_iterations: Option<i128>,
+        max_restarts: Option<i128>,
+        redundancy_steps: Option<i128>,
+        random_seed: i128,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
         let dof = self.chain().dof();
+        let threads = count("threads", threads, 0)?;
         let (t, rows) = matrix(&targets, "targets", 16)?;
         let seed_rows = match &seeds {
             Some(s) => Some(matrix(s, "seeds", dof)?),
@@ -251,7 +276,17 @@ impl PyArmIk {
             Some((s, n)) if n == rows => Seeds::PerTarget(s),
             Some((_, n)) => return Err(to_py(Error::shape("seeds", format!("({rows}, {dof}) or (1, {dof})"), format!("({n}, {dof})")))),
         };
-        let solver = self.solver(solver, settings(position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed))?;
+        let solver = self.solver(
+            solver,
+            settings(
+                position_tolerance,
+                orientation_tolerance,
+                max_iterations,
+                max_restarts,
+                redundancy_steps,
+                random_seed,
+            )?,
+        )?;
         let solutions = PyArray2::<f64>::zeros(py, [rows, dof], false);
         let success = PyArray1::<bool>::zeros(py, [rows], false);
         {
