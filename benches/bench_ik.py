@@ -1,6 +1,7 @@
 """IK throughput and success: twohands analytic and numeric against Pinocchio loops in Python.
 
 Run: uv run --extra dev python benches/bench_ik.py [--targets N] [--singular-targets M] [--pinocchio-targets K]
+(CI: --targets 2000 --singular-targets 200 --pinocchio-targets 20 --pinocchio-singular-targets 5 --repeats 1)
 
 Two target sets, every solver on the same targets in one process, seeded from the arm's home:
 
@@ -153,9 +154,9 @@ def twohands_row(name: str, arm: twohands.Arm, targets: np.ndarray, repeats: int
 
 def print_table(title: str, rows: list[tuple], reference: float) -> None:
     print(f"\n{title}")
-    print(f"{'implementation':<52} {'solves/s':>12} {'µs/solve':>9} {'success':>8} {'max |ΔT|':>9} {'vs Pinocchio':>13}")
+    print(f"{'implementation':<60} {'solves/s':>12} {'µs/solve':>9} {'success':>8} {'max |ΔT|':>9} {'vs Pinocchio':>13}")
     for name, rate, success, error in rows:
-        print(f"{name:<52} {rate:>12,.0f} {1e6 / rate:>9.2f} {100 * success:>7.2f}% {error:>9.1e} {rate / reference:>12.1f}x")
+        print(f"{name:<60} {rate:>12,.0f} {1e6 / rate:>9.2f} {100 * success:>7.2f}% {error:>9.1e} {rate / reference:>12.1f}x")
 
 
 def main() -> None:
@@ -163,6 +164,7 @@ def main() -> None:
     parser.add_argument("--targets", type=int, default=100_000)
     parser.add_argument("--singular-targets", type=int, default=2_000, help="per arm, half of each kind")
     parser.add_argument("--pinocchio-targets", type=int, default=300)
+    parser.add_argument("--pinocchio-singular-targets", type=int, default=100, help="of each kind, left arm")
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
 
@@ -178,6 +180,7 @@ def main() -> None:
         for threads in (1, 0):
             label = f"twohands {solver}, {'1 thread' if threads == 1 else f'all threads ({os.cpu_count()})'}"
             rows.append(twohands_row(label, arm, targets[:count], args.repeats, solver=solver, threads=threads))
+    rows.append(twohands_row("twohands numeric, 1 thread, μ₀ 1e-6 (before issue 12)", arm, targets[:numeric_count], args.repeats, solver="numeric", threads=1, damping_floor=1e-6))
     rows.append(twohands_row("twohands numeric, 1 thread, tolerance 1e-6", arm, targets[:numeric_count], args.repeats, solver="numeric", threads=1, position_tolerance=1e-6, orientation_tolerance=1e-6))
     uniform_peer = pinocchio_row("Pinocchio DLS loop (μ₀ 1e-12), 1 thread", PinocchioDls(robot, arm, 1e-12), arm, targets[: args.pinocchio_targets])
     rows.append(uniform_peer)
@@ -196,8 +199,9 @@ def main() -> None:
             singular = side_arm.fk_batch(singular_configurations(side_arm, args.singular_targets, seed=31))[rows_of_kind]
             for solver in ("analytic", "numeric"):
                 rows.append(twohands_row(f"twohands {solver}, {side}, 1 thread", side_arm, singular, args.repeats, solver=solver, threads=1))
+            rows.append(twohands_row(f"twohands numeric, {side}, 1 thread, μ₀ 1e-6 (before)", side_arm, singular, 1, solver="numeric", threads=1, damping_floor=1e-6))
         left = robot.arms["left"]
-        singular = left.fk_batch(singular_configurations(left, args.singular_targets, seed=31))[rows_of_kind][: args.pinocchio_targets]
+        singular = left.fk_batch(singular_configurations(left, args.singular_targets, seed=31))[rows_of_kind][: args.pinocchio_singular_targets]
         peer_rows = [pinocchio_row(f"Pinocchio {name}, left, 1 thread", make(), left, singular) for name, make in peers.items()]
         print_table(f"singular targets, {kind}: {len(range(args.singular_targets)[rows_of_kind])} per arm, {len(singular)} for Pinocchio", rows + peer_rows, peer_rows[0][1])
 

@@ -150,6 +150,8 @@ def test_malformed_input(default_robot: twohands.Robot, baxter: twohands.Robot) 
         arm.ik(target, solver="magic")
     with pytest.raises(twohands.TwohandsError, match="position_tolerance: must be a positive"):
         arm.ik(target, position_tolerance=-1.0)
+    with pytest.raises(twohands.TwohandsError, match="damping_floor: must be a positive finite number, got 0"):
+        arm.ik(target, damping_floor=0.0)
     left = baxter.arms["left"]
     message = r"solver: 'analytic' is not available for this arm: .*shoulder: the axes of joint 1 \('left_s0'\).*do not meet"
     with pytest.raises(twohands.TwohandsError, match=message):
@@ -227,10 +229,16 @@ def test_singular_targets_default_robot(default_robot: twohands.Robot, side: str
         reached = arm.fk_batch(solutions[success])
         assert np.linalg.norm(reached[:, :3, 3] - targets[success][:, :3, 3], axis=1).max() <= 1e-9
         assert rotation_angles(reached, targets[success]).max() <= 1.5e-9  # chord formula vs log3: rounding
+    # The damping floor before issue 12 (1e-6) stalls on the stretched-out targets.
+    _, before = arm.ik_batch(targets[1:400:2], solver="numeric", damping_floor=1e-6, max_restarts=3)
+    assert before.mean() < 0.5, before.mean()
 
 
 def test_singular_targets_baxter(baxter: twohands.Robot) -> None:
-    """The same near-singular targets on an arm without an analytic solver (s1, e1, w1 near 0)."""
+    """The same kind of targets on an arm without an analytic solver (s1, e1, w1 near 0). Baxter's
+    link offsets keep its Jacobian away from the LWA 4D's compound singularity, so it solved these
+    (and the 600 of 50,000 configurations with the smallest σ_min, down to 1.3e-5) before issue 12 too:
+    a regression guard for the arms the numeric solver matters most for."""
     for side in ("left", "right"):
         arm = baxter.arms[side]
         targets = arm.fk_batch(singular_configurations(arm, 600, seed=32))

@@ -67,16 +67,16 @@ class Arm:
     def _batch(self, configurations: ArrayLike, field: str = "configurations") -> NDArray[np.float64]:
         return _arrays.rows(configurations, field, self.dof)
 
-    def _ik_seed(self, seed: ArrayLike, field: str, batch: bool = False) -> NDArray[np.float64]:
+    def _ik_seed(self, seed: ArrayLike, name: str, batch: bool = False) -> NDArray[np.float64]:
         """An IK seed (dof,) or seeds (N, dof); values outside the joint limits are clamped into them,
         with a warning naming the first such value (docs/ik.md)."""
-        array = self._batch(seed, field) if batch else self._q(seed, field)
+        array = self._batch(seed, name) if batch else self._q(seed, name)
         outside = (array < self.lower - SEED_SLACK) | (array > self.upper + SEED_SLACK)
         if outside.any():
             where = tuple(int(i) for i in np.argwhere(outside)[0])
             joint = where[-1]
             warnings.warn(
-                f"{field}[{', '.join(map(str, where))}] = {array[where]:.6g} is outside the limits "
+                f"{name}[{', '.join(map(str, where))}] = {array[where]:.6g} is outside the limits "
                 f"[{self.lower[joint]:.6g}, {self.upper[joint]:.6g}] of joint '{self.joint_names[joint]}' "
                 f"({int(outside.sum())} value(s) outside); clamped into the limits",
                 stacklevel=3,
@@ -142,6 +142,7 @@ class Arm:
         max_restarts: int | None = None,
         redundancy_steps: int | None = None,
         random_seed: int = 0,
+        damping_floor: float | None = None,
     ) -> NDArray[np.float64]:
         """Joint values (dof,) that put the TCP at ``target`` (4x4, world frame), within the joint limits.
 
@@ -155,7 +156,7 @@ class Arm:
         target = _arrays.transform(target, "target")
         seed_array = None if seed is None else self._ik_seed(seed, "seed")
         q, _ = self._ik_core().solve(
-            target, seed_array, solver, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed
+            target, seed_array, solver, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed, damping_floor
         )
         return q
 
@@ -181,6 +182,7 @@ class Arm:
         max_restarts: int | None = None,
         redundancy_steps: int | None = None,
         random_seed: int = 0,
+        damping_floor: float | None = None,
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """IK of N targets (N, 4, 4): returns ``(solutions (N, dof), success (N,) bool)``.
 
@@ -197,7 +199,7 @@ class Arm:
             seed_array = _arrays._as_float64(seeds, "seeds")
             seed_rows = self._ik_seed(seed_array[None, :] if seed_array.ndim == 1 else seed_array, "seeds", batch=True)
         return self._ik_core().solve_batch(
-            flat, seed_rows, solver, threads, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed
+            flat, seed_rows, solver, threads, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed, damping_floor
         )
 
     def random_configurations(self, count: int, seed: int) -> NDArray[np.float64]:

@@ -114,6 +114,7 @@ fn settings(
     max_restarts: Option<i128>,
     redundancy_steps: Option<i128>,
     random_seed: i128,
+    damping_floor: Option<f64>,
 ) -> PyResult<IkSettings> {
     let d = IkSettings::default();
     let or_default = |field: &str, value: Option<i128>, default: usize, minimum: usize| value.map_or(Ok(default), |v| count(field, v, minimum));
@@ -125,6 +126,7 @@ fn settings(
         max_restarts: or_default("max_restarts", max_restarts, d.max_restarts, 0)?,
         redundancy_steps: or_default("redundancy_steps", redundancy_steps, d.redundancy_steps, 1)?,
         seed,
+        damping_floor: damping_floor.unwrap_or(d.damping_floor),
     })
 }
 
@@ -205,7 +207,7 @@ impl PyArmIk {
 
     /// One solve; raises IkError when there is no solution. Returns (q, stats dict).
     #[pyo3(signature = (target, seed = None, solver = "auto", position_tolerance = None, orientation_tolerance = None,
-                        max_iterations = None, max_restarts = None, redundancy_steps = None, random_seed = 0))]
+                        max_iterations = None, max_restarts = None, redundancy_steps = None, random_seed = 0, damping_floor = None))]
     #[allow(clippy::too_many_arguments)]
     fn solve<'py>(
         &self,
@@ -219,19 +221,11 @@ impl PyArmIk {
         max_restarts: Option<i128>,
         redundancy_steps: Option<i128>,
         random_seed: i128,
+        damping_floor: Option<f64>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, (f64, f64, usize))> {
         let (t, seed) = self.target_and_seed(&target, seed.as_ref())?;
-        let solver = self.solver(
-            solver,
-            settings(
-                position_tolerance,
-                orientation_tolerance,
-                max_iterations,
-                max_restarts,
-                redundancy_steps,
-                random_seed,
-            )?,
-        )?;
+        let settings = settings(position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed, damping_floor)?;
+        let solver = self.solver(solver, settings)?;
         let (frame, result) = guarded(|| {
             let frame = Frame::from_matrix_row_major("target", t)?;
             Ok((frame, solver.solve(&frame, &seed, &mut |_| true)?))
@@ -247,7 +241,7 @@ impl PyArmIk {
     /// Solves N targets (N, 16) (row-major 4x4 matrices); seeds (N, dof), (1, dof) or None (home).
     /// Returns (solutions (N, dof), NaN rows where it failed; success (N,) bool).
     #[pyo3(signature = (targets, seeds = None, solver = "auto", threads = 0, position_tolerance = None, orientation_tolerance = None,
-                        max_iterations = None, max_restarts = None, redundancy_steps = None, random_seed = 0))]
+                        max_iterations = None, max_restarts = None, redundancy_steps = None, random_seed = 0, damping_floor = None))]
     #[allow(clippy::too_many_arguments)]
     fn solve_batch<'py>(
         &self,
@@ -262,6 +256,7 @@ impl PyArmIk {
         max_restarts: Option<i128>,
         redundancy_steps: Option<i128>,
         random_seed: i128,
+        damping_floor: Option<f64>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
         let dof = self.chain().dof();
         let threads = count("threads", threads, 0)?;
@@ -276,17 +271,8 @@ impl PyArmIk {
             Some((s, n)) if n == rows => Seeds::PerTarget(s),
             Some((_, n)) => return Err(to_py(Error::shape("seeds", format!("({rows}, {dof}) or (1, {dof})"), format!("({n}, {dof})")))),
         };
-        let solver = self.solver(
-            solver,
-            settings(
-                position_tolerance,
-                orientation_tolerance,
-                max_iterations,
-                max_restarts,
-                redundancy_steps,
-                random_seed,
-            )?,
-        )?;
+        let settings = settings(position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed, damping_floor)?;
+        let solver = self.solver(solver, settings)?;
         let solutions = PyArray2::<f64>::zeros(py, [rows, dof], false);
         let success = PyArray1::<bool>::zeros(py, [rows], false);
         {

@@ -45,11 +45,23 @@ pub struct IkSettings {
     pub redundancy_steps: usize,
     /// Numeric: seed of the random restarts; batch target i uses the stream (seed, i). Default 0.
     pub seed: u64,
+    /// Numeric: damping floor μ₀ of the LM step (m²), added to ½‖e‖². Default 1e-12: it must stay
+    /// below σ_min² of the Jacobian near singular solutions, or the last steps converge linearly
+    /// and stall (docs/ik.md).
+    pub damping_floor: f64,
 }
 
 impl Default for IkSettings {
     fn default() -> Self {
-        Self { position_tolerance: 1e-9, orientation_tolerance: 1e-9, max_iterations: 100, max_restarts: 50, redundancy_steps: 256, seed: 0 }
+        Self {
+            position_tolerance: 1e-9,
+            orientation_tolerance: 1e-9,
+            max_iterations: 100,
+            max_restarts: 50,
+            redundancy_steps: 256,
+            seed: 0,
+            damping_floor: 1e-12,
+        }
     }
 }
 
@@ -59,6 +71,9 @@ impl IkSettings {
             if !(value.is_finite() && value > 0.0) {
                 return Err(crate::Error::invalid(field, format!("must be a positive finite number, got {value}")));
             }
+        }
+        if !(self.damping_floor.is_finite() && self.damping_floor > 0.0) {
+            return Err(crate::Error::invalid("damping_floor", format!("must be a positive finite number, got {}", self.damping_floor)));
         }
         if self.max_iterations == 0 {
             return Err(crate::Error::invalid("max_iterations", "must be at least 1"));

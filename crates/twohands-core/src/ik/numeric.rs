@@ -3,7 +3,9 @@
 //!
 //! Error e = [p_t − p(q); log(R_t R(q)ᵀ)] (world axes, m and rad), Jacobian J the geometric one at
 //! the TCP in world axes. Step Δq = Jᵀ (J Jᵀ + μ I)⁻¹ e with μ = ½‖e‖² + μ₀ (Sugihara's damping,
-//! which grows far from the target and vanishes near it, so convergence ends quadratic), then q is
+//! which grows far from the target and vanishes near it, so convergence ends quadratic; μ₀ =
+//! `settings.damping_floor`, 1e-12: with the former 1e-6, above σ_min² of J near a stretched arm,
+//! the last steps contracted the error only by σ²/(σ² + μ₀) each and starts stalled), then q is
 //! clamped to the joint limits. A start ends on convergence (both tolerances met), after
 //! `max_iterations`, or when ‖e‖² has not dropped by 2% in 12 iterations (stuck at a limit or a
 //! local minimum); the next start is a uniform random configuration from the stream (seed, index).
@@ -17,11 +19,6 @@ use crate::kinematics::{forward_kinematics, jacobian, ArmChain};
 use crate::math::Frame;
 use crate::Result;
 
-/// Damping floor μ₀ (m²). It must stay below σ_min² of J near the singular configurations that
-/// still have solutions: with the former 1e-6, the last steps near a stretched arm (q₂, q₄, q₆
-/// within 0.02 rad of 0) contracted the error only by σ²/(σ² + μ₀) each, and a start stalled
-/// before reaching 1e-9 (12% solved, 0.4% with q₄ = 0; 100% now, docs/ik.md).
-const DAMPING_FLOOR: f64 = 1e-12;
 /// Give up a start when ‖e‖² has not dropped below this ratio over this many iterations.
 const STALL_ITERATIONS: usize = 12;
 const STALL_RATIO: f64 = 0.98;
@@ -76,7 +73,7 @@ impl NumericIk {
             jacobian(chain, data);
             let normal = normal_matrix(&data.jacobian);
             // Rounding can leave J Jᵀ + μ₀ I short of positive definite at an exact singularity.
-            while !add_damped_step(&data.jacobian, &normal, boost * (0.5 * squared + DAMPING_FLOOR), &e, q) {
+            while !add_damped_step(&data.jacobian, &normal, boost * (0.5 * squared + self.settings.damping_floor), &e, q) {
                 boost *= 1e3;
             }
             self.clamp(q);
