@@ -305,12 +305,7 @@ fn singular_targets_are_solved_at_the_default_tolerances() {
             for (kind, parity) in [("q4 = 0", 0), ("stretched", 1)] {
                 let subset: Vec<Frame> = targets.iter().skip(parity).step_by(2).copied().collect();
                 let (rate, position, orientation) = round_trip(solver, &subset, &arm.home);
-                println!(
-                    "{} {} {kind}: success {:.2}%, worst {position:.1e} m {orientation:.1e} rad",
-                    arm.name,
-                    solver.name(),
-                    100.0 * rate
-                );
+                println!("{} {} {kind}: success {:.2}%, worst {position:.1e} m {orientation:.1e} rad", arm.name, solver.name(), 100.0 * rate);
                 assert!(rate >= required, "{} {} {kind}: success {rate}", arm.name, solver.name());
                 assert!(position <= 1e-9 && orientation <= 1e-9);
             }
@@ -326,34 +321,15 @@ fn failures_say_why() {
     forward_kinematics(&arm.chain, &mut data, &[0.3, 0.5, -0.2, 0.0, 0.4, 0.6, 0.1]);
     let target = data.tcp;
     // No configuration can meet a tolerance below rounding: the closest residual is reported.
-    let settings = IkSettings {
-        position_tolerance: 1e-18,
-        orientation_tolerance: 1e-18,
-        ..IkSettings::default()
-    };
-    let failure = AnalyticSrsIk::new(&arm.chain, settings)
-        .unwrap()
-        .solve(&target, &arm.home, &mut |_| true)
-        .unwrap()
-        .unwrap_err();
+    let settings = IkSettings { position_tolerance: 1e-18, orientation_tolerance: 1e-18, ..IkSettings::default() };
+    let failure = AnalyticSrsIk::new(&arm.chain, settings).unwrap().solve(&target, &arm.home, &mut |_| true).unwrap().unwrap_err();
     let message = failure.message(&target);
-    assert!(
-        matches!(failure, IkFailure::AboveTolerance { .. }) && message.contains("above the tolerance (1.0e-18 m, 1.0e-18 rad)"),
-        "{message}"
-    );
+    assert!(matches!(failure, IkFailure::AboveTolerance { .. }) && message.contains("above the tolerance (1.0e-18 m, 1.0e-18 rad)"), "{message}");
     // The elbow folded past its limit (|q4| ≤ 2.16): solutions exist, none within the limits.
     forward_kinematics(&arm.chain, &mut data, &[0.0, 0.0, 0.0, 2.5, 0.0, 0.0, 0.0]);
     let folded = data.tcp;
-    let failure = AnalyticSrsIk::new(&arm.chain, IkSettings::default())
-        .unwrap()
-        .solve(&folded, &arm.home, &mut |_| true)
-        .unwrap()
-        .unwrap_err();
-    assert!(
-        failure.message(&folded).ends_with("none found within the joint limits"),
-        "{}",
-        failure.message(&folded)
-    );
+    let failure = AnalyticSrsIk::new(&arm.chain, IkSettings::default()).unwrap().solve(&folded, &arm.home, &mut |_| true).unwrap().unwrap_err();
+    assert!(failure.message(&folded).ends_with("none found within the joint limits"), "{}", failure.message(&folded));
 }
 
 #[test]

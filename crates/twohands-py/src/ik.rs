@@ -180,10 +180,8 @@ impl PyArmIk {
         seed: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
         let samples = count("samples", samples, 1)?;
-        let analytic = self
-            .analytic
-            .as_ref()
-            .map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
+        let analytic =
+            self.analytic.as_ref().map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
         let dof = self.chain().dof();
         let (t, seed) = self.target_and_seed(&target, seed.as_ref())?;
         if let Some(p) = psi {

@@ -149,13 +149,7 @@ impl IkFailure {
                 }
                 m + &Self::rejected_note(*rejected)
             }
-            IkFailure::AboveTolerance {
-                position_error,
-                orientation_error,
-                position_tolerance,
-                orientation_tolerance,
-                rejected,
-            } => {
+            IkFailure::AboveTolerance { position_error, orientation_error, position_tolerance, orientation_tolerance, rejected } => {
                 format!(
                     "{head}: the closest configuration within the joint limits is {position_error:.3e} m, {orientation_error:.3e} rad \
                      from it, above the tolerance ({position_tolerance:.1e} m, {orientation_tolerance:.1e} rad)"

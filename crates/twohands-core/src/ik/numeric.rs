@@ -80,12 +80,7 @@ impl NumericIk {
         }
         forward_kinematics(chain, data, q);
         let (position_error, orientation_error) = error_norms(&pose_error(&data.tcp, target));
-        (
-            self.converged(position_error, orientation_error),
-            position_error,
-            orientation_error,
-            self.settings.max_iterations,
-        )
+        (self.converged(position_error, orientation_error), position_error, orientation_error, self.settings.max_iterations)
     }
 }
 

@@ -610,11 +610,7 @@ impl IkSolver for AnalyticSrsIk {
                 rejected,
             }
         } else {
-            IkFailure::NotFound {
-                best_position_error: f64::NAN,
-                best_orientation_error: f64::NAN,
-                rejected,
-            }
+            IkFailure::NotFound { best_position_error: f64::NAN, best_orientation_error: f64::NAN, rejected }
         })
     }
 }
