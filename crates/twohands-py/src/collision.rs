@@ -13,6 +13,7 @@ use twohands_core::kinematics::Threads;
 use twohands_core::math::Frame;
 use twohands_core::Error;
 
+use twohands_py_boundary::boundary;
 use crate::arrays::{matrix, rows_slice, vector, with_vector};
 use crate::locks;
 use crate::errors::{detached, guarded};
@@ -164,6 +165,7 @@ fn mode(name: &str) -> PyResult<CheckMode> {
     guarded(|| CheckMode::parse(name))
 }
 
+#[boundary]
 #[pymethods]
 impl PyCollisionChecker {
     /// `meshes` maps each collision mesh path of the URDF to (vertices, faces); `cache_json` is a
@@ -549,6 +551,7 @@ impl PyCollisionChecker {
     }
 }
 
+#[boundary]
 #[pyfunction]
 pub fn srdf_disabled_pairs(text: &str) -> PyResult<Vec<(String, String)>> {
     guarded(|| collision::srdf_disabled_pairs(text))

@@ -7,6 +7,7 @@ use pyo3::types::PyDict;
 use twohands_core::handover::{self, ArmAtPose, HandoverCriterion, HandoverSelection, HandoverSettings};
 use twohands_core::math::Frame;
 
+use twohands_py_boundary::boundary;
 use crate::arrays::rows_slice;
 use crate::errors::guarded;
 use crate::reach::PyReachMap;
@@ -38,6 +39,7 @@ fn arm_dict<'py>(py: Python<'py>, state: &ArmAtPose) -> PyResult<Bound<'py, PyDi
 }
 
 /// Strategy, reason, per-arm map values and (for handovers) ranked handover candidates.
+#[boundary]
 #[pyfunction]
 #[pyo3(signature = (map, start, goal, start_usable, goal_usable, criterion = "average", vicinity_voxels = 3.0, max_candidates = 100))]
 #[allow(clippy::too_many_arguments)]
@@ -99,6 +101,7 @@ fn selection_dict<'py>(py: Python<'py>, selection: &HandoverSelection) -> PyResu
 }
 
 /// Ranked handover candidates near the segment from `start` to `goal`, whatever the strategy.
+#[boundary]
 #[pyfunction]
 #[pyo3(signature = (map, start, goal, criterion = "average", vicinity_voxels = 3.0, max_candidates = 100))]
 pub fn handover_candidates<'py>(

@@ -9,6 +9,7 @@ use twohands_core::kinematics::{ArmChain, Threads};
 use twohands_core::math::Frame;
 use twohands_core::Error;
 
+use twohands_py_boundary::boundary;
 use crate::arrays::{matrix, vector};
 use crate::errors::{detached, guarded, to_py, TwohandsError};
 use crate::robot::PyRobot;
@@ -124,6 +125,7 @@ fn settings(
     }
 }
 
+#[boundary]
 #[pymethods]
 impl PyArmIk {
     /// IK of arm `arm` of a loaded robot, on its own chain.

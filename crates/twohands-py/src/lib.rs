@@ -9,9 +9,12 @@ mod ik;
 mod locks;
 mod reach;
 mod robot;
+mod testing;
 
 use pyo3::prelude::*;
+use twohands_py_boundary::boundary;
 
+#[boundary]
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -22,5 +25,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     collision::register(m)?;
     handover::register(m)?;
     ik::register(m)?;
+    testing::register(m)?;
     Ok(())
 }

@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use twohands_core::reach::{self, ArmReach, KeepAll, ReachBuilder, ReachMap, ReachSettings, VoxelGrid};
 
+use twohands_py_boundary::boundary;
 use crate::arrays::matrix;
 use crate::errors::{detached, guarded};
 use crate::locks;
@@ -37,6 +38,7 @@ impl PyReachBuilder {
     }
 }
 
+#[boundary]
 #[pymethods]
 impl PyReachBuilder {
     /// With `checker`, samples where an arm hits itself or the torso are left out.
@@ -102,6 +104,7 @@ fn arm_index(map: &ReachMap, name: &str) -> PyResult<usize> {
     guarded(|| map.arm_index(name))
 }
 
+#[boundary]
 #[pymethods]
 impl PyReachMap {
     /// Rebuilds a map from stored arrays (flat, in grid order).

@@ -11,6 +11,7 @@ use twohands_core::kinematics::{self, ArmChain, ChainData, Threads};
 use twohands_core::math::Frame;
 use twohands_core::model::{Robot, RobotConfig};
 
+use twohands_py_boundary::boundary;
 use crate::arrays::{matrix, vector};
 use crate::errors::{detached, guarded};
 
@@ -25,6 +26,7 @@ pub struct PyRobot {
     pub inner: Arc<Robot>,
 }
 
+#[boundary]
 #[pymethods]
 impl PyRobot {
     /// Loads `urdf_path` with a config given as YAML text; `config_origin` names it in errors.
@@ -159,6 +161,7 @@ impl PyArm {
     }
 }
 
+#[boundary]
 #[pymethods]
 impl PyArm {
     #[getter]
