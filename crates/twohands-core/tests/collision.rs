@@ -327,7 +327,11 @@ fn swept_lanes_only_clear_stretches_without_collisions() {
         let checker = scene_checker(holding);
         let (cleared, mean_half_width) = check_swept_lanes(&checker);
         println!("holding {holding}: {cleared} lanes cleared, mean half-width {mean_half_width:.3}");
-        if !holding {
+        if holding {
+            // The held object's bound keeps most of these stretches open (and the wide ones
+            // all): the test below aims at the stretches where only that bound matters.
+            assert!(cleared > 200, "holding: only {cleared} lanes cleared");
+        } else {
             assert!(cleared > 600, "only {cleared} lanes cleared");
             assert!(mean_half_width > 0.01, "cleared stretches are too narrow to test the bound");
         }
@@ -338,7 +342,6 @@ fn swept_lanes_only_clear_stretches_without_collisions() {
 /// box; returns the lanes cleared and their mean half-width.
 fn check_swept_lanes(checker: &CollisionChecker) -> (usize, f64) {
     let robot = checker.robot().clone();
-    let model = checker.lane_model();
     let mut data = checker.data();
     let mut next = lcg(5);
     let home = both_homes(&robot);
@@ -346,16 +349,9 @@ fn check_swept_lanes(checker: &CollisionChecker) -> (usize, f64) {
     for _ in 0..1000 {
         let start: Vec<f64> = home.iter().map(|h| h + 0.8 * (next() - 0.5)).collect();
         let end: Vec<f64> = start.iter().map(|s| s + 0.4 * (next() - 0.5)).collect();
-        model.begin_sweep(&mut data.lanes, &start, &end);
         let middles: Vec<f64> = (0..8).map(|_| next()).collect();
         let halves: Vec<f64> = (0..8).map(|_| 0.3 * next() * next()).collect();
-        data.lanes.half_width = twohands_core::vector::Lanes(std::array::from_fn(|l| halves[l] as f32));
-        for j in 0..checker.dof() {
-            data.lanes.q[j] = twohands_core::vector::Lanes(std::array::from_fn(|l| (start[j] + (end[j] - start[j]) * middles[l]) as f32));
-        }
-        let verdict = model.check(&mut data.lanes, CheckMode::Fast, false);
-        model.end_sweep(&mut data.lanes);
-        let open = verdict.definite | verdict.suspect | verdict.pairs_open;
+        let open = sweep_lanes(checker, &mut data, &start, &end, &middles, &halves);
         for l in (0..8).filter(|l| open >> l & 1 == 0) {
             cleared += 1;
             widths += halves[l];
@@ -368,6 +364,84 @@ fn check_swept_lanes(checker: &CollisionChecker) -> (usize, f64) {
         }
     }
     (cleared, widths / cleared.max(1) as f64)
+}
+
+/// Sweeps lane `l` of the segment `start`→`end` over the joint box centred at `middles[l]` (a
+/// fraction of the segment), of half-width `halves[l]` (a fraction of each joint's motion);
+/// returns the mask of lanes the kernel leaves open (a lane outside it is certified free).
+fn sweep_lanes(checker: &CollisionChecker, data: &mut collision::CheckerData, start: &[f64], end: &[f64], middles: &[f64], halves: &[f64]) -> u64 {
+    let model = checker.lane_model();
+    model.begin_sweep(&mut data.lanes, start, end);
+    data.lanes.half_width = twohands_core::vector::Lanes(std::array::from_fn(|l| halves[l] as f32));
+    for j in 0..checker.dof() {
+        data.lanes.q[j] = twohands_core::vector::Lanes(std::array::from_fn(|l| (start[j] + (end[j] - start[j]) * middles[l]) as f32));
+    }
+    let verdict = model.check(&mut data.lanes, CheckMode::Fast, false);
+    model.end_sweep(&mut data.lanes);
+    (verdict.definite | verdict.suspect | verdict.pairs_open).into()
+}
+
+/// Sweeps whose joint box holds a configuration where only a held ball collides (with the
+/// table, the cart, the torso or the other arm), found at the edge of that contact, while the
+/// box's middle is free: the widening of the ball's bound over the box (its sweep margin) is what
+/// keeps such a lane open, and none may be cleared. The ball is its own bound, and it is held
+/// 25 cm beyond the TCP so that the gripper's own margin seldom reaches what it touches.
+#[test]
+fn swept_lanes_keep_open_boxes_where_only_the_held_object_collides() {
+    let mut checker = scene_checker(false);
+    checker.attach(0, "ball", Primitive::Sphere { radius: 0.04 }, Frame::from_translation([0.0, 0.0, 0.25]), 0.005).unwrap();
+    let robot = checker.robot().clone();
+    let mut data = checker.data();
+    let mut next = lcg(17);
+    let home = both_homes(&robot);
+    let only_the_ball = |data: &mut collision::CheckerData, q: &[f64]| {
+        let pairs = checker.all_collisions(data, q, CheckMode::Fast);
+        !pairs.is_empty() && pairs.iter().all(|(a, b)| matches!(a, collision::Part::Object(_)) || matches!(b, collision::Part::Object(_)))
+    };
+    let (mut contacts, mut tested) = (0, 0);
+    for _ in 0..100_000 {
+        if contacts == 300 {
+            break;
+        }
+        let contact: Vec<f64> = home.iter().map(|h| h + 2.0 * (next() - 0.5)).collect();
+        if !only_the_ball(&mut data, &contact) {
+            continue;
+        }
+        // Out of the contact along `motion`, to the last configuration that still touches.
+        let motion: Vec<f64> = contact.iter().map(|_| 0.4 * (next() - 0.5)).collect();
+        let at = |t: f64| -> Vec<f64> { contact.iter().zip(&motion).map(|(c, m)| c + m * t).collect() };
+        let Some(free) = (1..=10).map(|k| k as f64 * 0.1).find(|&t| checker.first_collision(&mut data, &at(t), CheckMode::Fast).is_none()) else { continue };
+        let (mut touching, mut clear) = (0.0, free);
+        for _ in 0..40 {
+            let t = 0.5 * (touching + clear);
+            if only_the_ball(&mut data, &at(t)) {
+                touching = t;
+            } else {
+                clear = t;
+            }
+        }
+        if !only_the_ball(&mut data, &at(touching)) {
+            continue;
+        }
+        contacts += 1;
+        // The segment `motion` long with the edge of the contact at its middle; each lane's box
+        // is centred `offset` beyond the edge, on the free side, and is just wide enough to hold it.
+        let start = at(touching - 0.5);
+        let end = at(touching + 0.5);
+        let offsets: Vec<f64> = (0..8).map(|_| 0.3 * next() * next()).collect();
+        let middles: Vec<f64> = offsets.iter().map(|o| 0.5 + o).collect();
+        let halves: Vec<f64> = offsets.iter().map(|o| o * 1.01).collect();
+        let open = sweep_lanes(&checker, &mut data, &start, &end, &middles, &halves);
+        for l in 0..8 {
+            if checker.first_collision(&mut data, &at(touching + offsets[l]), CheckMode::Fast).is_some() {
+                continue;
+            }
+            tested += 1;
+            assert!(open >> l & 1 == 1, "a lane whose box holds a contact of the held ball alone was cleared: box from {start:?} to {end:?} at {}, half-width {}", middles[l], halves[l]);
+        }
+    }
+    println!("{contacts} contacts of the held ball alone, {tested} boxes with a free middle");
+    assert!(contacts == 300 && tested > 1000, "{contacts} contacts, {tested} boxes tested");
 }
 
 /// Uniform configurations over the sampling limits: most collide, at every depth, so links sit at
