@@ -155,9 +155,12 @@ def test_motion_checks(checker: CollisionChecker, home: np.ndarray, left_in_tabl
     first_hit = int(np.argmax(checker.check_batch(states, "exact")))
     assert first_hit > 0
     stop = states[first_hit - 1]
-    fine = home + np.linspace(0, 1, 400)[:, None] * (stop - home)
-    if not checker.check_batch(fine, "exact").any():
-        assert checker.check_motions(home[None], stop[None], 0.0025, "exact").tolist() == [False]
+    # The states a check at max_step 0.0025 visits (every 1/n of the segment, n steps of at most
+    # max_step in the joint that moves most): all free, so the segment is.
+    n = int(np.ceil(np.abs(stop - home).max() / 0.0025))
+    fine = home + np.linspace(0, 1, n + 1)[:, None] * (stop - home)
+    assert not checker.check_batch(fine, "exact").any()
+    assert checker.check_motions(home[None], stop[None], 0.0025, "exact").tolist() == [False]
 
 
 def test_single_motion_checks_match_batched_ones(checker: CollisionChecker, default_robot: twohands.Robot, home: np.ndarray, left_in_table: np.ndarray) -> None:
@@ -286,6 +289,25 @@ def test_constructor_errors_name_the_field(default_robot: twohands.Robot, kwargs
         CollisionChecker(default_robot, **kwargs)
 
 
+ARM_MAX_ERROR, GRIPPER_MAX_ERROR = 0.006, 0.005  # CollisionChecker's default budgets
+
+
+def cover_error(robot: twohands.Robot, body: dict) -> float:
+    """The over-approximation docs/collision.md gives for a link's sphere cover, within its error
+    budget e: none for a sphere; for a cylinder of radius r, e on the side and, beyond the caps, the
+    bulge R - sqrt(R² - r²) of its end spheres (R = r + e); for a box, within e of every face."""
+    budget = GRIPPER_MAX_ERROR if body["gripper"] else ARM_MAX_ERROR
+    (shape,) = robot._core.link_geometry(body["name"], "collision")
+    if shape["type"] == "sphere":
+        return 0.0
+    if shape["type"] == "cylinder":
+        r = shape["radius"]
+        return max(budget, (r + budget) - np.sqrt((r + budget) ** 2 - r**2))
+    assert shape["type"] == "box", shape
+    assert 0.5 * budget < body["max_error"] <= budget, body
+    return body["max_error"]
+
+
 def test_sphere_report(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
     report = checker.sphere_report()
     names = [body["name"] for body in report]
@@ -296,11 +318,11 @@ def test_sphere_report(checker: CollisionChecker, default_robot: twohands.Robot)
     for body in report:
         if body["moving"]:
             assert body["spheres"] > 0, body
-            assert body["max_error"] >= 0, body
+            assert body["max_error"] == pytest.approx(cover_error(default_robot, body), abs=5e-4), body
         else:
             assert body["spheres"] == 0, body
         if body["gripper"]:
-            assert body["moving"] and body["max_error"] <= 0.010, body
+            assert body["moving"] and body["max_error"] <= GRIPPER_MAX_ERROR, body
     moving = {body["name"] for body in report if body["moving"]}
     assert {f"{side}_arm_{k}_link" for side in ("left", "right") for k in range(1, 8)} <= moving
     assert "torso" not in moving and moving <= arm_links | gripper_links

@@ -59,8 +59,8 @@ def test_the_other_arm_and_held_objects_block_solutions(default_robot: twohands.
         checker.ik("left", target, other_q=right.home, max_solutions=1)
     # The same target is fine once the right arm is out of the way.
     away = np.array([-0.74, -0.5, 0.672, 1.9, -0.322, -0.807, 0.245])
-    if not checker.in_collision(checker.configuration(left.home, away)):
-        assert checker.ik("left", target, other_q=away, max_solutions=1)
+    assert not checker.in_collision(checker.configuration(left.home, away), mode="exact")
+    assert checker.ik("left", target, other_q=away, max_solutions=1)
 
 
 def test_ik_batch_matches_single(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
