@@ -96,7 +96,8 @@ def test_voxel_lookup_round_trips(default_map: ReachabilityMap) -> None:
     np.testing.assert_array_equal(default_map.query("left", inside)[0], counts)
 
 
-def test_same_seed_same_map_and_thread_independence(default_robot: twohands.Robot) -> None:
+def test_same_seed_same_map(default_robot: twohands.Robot) -> None:
+    """Same seed, same map; another seed, another. (Thread counts: test_threads.py.)"""
     settings = ReachSettings(resolution=0.05, samples=50_000, seed=9)
     a = ReachabilityMap.build(default_robot, settings, progress=False)
     b = ReachabilityMap.build(default_robot, settings, progress=False)
