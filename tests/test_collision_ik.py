@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 import twohands
@@ -93,44 +92,24 @@ def test_analytic_branches_at_one_arm_angle(default_robot: twohands.Robot) -> No
 
 
 def test_min_distance_matches_coal(default_robot: twohands.Robot, checker: CollisionChecker) -> None:
-    """The closest pair's distance, against Pinocchio + coal on the same pairs (robot vs obstacles here)."""
-    import coal
+    """The closest pair's distance against coal (through Pinocchio) on the pairs twohands checks
+    (its ACM's, and moving links with obstacles; test_collision_oracle.CoalOracle), both ways:
+    neither side finds a pair closer than the other does."""
+    from test_collision_oracle import CoalOracle
 
     scene = twohands.Scene.default()
-    model = pin.buildModelFromUrdf(str(default_robot.urdf_path))
-    geometry = pin.buildGeomFromUrdf(model, str(default_robot.urdf_path), pin.COLLISION)
-    robot_objects = list(enumerate(geometry.geometryObjects))
-    ids = []
-    for obstacle in scene.obstacles:
-        shape = coal.Box(*obstacle.shape.size)
-        ids.append(geometry.addGeometryObject(pin.GeometryObject(obstacle.name, 0, pin.SE3(obstacle.pose.matrix()), shape)))
-    arm_links = {name for arm in default_robot.arms.values() for name in arm.link_names[1:] + arm.gripper_links}
-    for index, obj in robot_objects:
-        if model.frames[obj.parentFrame].name in arm_links:
-            for o in ids:
-                geometry.addCollisionPair(pin.CollisionPair(index, o))
-    data, geometry_data = model.createData(), pin.GeometryData(geometry)
+    oracle = CoalOracle(default_robot, checker, list(scene.obstacles))
     rng = np.random.default_rng(2)
-    compared = 0
+    compared, to_obstacles = 0, 0
     for _ in range(2000):
         q = checker.configuration(*(a.random_configurations(1, int(rng.integers(1 << 30)))[0] for a in default_robot.arms.values()))
         if checker.in_collision(q, mode="exact"):
             continue
         distance, pair = checker.min_distance(q)
-        full = default_robot.fixed_configuration.copy()
-        full[default_robot.arms["left"].model_q_indices] = q[:7]
-        full[default_robot.arms["right"].model_q_indices] = q[7:]
-        pin_q = pin.neutral(model)
-        for name, value in zip(default_robot.joint_names, full):
-            pin_q[model.joints[model.getJointId(name)].idx_q] = value
-        pin.computeDistances(model, data, geometry, geometry_data, pin_q)
-        obstacle_distance = min(r.min_distance for r in geometry_data.distanceResults)
-        # twohands also measures self pairs and the torso, so it can only be smaller or equal.
-        assert distance <= obstacle_distance + 1e-6
-        if pair is not None and (pair[0] in [o.name for o in scene.obstacles] or pair[1] in [o.name for o in scene.obstacles]):
-            assert distance == pytest.approx(obstacle_distance, abs=1e-6)
-            compared += 1
-    assert compared > 5
+        assert distance == pytest.approx(oracle.distance(q), abs=1e-6), (q.tolist(), pair)
+        compared += 1
+        to_obstacles += pair is not None and bool({*pair} & {o.name for o in scene.obstacles})
+    assert compared > 200 and to_obstacles > 5, (compared, to_obstacles)
 
 
 def test_mesh_obstacles_from_a_scene_file(tmp_path, default_robot: twohands.Robot) -> None:

@@ -100,62 +100,52 @@ def fresh_guesses(data: pin.GeometryData) -> pin.GeometryData:
     return data
 
 
+# twohands' ACM disables a pair as "always" colliding at 95% of 20,000 samples; coal must find it
+# colliding in this share of ALWAYS_SAMPLES uniform samples. The gap is wider than the sampling
+# noise (about 1.3%) because Baxter's lower_forearm-upper_forearm_visual pairs collide in 90% of
+# 2,000 samples in coal, against >= 95% in twohands' (docs/benchmarks.md).
+ALWAYS_FRACTION = 0.85
+ALWAYS_SAMPLES = 500
+
+
+def pinocchio_adjacent(model: pin.Model, links: set[str]) -> set[tuple[str, str]]:
+    """Pairs of links (among ``links``, those with collision geometry) joined directly or through
+    links without geometry, from Pinocchio's tree of frames (link, joint, link, ...)."""
+    pairs = set()
+    for frame in model.frames:
+        if frame.type != pin.FrameType.BODY or frame.name not in links:
+            continue
+        parent = frame.parentFrame
+        while parent != 0:
+            above = model.frames[parent]
+            if above.type == pin.FrameType.BODY and above.name in links:
+                pairs.add(tuple(sorted((frame.name, above.name))))
+                break
+            parent = above.parentFrame
+    return pairs
+
+
 class CoalOracle:
-    """The robot and the obstacles in coal, with the pairs twohands checks.
+    """The robot and the obstacles in coal, with pairs derived apart from twohands' own filter.
 
     The URDF's collision geometry comes through ``pin.buildGeomFromUrdf`` (meshes via assimp);
-    obstacles are coal primitives fixed to the universe. Pairs: robot-robot pairs the ACM keeps
-    (none within one link, none between static links), and moving link-obstacle pairs.
-    A second set, the pairs the ACM disabled as 'never', is checked apart to measure the ACM.
+    obstacles are coal primitives fixed to the universe. A link moves when an arm joint supports
+    it in Pinocchio's model. coal's verdicts check every pair of links that can move relative to
+    each other (and every moving link against every obstacle) except the pairs disabled for a
+    reason established here: adjacent in Pinocchio's tree, given in the SRDF (``srdf_pairs``), or
+    always colliding, which twohands may say of a pair only where coal finds it colliding in
+    ``ALWAYS_FRACTION`` of uniform samples (``always_rates``). So the pairs twohands' sampled ACM
+    disabled as "never" are checked too, and a contact there counts as a miss. The pairs twohands
+    does check (its ACM's, with moving link-obstacle pairs) give ``distance``.
     """
 
-    def __init__(self, robot: twohands.Robot, checker: CollisionChecker, obstacles: list[Obstacle]) -> None:
+    def __init__(self, robot: twohands.Robot, checker: CollisionChecker, obstacles: list[Obstacle], srdf_pairs=(), held: dict | None = None) -> None:
+        """``held`` maps an arm to the object its gripper holds, (shape dict, pose in the TCP
+        frame), as ``checker.attach`` took it: coal checks it against everything but that gripper's links."""
         self.robot = robot
         urdf = str(robot.urdf_path)
         self.model = pin.buildModelFromUrdf(urdf)
         self.data = self.model.createData()
-        package_dirs = [str(example_robot_data_dir().parent.parent)]
-        geometry = pin.buildGeomFromUrdf(self.model, urdf, pin.COLLISION, package_dirs=package_dirs)
-        links = [self.model.frames[g.parentFrame].name for g in geometry.geometryObjects]
-        obstacle_names = set()
-        for item in obstacles:
-            placement = pin.SE3(item.pose.matrix())
-            geometry.addGeometryObject(pin.GeometryObject(item.name, 0, 0, placement, coal_shape(item.shape.model_dump())))
-            links.append(item.name)
-            obstacle_names.add(item.name)
-        self.names = links
-        report = {body["name"]: body for body in checker.sphere_report()}
-        moving = {name for name, body in report.items() if body["moving"]}
-        allowed = checker.allowed_pairs()
-        missing = set(links) - set(report) - obstacle_names
-        assert not missing, f"coal geometry on links twohands has no collision body for: {missing}"
-
-        checked, never = [], []
-        for i in range(len(links)):
-            for j in range(i + 1, len(links)):
-                a, b = links[i], links[j]
-                if a == b:
-                    continue
-                if a in obstacle_names or b in obstacle_names:
-                    # Obstacle-obstacle and obstacle-static link pairs cannot change: not checked.
-                    link = b if a in obstacle_names else a
-                    if link in moving:
-                        checked.append((i, j))
-                    continue
-                if a not in moving and b not in moving:
-                    continue
-                reason = allowed.get(tuple(sorted((a, b))))
-                if reason is None:
-                    checked.append((i, j))
-                elif reason == "never":
-                    never.append((i, j))
-        self.obstacle_pairs = [(i, j) for i, j in checked if links[i] in obstacle_names or links[j] in obstacle_names]
-        self.checked_names = [(links[i], links[j]) for i, j in checked]
-        self.never_names = [(links[i], links[j]) for i, j in never]
-        self.geometry, self.geometry_data = self._with_pairs(geometry, checked)
-        self.never, self.never_data = self._with_pairs(geometry, never)
-        self.obstacles, self.obstacles_data = self._with_pairs(geometry, self.obstacle_pairs)
-
         # twohands' dual configuration (left arm, right arm) to Pinocchio's q; other joints stay
         # at twohands' fixed configuration (fingers, head).
         self.base = robot.fixed_configuration.copy()
@@ -165,6 +155,78 @@ class CoalOracle:
         self.joints = [self.model.joints[self.model.getJointId(name)] for name in robot.joint_names]
         assert all(joint.nq == 1 for joint in self.joints), "continuous joints would need (cos, sin)"
         self.q_index = np.array([joint.idx_q for joint in self.joints])
+        package_dirs = [str(example_robot_data_dir().parent.parent)]
+        geometry = pin.buildGeomFromUrdf(self.model, urdf, pin.COLLISION, package_dirs=package_dirs)
+        links = [self.model.frames[g.parentFrame].name for g in geometry.geometryObjects]
+        arm_joints = {self.model.getJointId(name) for arm in robot.arms.values() for name in arm.joint_names}
+        self.moving = {self.model.frames[g.parentFrame].name for g in geometry.geometryObjects if arm_joints & set(self.model.supports[g.parentJoint])}
+        self.adjacent = pinocchio_adjacent(self.model, set(links))
+        obstacle_names = set()
+        for item in obstacles:
+            placement = pin.SE3(item.pose.matrix())
+            geometry.addGeometryObject(pin.GeometryObject(item.name, 0, 0, placement, coal_shape(item.shape.model_dump())))
+            links.append(item.name)
+            obstacle_names.add(item.name)
+        # A held object rides on the TCP's frame (twohands' TCP may add an offset to its link).
+        exempt = set()
+        pin.framesForwardKinematics(self.model, self.data, self.q(np.concatenate([arm.home for arm in robot.arms.values()])))
+        for arm_name, (shape, object_in_tcp) in (held or {}).items():
+            arm = robot.arms[arm_name]
+            frame_id = self.model.getFrameId(arm.tcp_link)
+            frame = self.model.frames[frame_id]
+            offset = self.data.oMf[frame_id].inverse() * pin.SE3(arm.fk(arm.home))
+            name = f"object held by {arm_name}"
+            placement = frame.placement * offset * pin.SE3(np.asarray(object_in_tcp, dtype=float))
+            geometry.addGeometryObject(pin.GeometryObject(name, frame.parentJoint, frame_id, placement, coal_shape(shape)))
+            links.append(name)
+            self.moving.add(name)
+            exempt |= {tuple(sorted((name, link))) for link in arm.gripper_links}
+        held_names = {name for name in links if name.startswith("object held by ")}
+        self.names = links
+        report = {body["name"]: body for body in checker.sphere_report()}
+        missing = set(links) - set(report) - obstacle_names - held_names
+        assert not missing, f"coal geometry on links twohands has no collision body for: {missing}"
+        self.twohands_moving = {name for name, body in report.items() if body["moving"]}
+        self.allowed = {pair: reason for pair, reason in checker.allowed_pairs().items()}
+        user = {tuple(sorted(pair)) for pair in srdf_pairs}
+
+        # Pairs that can move relative to each other: a moving link with any other link, a moving
+        # link with an obstacle (obstacle-obstacle and obstacle-static pairs cannot change).
+        candidates = [
+            (i, j)
+            for i in range(len(links))
+            for j in range(i + 1, len(links))
+            if links[i] != links[j] and (links[i] in self.moving or links[j] in self.moving) and tuple(sorted((links[i], links[j]))) not in exempt
+        ]
+        self.candidates = candidates
+        self.geometry_all, self.data_all = self._with_pairs(geometry, candidates)
+        self.always_rates = self._collision_rates([(i, j) for i, j in candidates if not {links[i], links[j]} & (obstacle_names | held_names)])
+        always = {pair for pair, rate in self.always_rates.items() if rate >= ALWAYS_FRACTION}
+        disabled = self.adjacent | user | {pair for pair in always if self.allowed.get(pair) == "always"}
+        checked = [(i, j) for i, j in candidates if tuple(sorted((links[i], links[j]))) not in disabled]
+        kept = [(i, j) for i, j in candidates if {links[i], links[j]} & (obstacle_names | held_names) or tuple(sorted((links[i], links[j]))) not in self.allowed]
+        never = [(i, j) for i, j in candidates if self.allowed.get(tuple(sorted((links[i], links[j])))) == "never"]
+        self.obstacle_pairs = [(i, j) for i, j in checked if links[i] in obstacle_names or links[j] in obstacle_names]
+        self.checked_names = [(links[i], links[j]) for i, j in checked]
+        self.never_names = [(links[i], links[j]) for i, j in never]
+        self.geometry, self.geometry_data = self._with_pairs(geometry, checked)
+        self.kept, self.kept_data = self._with_pairs(geometry, kept)
+        self.never, self.never_data = self._with_pairs(geometry, never)
+        self.obstacles, self.obstacles_data = self._with_pairs(geometry, self.obstacle_pairs)
+
+
+    def _collision_rates(self, pairs: list[tuple[int, int]]) -> dict[tuple[str, str], float]:
+        """Per link pair, the share of ``ALWAYS_SAMPLES`` uniform configurations where coal finds it in collision."""
+        if not pairs:
+            return {}
+        model, data = self._with_pairs(self.geometry_all, pairs)
+        names = [tuple(sorted((self.names[i], self.names[j]))) for i, j in pairs]
+        hits: Counter = Counter()
+        left, right = self.robot.arms["left"], self.robot.arms["right"]
+        for dual_q in np.hstack([left.random_configurations(ALWAYS_SAMPLES, seed=101), right.random_configurations(ALWAYS_SAMPLES, seed=102)]):
+            pin.computeCollisions(self.model, self.data, model, data, self.q(dual_q), False)
+            hits.update({names[k] for k, r in enumerate(data.collisionResults) if r.isCollision()})
+        return {pair: hits[pair] / ALWAYS_SAMPLES for pair in set(names)}
 
     @staticmethod
     def _with_pairs(geometry: pin.GeometryModel, pairs: list) -> tuple[pin.GeometryModel, pin.GeometryData]:
@@ -204,10 +266,9 @@ class CoalOracle:
         return min(r.min_distance for r in self.obstacles_data.distanceResults)
 
     def distance(self, dual_q: np.ndarray) -> float:
-        """Smallest distance over every checked pair."""
-        model = self.geometry
-        pin.computeDistances(self.model, self.data, model, self.geometry_data, self.q(dual_q))
-        return min(r.min_distance for r in self.geometry_data.distanceResults)
+        """Smallest distance over the pairs twohands checks (its ACM's, and moving links with obstacles)."""
+        pin.computeDistances(self.model, self.data, self.kept, self.kept_data, self.q(dual_q))
+        return min(r.min_distance for r in self.kept_data.distanceResults)
 
 
 def signed_distance(points: np.ndarray, item: Obstacle) -> np.ndarray:
@@ -296,9 +357,9 @@ class OracleResult:
     near_fp_obstacle: int  # near, coal-free, and fast flags a link-obstacle pair
     exact_disagreements: int
     exact_extra: list
-    never_only: int
+    never_contacts: int  # configurations where coal finds a pair twohands disabled as 'never' in contact
     fp_pairs: list  # most frequent pairs fast flags in coal-free configurations
-    never_pairs: list  # most frequent 'never' pairs coal finds colliding where the checked pairs are free
+    never_pairs: list  # most frequent 'never' pairs coal finds in contact
     obstacle_hits: dict  # per obstacle: configurations where coal finds it in collision
 
     @property
@@ -321,15 +382,15 @@ class OracleResult:
             f"near obstacles (< {NEAR_DISTANCE * 100:.0f} cm): {self.near_fp_rate:.1%} ({self.near_fp}/{self.near_free}), "
             f"with a link-obstacle pair flagged {self.near_fp_obstacle_rate:.1%} ({self.near_fp_obstacle}); "
             f"exact disagreements {self.exact_disagreements} (coal distance >= {EXACT_TOLERANCE:g} m: {len(self.exact_extra)}); "
-            f"coal collisions only in ACM 'never' pairs: {self.never_only} {self.never_pairs}; "
+            f"coal contacts in ACM 'never' pairs: {self.never_contacts} {self.never_pairs}; "
             f"top pairs collisions(q, 'fast') reports in fast FPs: {self.fp_pairs}"
         )
 
 
-def run_oracle(robot: twohands.Robot, obstacles: list[Obstacle], case: str, seed: int, srdf=None, samples: int = SAMPLES) -> tuple[OracleResult, CoalOracle, CollisionChecker, np.ndarray]:
+def run_oracle(robot: twohands.Robot, obstacles: list[Obstacle], case: str, seed: int, srdf=None, srdf_pairs=(), samples: int = SAMPLES) -> tuple[OracleResult, CoalOracle, CollisionChecker, np.ndarray]:
     checker = CollisionChecker(robot, srdf=srdf)
     checker.set_obstacles(obstacles)
-    oracle = CoalOracle(robot, checker, obstacles)
+    oracle = CoalOracle(robot, checker, obstacles, srdf_pairs)
     q, _ = sample_configurations(robot, obstacles, samples, seed)
     fast = checker.check_batch(q, "fast")
     exact = checker.check_batch(q, "exact")
@@ -355,7 +416,7 @@ def run_oracle(robot: twohands.Robot, obstacles: list[Obstacle], case: str, seed
                 obstacle_hits[name] += 1
 
     never_pairs: Counter = Counter()
-    for i in np.flatnonzero(never_hit & ~coal_hit):
+    for i in np.flatnonzero(never_hit):
         never_pairs.update(oracle.colliding_never_pairs(q[i]))
 
     missed = np.flatnonzero(coal_hit & ~(fast & exact))
@@ -376,7 +437,7 @@ def run_oracle(robot: twohands.Robot, obstacles: list[Obstacle], case: str, seed
         near_fp_obstacle=near_obstacle,
         exact_disagreements=len(disagreements),
         exact_extra=exact_extra,
-        never_only=int((never_hit & ~coal_hit).sum()),
+        never_contacts=int(never_hit.sum()),
         fp_pairs=fp_pairs.most_common(4),
         never_pairs=never_pairs.most_common(4),
         obstacle_hits=obstacle_hits,
@@ -408,7 +469,7 @@ def results() -> dict:
     return {}
 
 
-def result_for(request: pytest.FixtureRequest, results: dict, case: str) -> OracleResult:
+def outcome_for(request: pytest.FixtureRequest, results: dict, case: str) -> tuple[OracleResult, CoalOracle]:
     if case not in results:
         robot_fixture, scene, pairs, _ = CASES[case]
         robot = request.getfixturevalue(robot_fixture)
@@ -416,8 +477,52 @@ def result_for(request: pytest.FixtureRequest, results: dict, case: str) -> Orac
         if pairs is not None:
             srdf = request.getfixturevalue("tmp_path_factory").mktemp("srdf") / "disabled.srdf"
             srdf.write_text(srdf_text(pairs))
-        results[case] = run_oracle(robot, SCENES[scene](), case, seed=11 + list(CASES).index(case), srdf=srdf)[0]
+        results[case] = run_oracle(robot, SCENES[scene](), case, seed=11 + list(CASES).index(case), srdf=srdf, srdf_pairs=pairs or ())[:2]
     return results[case]
+
+
+def result_for(request: pytest.FixtureRequest, results: dict, case: str) -> OracleResult:
+    return outcome_for(request, results, case)[0]
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_disabled_pairs_have_reasons_coal_confirms(request: pytest.FixtureRequest, results: dict, case: str) -> None:
+    """The pairs twohands never checks, against what Pinocchio and coal say of them: adjacent
+    links are adjacent in Pinocchio's tree, pairs of static links are static there, "always"
+    colliding pairs collide in at least ALWAYS_FRACTION of coal's uniform samples, and the SRDF's
+    pairs are the SRDF's. (Pairs disabled as "never": the next test.)"""
+    oracle = outcome_for(request, results, case)[1]
+    reasons: dict = {}
+    for pair, reason in oracle.allowed.items():
+        reasons.setdefault(reason, set()).add(tuple(sorted(pair)))
+    assert oracle.twohands_moving == oracle.moving
+    assert reasons.get("adjacent", set()) == oracle.adjacent
+    links = {name for name in oracle.names if name in oracle.twohands_moving or name in {b for pair in oracle.allowed for b in pair}}
+    static = {tuple(sorted((a, b))) for a in links for b in links if a < b and a not in oracle.moving and b not in oracle.moving} - oracle.adjacent
+    assert reasons.get("static", set()) == static
+    weak = {pair: oracle.always_rates.get(pair, 0.0) for pair in reasons.get("always", set()) if oracle.always_rates.get(pair, 0.0) < ALWAYS_FRACTION}
+    assert not weak, f"pairs twohands disables as always colliding that coal finds colliding less often: {weak}"
+    srdf = {tuple(sorted(pair)) for pair in CASES[case][2] or ()}
+    assert reasons.get("user", set()) <= srdf <= set(oracle.allowed)
+    assert reasons.get("never"), "no pair disabled as 'never': the test below would prove nothing"
+
+
+# Found by the test below, and left open: on Baxter the sampled ACM disables as "never" pairs that
+# its 20,000 uniform samples never bring together but coal finds in contact among the oracle's
+# samples (which put grippers near obstacles and near each other): a hand and the sonar ring or
+# the head, an upper elbow and its own gripper's finger tip (2 and 5 configurations of 10,000).
+# Twohands flags those configurations anyway (other pairs collide there), so no false negative
+# is counted, but a pair disabled as "never" must not be in contact at all.
+NEVER_CONTACTS_FOUND = {"baxter/baxter", "baxter_srdf/baxter"}
+
+
+@pytest.mark.parametrize(
+    "case",
+    [pytest.param(case, marks=pytest.mark.xfail(strict=True, reason="the sampled ACM's 'never' pairs on Baxter: see NEVER_CONTACTS_FOUND")) if case in NEVER_CONTACTS_FOUND else case for case in CASES],
+)
+def test_no_coal_contact_in_a_pair_disabled_as_never(request: pytest.FixtureRequest, results: dict, case: str) -> None:
+    result = result_for(request, results, case)
+    assert result.never_contacts == 0, f"coal finds pairs disabled as 'never' in contact: {result.summary()}"
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -451,3 +556,49 @@ def test_every_obstacle_is_exercised(request: pytest.FixtureRequest, results: di
     """Each box and cylinder (rotated ones included) is hit often, so both sides' shape conventions are compared."""
     result = result_for(request, results, case)
     assert min(result.obstacle_hits.values()) > 20, f"coal collisions per obstacle: {result.obstacle_hits}"
+
+
+MOTION_STEP = 0.02  # rad: check_motions' default max_step
+HELD_BOTTLE = ({"type": "cylinder", "radius": 0.035, "length": 0.22}, np.array([[1.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.09], [0, 0, 0, 1]]))
+
+
+def segment_states(start: np.ndarray, end: np.ndarray, max_step: float) -> np.ndarray:
+    """The states a motion check visits: start + (end - start)·k/n, k = 0..n, n steps of at most
+    ``max_step`` in the joint that moves most (docs/collision.md)."""
+    steps = max(1, int(np.ceil(np.abs(end - start).max() / max_step)))
+    return start + (end - start) * (np.arange(steps + 1) / steps)[:, None]
+
+
+@pytest.mark.parametrize("holding", [False, True], ids=["empty", "holding"])
+def test_motion_checks_agree_with_coal_at_their_states(default_robot: twohands.Robot, holding: bool) -> None:
+    """``check_motions`` against coal at the very states it visits: a segment coal finds in
+    collision at any of them is flagged in both modes, and exact mode flags only segments with a
+    state that coal finds in contact or within EXACT_TOLERANCE. With a bottle held in the left hand
+    and one in the right, in the shelf scene, the segments starting near obstacles."""
+    obstacles = default_robot_shelf_scene()
+    checker = CollisionChecker(default_robot)
+    checker.set_obstacles(obstacles)
+    held = {"left": HELD_BOTTLE, "right": HELD_BOTTLE} if holding else {}
+    for arm, (shape, pose) in held.items():
+        checker.attach(arm, shape, pose, name=f"bottle_{arm}")
+    oracle = CoalOracle(default_robot, checker, obstacles, held=held)
+    # Segments from free states (most samples collide), 400 of them.
+    starts, _ = sample_configurations(default_robot, obstacles, 4000, seed=31)
+    starts = starts[~checker.check_batch(starts, "fast")][:400]
+    assert len(starts) == 400
+    rng = np.random.default_rng(32)
+    ends = np.clip(starts + rng.uniform(-0.3, 0.3, starts.shape), checker.configuration(*(a.lower for a in default_robot.arms.values())), checker.configuration(*(a.upper for a in default_robot.arms.values())))
+    coal_hit, near = [], []
+    for start, end in zip(starts, ends):
+        states = segment_states(start, end, MOTION_STEP)
+        coal_hit.append(any(oracle.collides(state) for state in states))
+        near.append(coal_hit[-1] or min(oracle.distance(state) for state in states) < EXACT_TOLERANCE)
+    coal_hit, near = np.array(coal_hit), np.array(near)
+    assert 100 < coal_hit.sum() < len(starts) - 100, coal_hit.sum()
+    for mode in ("fast", "exact"):
+        flags = checker.check_motions(starts, ends, MOTION_STEP, mode)
+        missed = np.flatnonzero(coal_hit & ~flags)
+        assert not missed.size, f"{mode}: segments coal finds in collision at a checked state that twohands calls free: {missed[:10]}"
+        if mode == "exact":
+            extra = np.flatnonzero(flags & ~near)
+            assert not extra.size, f"exact mode flags segments coal finds free by >= {EXACT_TOLERANCE} m at every state: {extra[:10]}"

@@ -56,7 +56,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict:
         if count is not None:
             env["RAYON_NUM_THREADS"] = count
         path = directory / f"run-{count or 'default'}.npz"
-        result = subprocess.run([sys.executable, "-c", CHILD, str(path)], env=env, capture_output=True, text=True, timeout=300)
+        result = subprocess.run([sys.executable, "-c", CHILD, str(path)], env=env, capture_output=True, text=True, timeout=300, check=False)
         assert result.returncode == 0, result.stderr
         with np.load(path) as stored:
             found[count] = {key: stored[key] for key in stored.files}
