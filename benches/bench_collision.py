@@ -171,7 +171,10 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--no-baxter", action="store_true")
     parser.add_argument("--no-default", action="store_true", help="skip the default robot (Baxter only)")
+    parser.add_argument("--quick", action="store_true", help="tiny sizes, one repeat: checks that the bench runs (CI), measures nothing")
     args = parser.parse_args()
+    if args.quick:
+        args.batch, args.single, args.coal, args.segments, args.repeats = 2_000, 100, 100, 40, 1
     os.environ.setdefault("TWOHANDS_CACHE_DIR", str(Path("/tmp") / f"twohands-bench-cache-{os.getpid()}"))
 
     lines = [f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, pin {pin.__version__}"]

@@ -77,7 +77,10 @@ def main() -> None:
     parser.add_argument("--targets", type=int, default=100_000)
     parser.add_argument("--pinocchio-targets", type=int, default=300)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="tiny sizes, one repeat: checks that the bench runs (CI), measures nothing")
     args = parser.parse_args()
+    if args.quick:
+        args.targets, args.pinocchio_targets, args.repeats = 2_000, 10, 1
 
     robot = twohands.Robot.default()
     arm = robot.arms["left"]

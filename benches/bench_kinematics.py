@@ -46,7 +46,10 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=2_000_000)
     parser.add_argument("--pinocchio-samples", type=int, default=20_000)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--quick", action="store_true", help="tiny sizes, one repeat: checks that the bench runs (CI), measures nothing")
     args = parser.parse_args()
+    if args.quick:
+        args.samples, args.pinocchio_samples, args.repeats = 20_000, 200, 1
 
     robot = twohands.Robot.default()
     arm = robot.arms["left"]

@@ -41,11 +41,16 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--pinocchio-samples", type=int, default=20_000, help="per arm")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--samples", type=int, default=2_000_000, help="per arm, for the plain map")
+    parser.add_argument("--default-samples", type=int, default=None, help="per arm, for the default map (default: ReachSettings's)")
+    parser.add_argument("--quick", action="store_true", help="tiny sizes, one repeat: checks that the bench runs (CI), measures nothing")
     args = parser.parse_args()
+    if args.quick:
+        args.samples, args.default_samples, args.pinocchio_samples, args.repeats = 20_000, 20_000, 200, 1
     robot = twohands.Robot.default()
     # Issue 3's comparison: the paper's plain map (no sample filter), 2 M samples per arm, the same
     # work per sample as the Pinocchio loop below.
-    settings = ReachSettings(samples=2_000_000, self_collision=False)
+    settings = ReachSettings(samples=args.samples, self_collision=False)
     times = []
     for _ in range(args.repeats):
         start = time.perf_counter()
@@ -56,7 +61,7 @@ def main() -> None:
     pin_time = pinocchio_build(robot, reach_map, args.pinocchio_samples)
     pin_rate = 2 * args.pinocchio_samples / pin_time
     change = convergence(robot, settings)
-    default = ReachSettings()
+    default = ReachSettings() if args.default_samples is None else ReachSettings(samples=args.default_samples)
     start = time.perf_counter()
     default_map = ReachabilityMap.build(robot, default, progress=False)
     default_seconds = time.perf_counter() - start
