@@ -15,9 +15,7 @@ use syn::{parse_macro_input, parse_quote, Block, ImplItem, Item, ReturnType, Sig
 pub fn boundary(attribute: TokenStream, item: TokenStream) -> TokenStream {
     if !attribute.is_empty() {
         let message = "#[boundary] takes no arguments";
-        return syn::Error::new(proc_macro2::Span::call_site(), message)
-            .to_compile_error()
-            .into();
+        return syn::Error::new(proc_macro2::Span::call_site(), message).to_compile_error().into();
     }
     let mut item = parse_macro_input!(item as Item);
     match &mut item {
@@ -31,9 +29,7 @@ pub fn boundary(attribute: TokenStream, item: TokenStream) -> TokenStream {
         Item::Fn(function) => wrap(&mut function.sig, &mut function.block),
         _ => {
             let message = "#[boundary] goes on a #[pymethods] impl block or a #[pyfunction]";
-            return syn::Error::new(proc_macro2::Span::call_site(), message)
-                .to_compile_error()
-                .into();
+            return syn::Error::new(proc_macro2::Span::call_site(), message).to_compile_error().into();
         }
     }
     quote!(#item).into()

@@ -47,11 +47,7 @@ fn inject_panic(site: Option<&str>) -> PyResult<()> {
         None => 0,
         Some("entry") => Site::Entry as u8,
         Some("without_gil") => Site::WithoutGil as u8,
-        Some(other) => {
-            return Err(PyValueError::new_err(format!(
-                "site: expected 'entry', 'without_gil' or None, got '{other}'"
-            )))
-        }
+        Some(other) => return Err(PyValueError::new_err(format!("site: expected 'entry', 'without_gil' or None, got '{other}'"))),
     };
     INJECTED.store(code, Ordering::Relaxed);
     Ok(())
