@@ -11,9 +11,9 @@ use twohands_core::kinematics::{self, ArmChain, ChainData, Threads};
 use twohands_core::math::Frame;
 use twohands_core::model::{Robot, RobotConfig};
 
-use twohands_py_boundary::boundary;
 use crate::arrays::{matrix, vector};
 use crate::errors::{detached, guarded};
+use twohands_py_boundary::boundary;
 
 fn frame_to_array(frame: &Frame) -> Array2<f64> {
     let mut out = Array2::zeros((4, 4));
@@ -78,12 +78,8 @@ impl PyRobot {
     }
 
     fn arm(&self, name: &str) -> PyResult<PyArm> {
-        let index = guarded(|| self.inner.arm(name).map(|_| ()))
-            .map(|_| self.inner.arms.iter().position(|a| a.name == name).expect("found above"))?;
-        Ok(PyArm {
-            robot: self.inner.clone(),
-            index,
-        })
+        let index = guarded(|| self.inner.arm(name).map(|_| ())).map(|_| self.inner.arms.iter().position(|a| a.name == name).expect("found above"))?;
+        Ok(PyArm { robot: self.inner.clone(), index })
     }
 
     /// World pose of every link (L, 4, 4), in `link_names` order, for a full configuration.
@@ -104,9 +100,7 @@ impl PyRobot {
     fn link_geometry<'py>(&self, py: Python<'py>, link: &str, kind: &str) -> PyResult<Vec<Bound<'py, PyDict>>> {
         use twohands_core::model::Shape;
         let model = &self.inner.model;
-        let id = model
-            .link_id(link)
-            .ok_or_else(|| pyo3::exceptions::PyValueError::new_err(format!("link: unknown link '{link}'")))?;
+        let id = model.link_id(link).ok_or_else(|| pyo3::exceptions::PyValueError::new_err(format!("link: unknown link '{link}'")))?;
         let geometries = match kind {
             "collision" => &model.links[id].collision,
             "visual" => &model.links[id].visual,

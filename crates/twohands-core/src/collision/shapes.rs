@@ -18,13 +18,23 @@ pub struct TriangleMesh {
 
 #[derive(Clone, Debug)]
 pub enum Primitive {
-    Sphere { radius: f64 },
+    Sphere {
+        radius: f64,
+    },
     /// Half extents along x, y, z.
-    Box { half: [f64; 3] },
+    Box {
+        half: [f64; 3],
+    },
     /// Along z, centred.
-    Cylinder { radius: f64, half_length: f64 },
+    Cylinder {
+        radius: f64,
+        half_length: f64,
+    },
     /// Along z, centred; `half_length` is the half length of the core segment.
-    Capsule { radius: f64, half_length: f64 },
+    Capsule {
+        radius: f64,
+        half_length: f64,
+    },
     Mesh(Arc<TriangleMesh>),
 }
 
@@ -122,7 +132,8 @@ impl Primitive {
             Primitive::Capsule { radius, half_length } => (SharedShape::capsule_z(*half_length, *radius), Frame::IDENTITY),
             Primitive::Mesh(mesh) => {
                 let vertices = mesh.vertices.iter().map(|v| PVector::new(v[0], v[1], v[2])).collect();
-                let shape = SharedShape::trimesh(vertices, mesh.triangles.clone()).map_err(|e| Error::invalid("mesh", format!("cannot build a triangle mesh: {e:?}")))?;
+                let shape = SharedShape::trimesh(vertices, mesh.triangles.clone())
+                    .map_err(|e| Error::invalid("mesh", format!("cannot build a triangle mesh: {e:?}")))?;
                 (shape, Frame::IDENTITY)
             }
         })
