@@ -21,6 +21,7 @@ use crate::ik::{IkError, PyArmIk};
 use crate::locks;
 use crate::robot::PyRobot;
 use twohands_core::ik::{self, IkSettings, Ranking};
+use twohands_py_boundary::boundary;
 
 type MeshArrays<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>);
 /// An obstacle as the Python wrapper passes it: name, shape kind, parameters, row-major pose, mesh.
@@ -179,6 +180,7 @@ fn mode(name: &str) -> PyResult<CheckMode> {
     guarded(|| CheckMode::parse(name))
 }
 
+#[boundary]
 #[pymethods]
 impl PyCollisionChecker {
     /// `meshes` maps each collision mesh path of the URDF to (vertices, faces); `cache_json` is a
@@ -629,6 +631,7 @@ impl PyCollisionChecker {
     }
 }
 
+#[boundary]
 #[pyfunction]
 pub fn srdf_disabled_pairs(text: &str) -> PyResult<Vec<(String, String)>> {
     guarded(|| collision::srdf_disabled_pairs(text))

@@ -10,6 +10,7 @@ use twohands_core::math::Frame;
 use crate::arrays::rows_slice;
 use crate::errors::guarded;
 use crate::reach::PyReachMap;
+use twohands_py_boundary::boundary;
 
 fn pose(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Frame> {
     if array.shape() != [4, 4] {
@@ -40,6 +41,7 @@ fn arm_dict<'py>(py: Python<'py>, state: &ArmAtPose) -> PyResult<Bound<'py, PyDi
 }
 
 /// Strategy, reason, per-arm map values and (for handovers) ranked handover candidates.
+#[boundary]
 #[pyfunction]
 #[pyo3(signature = (map, start, goal, start_usable, goal_usable, criterion = "average", vicinity_voxels = 3.0, max_candidates = 100))]
 #[allow(clippy::too_many_arguments)]
@@ -101,6 +103,7 @@ fn selection_dict<'py>(py: Python<'py>, selection: &HandoverSelection) -> PyResu
 }
 
 /// Ranked handover candidates near the segment from `start` to `goal`, whatever the strategy.
+#[boundary]
 #[pyfunction]
 #[pyo3(signature = (map, start, goal, criterion = "average", vicinity_voxels = 3.0, max_candidates = 100))]
 pub fn handover_candidates<'py>(

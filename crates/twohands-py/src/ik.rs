@@ -12,6 +12,7 @@ use twohands_core::Error;
 use crate::arrays::{matrix, vector};
 use crate::errors::{detached, guarded, to_py, TwohandsError};
 use crate::robot::PyRobot;
+use twohands_py_boundary::boundary;
 
 create_exception!(_core, IkError, TwohandsError, "No inverse-kinematics solution for a target pose (out of reach, or none within the joint limits).");
 
@@ -130,6 +131,7 @@ fn settings(
     })
 }
 
+#[boundary]
 #[pymethods]
 impl PyArmIk {
     /// IK of arm `arm` of a loaded robot, on its own chain.

@@ -15,6 +15,7 @@ use crate::collision::PyCollisionChecker;
 use crate::errors::{detached, guarded};
 use crate::locks;
 use crate::robot::PyRobot;
+use twohands_py_boundary::boundary;
 
 #[pyclass(name = "ReachBuilder", module = "twohands._core", frozen)]
 pub struct PyReachBuilder {
@@ -37,6 +38,7 @@ impl PyReachBuilder {
     }
 }
 
+#[boundary]
 #[pymethods]
 impl PyReachBuilder {
     /// With `checker`, samples where an arm hits itself or the torso are left out.
@@ -102,6 +104,7 @@ fn arm_index(map: &ReachMap, name: &str) -> PyResult<usize> {
     guarded(|| map.arm_index(name))
 }
 
+#[boundary]
 #[pymethods]
 impl PyReachMap {
     /// Rebuilds a map from stored arrays (flat, in grid order).

@@ -13,6 +13,7 @@ use twohands_core::model::{Robot, RobotConfig};
 
 use crate::arrays::{matrix, vector};
 use crate::errors::{detached, guarded};
+use twohands_py_boundary::boundary;
 
 fn frame_to_array(frame: &Frame) -> Array2<f64> {
     let mut out = Array2::zeros((4, 4));
@@ -25,6 +26,7 @@ pub struct PyRobot {
     pub inner: Arc<Robot>,
 }
 
+#[boundary]
 #[pymethods]
 impl PyRobot {
     /// Loads `urdf_path` with a config given as YAML text; `config_origin` names it in errors.
@@ -153,6 +155,7 @@ impl PyArm {
     }
 }
 
+#[boundary]
 #[pymethods]
 impl PyArm {
     #[getter]
