@@ -24,6 +24,8 @@ from twohands.collision import CollisionChecker
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from conftest import BAXTER_CONFIG, example_robot_data_dir  # noqa: E402
 from test_collision_oracle import BAXTER_SRDF_PAIRS, CoalOracle, baxter_scene, srdf_text  # noqa: E402
+from test_continuous_motion import segments as thin_segments  # noqa: E402
+from test_continuous_motion import thin_scene  # noqa: E402
 
 
 def best_of(repeats: int, function) -> float:
@@ -138,6 +140,13 @@ def bench_robot(label: str, robot: twohands.Robot, obstacles: list, args, srdf=N
                 seconds = best_of(args.repeats, lambda: checker.check_motions_counted(starts, ends, 0.01, mode, threads))
                 name = "1 thread" if threads == 1 else "all threads"
                 lines.append(f"| {mode}, {name} | {states:,} | {seconds / states * 1e9:.0f} | {seconds / len(starts) * 1e6:.2f} | {flags.mean():.1%} |")
+        # Continuous checks (every configuration between the states too), beside discrete ones.
+        for mode in ("fast", "exact"):
+            discrete = best_of(args.repeats, lambda: checker.check_motions(starts, ends, 0.01, mode, 1))
+            flags = checker.check_motions(starts, ends, 0.01, mode, 1, continuous=True)
+            continuous = best_of(args.repeats, lambda: checker.check_motions(starts, ends, 0.01, mode, 1, continuous=True))
+            per_segment = continuous / len(starts) * 1e6
+            lines.append(f"| {mode}, 1 thread, continuous (depth tolerance 10 µm) | | | {per_segment:.2f} ({continuous / discrete:.1f}× discrete) | {flags.mean():.1%} |")
         flags, _ = checker.check_motions_counted(starts, ends, 0.01, "fast", 1)
         for label, keep in (("free segments", ~flags), ("colliding segments", flags)):
             if keep.any():
@@ -161,6 +170,27 @@ def bench_robot(label: str, robot: twohands.Robot, obstacles: list, args, srdf=N
     return lines
 
 
+def bench_thin_plates(robot: twohands.Robot, args) -> list[str]:
+    """Discrete against continuous checks near contact: the short segments of
+    tests/test_continuous_motion.py, near and through 5 mm plates and thin rods."""
+    obstacles = thin_scene()
+    checker = CollisionChecker(robot)
+    checker.set_obstacles(obstacles)
+    starts, ends = thin_segments(robot, checker, obstacles, args.segments, seed=5)
+    lines = [f"\n| thin plates and rods ({len(starts)} segments of 0.02-0.12 rad, 1 thread) | median µs/segment | mean µs/segment | segments flagged |", "|---|---:|---:|---:|"]
+    for mode in ("fast", "exact"):
+        for continuous in (False, True):
+            flags = checker.check_motions(starts, ends, 0.02, mode, 1, continuous=continuous)
+            times = []
+            for a, b in zip(starts, ends):
+                begin = time.perf_counter()
+                checker.check_motion(a, b, 0.02, mode, continuous=continuous)
+                times.append(time.perf_counter() - begin)
+            name = "continuous (10 µm)" if continuous else "discrete, step 0.02 rad"
+            lines.append(f"| {mode}, {name} | {np.median(times) * 1e6:.2f} | {np.mean(times) * 1e6:.2f} | {flags.mean():.1%} |")
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--batch", type=int, default=200_000)
@@ -181,6 +211,7 @@ def main() -> None:
     robot = twohands.Robot.default()
     if not args.no_default:
         lines += bench_robot("Default robot, default scene (table + cart)", robot, list(twohands.Scene.default().obstacles), args)
+        lines += bench_thin_plates(robot, args)
     if not args.no_baxter:
         baxter = twohands.Robot.from_urdf(example_robot_data_dir() / "baxter_description" / "urdf" / "baxter.urdf", BAXTER_CONFIG)
         srdf = Path(os.environ["TWOHANDS_CACHE_DIR"]) / "baxter-bench.srdf"
