@@ -16,6 +16,7 @@ import threading
 
 import numpy as np
 import pytest
+
 import twohands
 from twohands import _core
 

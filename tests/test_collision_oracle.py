@@ -18,7 +18,6 @@ from __future__ import annotations
 import warnings
 from collections import Counter
 from dataclasses import dataclass
-from pathlib import Path
 
 import coal
 import numpy as np

@@ -65,6 +65,14 @@ def segments(robot: twohands.Robot, checker: CollisionChecker, obstacles: list, 
     return start[free], end[free]
 
 
+def reference(checker: CollisionChecker, start: np.ndarray, end: np.ndarray, mode: str) -> np.ndarray:
+    """What a continuous check must flag: a contact at any state of a fine exact check, and in
+    fast mode also whatever fast mode flags at the states of the discrete check (fast mode checks
+    the states in fast mode, the segment between them exactly)."""
+    dense = checker.check_motions(start, end, FINE_STEP, "exact")
+    return dense | checker.check_motions(start, end, 0.02, "fast") if mode == "fast" else dense
+
+
 @pytest.fixture(scope="module")
 def thin(default_robot: twohands.Robot):
     obstacles = thin_scene()
@@ -97,7 +105,7 @@ def test_continuous_checks_miss_nothing_coal_finds(default_robot: twohands.Robot
 def test_continuous_checks_flag_what_dense_state_checks_flag_and_little_more(thin, mode: str) -> None:
     checker, _, start, end = thin
     continuous = checker.check_motions(start, end, 0.02, mode, continuous=True)
-    dense = checker.check_motions(start, end, FINE_STEP, mode)
+    dense = reference(checker, start, end, mode)
     missed = np.flatnonzero(dense & ~continuous)
     assert missed.size == 0, f"segments a {FINE_STEP} rad state check flags, called free: {missed[:10]}"
     # What it flags beyond them: contacts between the fine states, or within the depth tolerance.
@@ -124,7 +132,7 @@ def test_continuous_checks_with_held_objects(held, mode: str) -> None:
     checker, start, end = held
     assert len(start) >= 500, len(start)
     continuous = checker.check_motions(start, end, 0.02, mode, continuous=True)
-    dense = checker.check_motions(start, end, FINE_STEP, mode)
+    dense = reference(checker, start, end, mode)
     assert dense.sum() >= 10, dense.sum()
     missed = np.flatnonzero(dense & ~continuous)
     assert missed.size == 0, f"segments with held objects a {FINE_STEP} rad state check flags, called free: {missed[:10]}"

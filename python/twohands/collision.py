@@ -198,20 +198,46 @@ class CollisionChecker:
         """In-collision flags (N,) for configurations (N, dof)."""
         return self._core.check_batch(_arrays.rows(configurations, "configurations", self.dof), self._mode(mode), threads)
 
-    def check_motion(self, start: ArrayLike, end: ArrayLike, max_step: float = 0.02, mode: Optional[Mode] = None) -> bool:
+    def check_motion(
+        self, start: ArrayLike, end: ArrayLike, max_step: float = 0.02, mode: Optional[Mode] = None, continuous: bool = False, depth_tolerance: float = 1e-5
+    ) -> bool:
         """Whether the segment from ``start`` to ``end`` collides at any state interpolated every
         ``max_step`` (largest joint step): one segment, in a few microseconds, for planners that
         check their motions one at a time. Runs of segments that hold one arm still check that arm
-        once (the checker remembers it from call to call)."""
-        return self._core.check_motion(start, end, max_step, mode)
+        once (the checker remembers it from call to call).
 
-    def check_motions(self, starts: ArrayLike, ends: ArrayLike, max_step: float = 0.02, mode: Optional[Mode] = None, threads: int = 0) -> NDArray[np.bool_]:
-        """Per segment, whether any state interpolated every ``max_step`` (largest joint step) collides."""
-        return self._core.check_motions(starts, ends, max_step, mode, threads)
+        With ``continuous=True``, every configuration between the states too: the segment is free
+        only if no contact deeper than ``depth_tolerance`` metres lies anywhere on it (about 3.5×
+        the cost of a discrete check; docs/collision.md)."""
+        return self._core.check_motion(start, end, max_step, mode, continuous, depth_tolerance)
 
-    def check_motions_counted(self, starts: ArrayLike, ends: ArrayLike, max_step: float = 0.02, mode: Optional[Mode] = None, threads: int = 0) -> tuple[NDArray[np.bool_], int]:
-        """As :meth:`check_motions`, also returning the number of interpolated states checked."""
-        return self._core.check_motions_counted(starts, ends, max_step, mode, threads)
+    def check_motions(
+        self,
+        starts: ArrayLike,
+        ends: ArrayLike,
+        max_step: float = 0.02,
+        mode: Optional[Mode] = None,
+        threads: int = 0,
+        continuous: bool = False,
+        depth_tolerance: float = 1e-5,
+    ) -> NDArray[np.bool_]:
+        """Per segment, whether any state interpolated every ``max_step`` (largest joint step)
+        collides; with ``continuous=True``, any configuration on it (see :meth:`check_motion`)."""
+        return self._core.check_motions(starts, ends, max_step, mode, threads, continuous, depth_tolerance)
+
+    def check_motions_counted(
+        self,
+        starts: ArrayLike,
+        ends: ArrayLike,
+        max_step: float = 0.02,
+        mode: Optional[Mode] = None,
+        threads: int = 0,
+        continuous: bool = False,
+        depth_tolerance: float = 1e-5,
+    ) -> tuple[NDArray[np.bool_], int]:
+        """As :meth:`check_motions`, also returning the number of interpolated states checked
+        (in continuous checks, of the fine states, no farther apart than ``depth_tolerance``)."""
+        return self._core.check_motions_counted(starts, ends, max_step, mode, threads, continuous, depth_tolerance)
 
     def min_distance(self, q: ArrayLike) -> tuple[float, Optional[tuple[str, str]]]:
         """The smallest exact distance (m) between any checked pair at ``q``, with the pair (0 in contact)."""

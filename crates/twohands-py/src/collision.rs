@@ -421,7 +421,6 @@ impl PyCollisionChecker {
     }
 
     /// Per segment, whether any state interpolated every `max_step` (largest joint motion)
-    /// collides.
     /// collides (with `continuous`, anywhere on it, as `check_motion`).
     #[pyo3(signature = (starts, ends, max_step = 0.02, mode = None, threads = 0, continuous = false, depth_tolerance = MotionCheck::DEPTH_TOLERANCE))]
     #[allow(clippy::too_many_arguments)]

@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use parry3d_f64::math::Pose;
 use parry3d_f64::shape::SharedShape;
 
-use super::checker::{bounded_distance, CheckMode, CheckerData, CollisionChecker, MovingBody, Part, EXACT_MARGIN};
+use super::checker::{bounded_distance, CheckerData, CollisionChecker, MovingBody, Part, EXACT_MARGIN};
 use super::environment::Obstacle;
 use super::lanes::LaneVerdict;
 use super::shapes::{parry_pose, Primitive};
@@ -187,25 +187,18 @@ impl CollisionChecker {
     }
 
     /// Lane `lane` of the kernel's last `verdict` in a motion sweep, at its stretch's middle `q`:
-    /// [`Stretch::Free`] where every pair the kernel left open there is farther apart than its two
-    /// parts move over the stretch (the kernel's widenings), which proves the whole stretch free;
-    /// [`Stretch::Contact`] where a pair touches at `q` itself. The kernel leaves open the pairs it
-    /// lists for the lane and, in a suspect lane, the held objects' pairs; the rest it certified.
-    /// Lanes it found definitely hit stay open. Pairs are measured as the point check of `mode`
-    /// settles them: exactly, but for fast mode's held objects, which that mode judges by their
-    /// spheres (certifying them on the true geometry could clear a stretch whose own states fast
-    /// mode flags). A contact is one in either mode, since fast mode never misses an exact one.
-    pub(super) fn stretch_clearance(&self, data: &mut CheckerData, q: &[f64], verdict: &LaneVerdict, lane: usize, mode: CheckMode) -> Stretch {
+    /// [`Stretch::Free`] where every pair the kernel left open there is farther apart, exactly,
+    /// than its two parts move over the stretch (the kernel's widenings), which proves the whole
+    /// stretch free; [`Stretch::Contact`] where a pair touches at `q` itself. The kernel leaves open
+    /// the pairs it lists for the lane and, in a suspect lane, the held objects' pairs; the rest it
+    /// certified. Lanes it found definitely hit stay open. Exact mode's semantics: the kernel's
+    /// verdict must come from an exact-mode check, which lists every hit.
+    pub(super) fn stretch_clearance(&self, data: &mut CheckerData, q: &[f64], verdict: &LaneVerdict, lane: usize) -> Stretch {
         let bit = |mask: u32| mask >> lane & 1 == 1;
         if bit(verdict.definite) {
             return Stretch::Open;
         }
         self.place(data, q);
-        if bit(verdict.suspect) {
-            for index in 0..self.moving.len() {
-                self.ensure_placed(data, index);
-            }
-        }
         let data: &CheckerData = data;
         let margin = |body: usize| data.lanes.body_margin(body, lane);
         let world = self.obstacles.len();
@@ -228,10 +221,7 @@ impl CollisionChecker {
         }
         if bit(verdict.suspect) {
             for arm in (0..2).filter(|&arm| self.attached[arm].is_some()) {
-                result = result.and(match mode {
-                    CheckMode::Exact => self.object_clearance(data, arm, lane),
-                    CheckMode::Fast => self.object_spheres_clearance(data, arm, lane),
-                });
+                result = result.and(self.object_clearance(data, arm, lane));
                 if result == Stretch::Contact {
                     return result;
                 }
@@ -260,61 +250,6 @@ impl CollisionChecker {
             }
             result != Stretch::Contact
         });
-        result
-    }
-
-    /// As [`Self::object_clearance`], on the object's spheres, as fast mode checks it: each sphere
-    /// grown by the motions misses the obstacles and static links, and the other parts' spheres.
-    fn object_spheres_clearance(&self, data: &CheckerData, arm: usize, lane: usize) -> Stretch {
-        let own = data.lanes.object_margin(arm, lane);
-        let spheres = &data.objects[arm];
-        let (centre, radius) = data.object_bounds[arm];
-        // Per sphere pair: in contact at the middle, within the widening, or apart.
-        let judge = |gap: f64, reach: f64| {
-            if gap <= 0.0 {
-                Stretch::Contact
-            } else if gap <= reach {
-                Stretch::Open
-            } else {
-                Stretch::Free
-            }
-        };
-        let mut result = Stretch::Free;
-        let world = self.obstacles.iter().chain(self.static_parts.iter().map(|(_, obstacle)| obstacle));
-        for obstacle in world.filter(|obstacle| obstacle.touches_sphere(&centre, radius + own)) {
-            for s in spheres.iter().filter(|s| obstacle.touches_sphere(&s.centre, s.radius + own)) {
-                result = result.and(if obstacle.touches_sphere(&s.centre, s.radius) { Stretch::Contact } else { Stretch::Open });
-                if result == Stretch::Contact {
-                    return result;
-                }
-            }
-        }
-        for (index, m) in self.moving.iter().enumerate().filter(|(_, m)| !(m.arm == arm && self.bodies[m.body].is_gripper)) {
-            let reach = own + data.lanes.body_margin(index, lane);
-            let (c, r) = data.bounds[index];
-            if (c - centre).norm() > r + radius + reach {
-                continue;
-            }
-            for s in spheres {
-                for i in m.spheres.clone() {
-                    result = result.and(judge((self.sphere(data, i).0 - s.centre).norm() - self.radius[i] - s.radius, reach));
-                    if result == Stretch::Contact {
-                        return result;
-                    }
-                }
-            }
-        }
-        if let (0, Some(_)) = (arm, &self.attached[1]) {
-            let reach = own + data.lanes.object_margin(1, lane);
-            for a in spheres {
-                for b in &data.objects[1] {
-                    result = result.and(judge((a.centre - b.centre).norm() - a.radius - b.radius, reach));
-                    if result == Stretch::Contact {
-                        return result;
-                    }
-                }
-            }
-        }
         result
     }
 

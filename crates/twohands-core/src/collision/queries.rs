@@ -136,11 +136,14 @@ impl MotionCheck {
 /// and each stretch stands for the whole interval of the segment around its states, half a
 /// state beyond its ends, so the stretches cover the segment without gaps. A stretch the kernel
 /// does not certify is first measured in f64: where every pair the kernel left open is farther
-/// apart, exactly, than its two parts move over the stretch, the stretch is free (fast mode's
-/// held objects excepted: their point checks use spheres, so they are only split). Single states
-/// are then checked as `in_collision` checks them; a free one is taken as free over its
-/// interval, in which nothing moves more than half the tolerance, so a contact missed there is
-/// shallower than `depth_tolerance`.
+/// apart, exactly, than its two parts move over the stretch, the stretch is free; where one
+/// touches at the stretch's middle, the segment collides. Single states are then checked as
+/// `in_collision` checks them; a free one is taken as free over its interval, in which nothing
+/// moves more than half the tolerance, so a contact missed there is shallower than
+/// `depth_tolerance`. In fast mode, the states of `max_step` are checked in fast mode and the
+/// segment between them in exact mode: fast mode's spheres, widened by the motion, would leave
+/// every stretch near a contact to be checked state by state, and its point checks flag what
+/// exact ones flag, or more.
 pub fn check_motion(
     checker: &CollisionChecker,
     data: &mut CheckerData,
@@ -149,6 +152,14 @@ pub fn check_motion(
     motion: &MotionCheck,
     scratch: &mut Vec<f64>,
 ) -> (usize, bool) {
+    if let (Some(_), CheckMode::Fast) = (motion.continuous, motion.mode) {
+        // Fast at the states, exact between them.
+        let (states, hit) = check_motion(checker, data, start, end, &MotionCheck::discrete(motion.max_step, CheckMode::Fast), scratch);
+        if hit {
+            return (states, true);
+        }
+        return check_motion(checker, data, start, end, &MotionCheck { mode: CheckMode::Exact, ..*motion }, scratch);
+    }
     let model = checker.lane_model();
     model.begin_sweep(&mut data.lanes, start, end);
     // An arm that does not move is placed once, and checked against all but the other arm once
@@ -240,7 +251,7 @@ fn sweep_motion(
             }
             // A continuous single that its interval's widening certifies is free; one that it
             // does not is checked at its state, as `in_collision` checks it.
-            let measured = if cover == 1 { checker.stretch_clearance(data, scratch, &verdict, l, mode) } else { Stretch::Open };
+            let measured = if cover == 1 { checker.stretch_clearance(data, scratch, &verdict, l) } else { Stretch::Open };
             let collides = if measured != Stretch::Open {
                 measured == Stretch::Contact
             } else if verdict.definite >> l & 1 == 1 {
@@ -262,7 +273,7 @@ fn sweep_motion(
                 for ((q, a), e) in scratch.iter_mut().zip(start).zip(end) {
                     *q = a + (e - a) * t;
                 }
-                match checker.stretch_clearance(data, scratch, &verdict, l, mode) {
+                match checker.stretch_clearance(data, scratch, &verdict, l) {
                     Stretch::Free => open &= !(1 << l),
                     Stretch::Contact => {
                         checked += 1;
