@@ -7,6 +7,7 @@ Sphere models and the allowed-collision matrix are cached per robot hash. See do
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import warnings
@@ -69,9 +70,8 @@ def _shape_arguments(shape: dict, base_dir: Optional[str]) -> tuple[str, list[fl
         path = Path(shape["path"])
         if not path.is_absolute() and base_dir is not None:
             path = Path(base_dir) / path
-        vertices, faces = load_mesh(str(path))
-        scale = np.asarray(shape.get("scale", (1.0, 1.0, 1.0)), dtype=float)
-        return kind, [], (np.ascontiguousarray(vertices * scale), faces)
+        # The core scales it, and reverses the triangles' winding where the scale mirrors it.
+        return kind, [float(v) for v in shape.get("scale", (1.0, 1.0, 1.0))], load_mesh(str(path))
     raise ValueError(f"shape.type: unknown shape type {kind!r}")
 
 
@@ -104,7 +104,9 @@ class CollisionChecker:
                 if geometry["type"] == "mesh":
                     meshes[geometry["path"]] = load_mesh(str(geometry["path"]))
         disabled = [] if srdf is None else _srdf_pairs(Path(srdf), robot)
-        cache_path = cache_dir() / "collision" / f"collision-v{CACHE_VERSION}-{robot.hash[:16]}-e{max_error:g}-g{gripper_max_error:g}-n{acm_samples}-s{acm_seed}.json"
+        # The robot hash covers the URDF, the config and the mesh files; the SRDF joins the key by content.
+        srdf_key = "" if srdf is None else "-srdf" + hashlib.sha256(Path(srdf).read_bytes()).hexdigest()[:16]
+        cache_path = cache_dir() / "collision" / f"collision-v{CACHE_VERSION}-{robot.hash[:16]}-e{max_error:g}-g{gripper_max_error:g}-n{acm_samples}-s{acm_seed}{srdf_key}.json"
         cached = cache_path.read_text() if use_cache and cache_path.exists() else None
         self._core = _core.CollisionChecker(robot._core, max_error, gripper_max_error, acm_samples, acm_seed, meshes, cached, disabled)
         if use_cache and self._core.cache_json != cached:

@@ -75,7 +75,15 @@ class Mesh(_Strict):
     type: Literal["mesh"]
     #: Relative to the scene file.
     path: str
-    scale: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = (1.0, 1.0, 1.0)
+    #: Per axis, nonzero: a negative factor mirrors the mesh.
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    @field_validator("scale")
+    @classmethod
+    def _nonzero(cls, value: tuple[float, float, float]) -> tuple[float, float, float]:
+        if not all(np.isfinite(value)) or any(v == 0 for v in value):
+            raise ValueError(f"must be nonzero and finite per axis, got {list(value)}")
+        return value
 
 
 Shape = Annotated[Union[Box, Cylinder, Capsule, Sphere, Mesh], Field(discriminator="type")]

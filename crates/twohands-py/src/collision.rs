@@ -15,7 +15,7 @@ use twohands_core::Error;
 
 use crate::arrays::{matrix, rows_slice, vector, with_vector};
 use crate::locks;
-use crate::errors::{detached, guarded};
+use crate::errors::{detached, guarded, to_py};
 use crate::ik::{IkError, PyArmIk};
 use crate::robot::PyRobot;
 use twohands_core::ik::{self, IkSettings, Ranking};
@@ -44,7 +44,7 @@ fn triangle_mesh(vertices: &PyReadonlyArray2<'_, f64>, faces: &PyReadonlyArray2<
 }
 
 /// A shape from the Python side: ("box", [sx, sy, sz]) full sizes, ("cylinder", [radius, length]),
-/// ("capsule", [radius, length]), ("sphere", [radius]) or ("mesh", mesh arrays).
+/// ("capsule", [radius, length]), ("sphere", [radius]) or ("mesh", [scale x, y, z] or [], mesh arrays).
 fn primitive(kind: &str, params: &[f64], mesh: Option<MeshArrays<'_>>, field: &str) -> PyResult<Primitive> {
     let need = |n: usize| {
         if params.len() == n {
@@ -70,9 +70,18 @@ fn primitive(kind: &str, params: &[f64], mesh: Option<MeshArrays<'_>>, field: &s
             need(1)?;
             Primitive::Sphere { radius: params[0] }
         }
+        // A mesh's parameters are its scale per axis (none: unscaled).
         "mesh" => {
             let (v, f) = mesh.ok_or_else(|| PyValueError::new_err(format!("{field}: a mesh needs vertices and faces")))?;
-            Primitive::Mesh(Arc::new(triangle_mesh(&v, &f, field)?))
+            let mesh = triangle_mesh(&v, &f, field)?;
+            if params.is_empty() {
+                Primitive::Mesh(Arc::new(mesh))
+            } else {
+                need(3)?;
+                let scale = [params[0], params[1], params[2]];
+                twohands_core::model::check_mesh_scale(&format!("{field}.scale"), scale).map_err(to_py)?;
+                Primitive::Mesh(Arc::new(mesh.scaled(scale)))
+            }
         }
         other => return Err(PyValueError::new_err(format!("{field}: unknown shape type '{other}' (box, cylinder, capsule, sphere, mesh)"))),
     })
@@ -191,10 +200,7 @@ impl PyCollisionChecker {
         let (checker, cache) = detached(py, move || {
             let loader = |path: &std::path::Path, scale: [f64; 3]| -> twohands_core::Result<TriangleMesh> {
                 let mesh = loaded.get(path).ok_or_else(|| Error::invalid("meshes", format!("no vertices given for mesh {}", path.display())))?;
-                Ok(TriangleMesh {
-                    vertices: mesh.vertices.iter().map(|v| [v[0] * scale[0], v[1] * scale[1], v[2] * scale[2]]).collect(),
-                    triangles: mesh.triangles.clone(),
-                })
+                Ok(mesh.scaled(scale))
             };
             let spheres = SphereModelSettings { max_error, gripper_max_error };
             let acm = AcmSettings { samples: acm_samples, seed: acm_seed };

@@ -18,7 +18,7 @@ use super::lanes::{LaneData, LaneModel, LaneVerdict};
 use super::distance_grid::{cached_grid, DistanceGridSettings};
 use super::pair_table::{body_distance, cached_pair_tables, Extent, PairTable, PairTableSettings};
 use super::robot_model::{bound_of, object_spheres, Anchor, CollisionBody};
-use super::shapes::{parry_pose, Primitive};
+use super::shapes::{one_inside_other, parry_pose, Primitive};
 use super::spheres::{cluster_spheres, Sphere};
 use crate::kinematics::{forward_kinematics, ChainData};
 use crate::math::Frame;
@@ -990,7 +990,17 @@ fn exact_close(pose: &Frame, shape: &SharedShape, other_pose: &parry3d_f64::math
 
 /// The exact distance between two shapes where it is below `limit` (`limit` or more otherwise);
 /// 0 for a pair parry cannot measure, so that a margin is never overstated.
-fn bounded_distance(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape, limit: f64) -> f64 {
+/// A solid (closed) mesh holding the other shape is at distance 0 from it.
+pub(super) fn bounded_distance(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape, limit: f64) -> f64 {
+    let d = surface_distance(pa, a, pb, b, limit);
+    if d > 0.0 && one_inside_other(pa, a, pb, b) {
+        0.0
+    } else {
+        d
+    }
+}
+
+fn surface_distance(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape, limit: f64) -> f64 {
     use parry3d_f64::query::ClosestPoints;
     let exact = || parry3d_f64::query::distance(pa, &**a, pb, &**b).map(|d| d.distance).unwrap_or(0.0);
     if !limit.is_finite() {
@@ -1004,7 +1014,12 @@ fn bounded_distance(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_
     }
 }
 
+/// Whether two shapes touch, counting a shape inside a solid (closed) mesh as touching it.
 fn exact_close_poses(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape) -> bool {
+    surfaces_close(pa, a, pb, b) || one_inside_other(pa, a, pb, b)
+}
+
+fn surfaces_close(pa: &parry3d_f64::math::Pose, a: &SharedShape, pb: &parry3d_f64::math::Pose, b: &SharedShape) -> bool {
     use parry3d_f64::query::ClosestPoints;
     // A query bounded by the margin, not a distance: it stops at the first contact and prunes
     // everything farther than the margin (on meshes, most of both trees).

@@ -6,7 +6,7 @@
 //! point p whose nearest node is n, d(p) ≥ d(n) − |p − n| ≥ d(n) − h·√3/2 for spacing h: a sphere
 //! of radius r is clear of the mesh wherever that bound exceeds r. Lookups only ever prove
 //! clearance; everything else goes to the exact test, so a grid never changes a verdict. Meshes
-//! are triangle surfaces here, as in parry's and coal's mesh tests.
+//! are solids where closed (0 inside), surfaces where open (docs/collision.md).
 
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -81,8 +81,12 @@ impl DistanceGrid {
                 let local = lower + Vector3::new((node % counts.x) as f64, (node / counts.x % counts.y) as f64, (node / (counts.x * counts.y)) as f64) * spacing;
                 let world = obstacle.pose.transform_point(&local);
                 let point = parry3d_f64::math::Vector::new(world.x, world.y, world.z);
-                let projection = obstacle.parry.project_point(&obstacle.parry_pose, point, false);
-                let distance = (projection.point - point).length();
+                // A solid (closed) mesh is at distance 0 from the points inside it.
+                let distance = if super::shapes::inside_solid_mesh(&obstacle.parry_pose, &obstacle.parry, point) {
+                    0.0
+                } else {
+                    (obstacle.parry.project_point(&obstacle.parry_pose, point, false).point - point).length()
+                };
                 // Rounded down, less a hair for the round-off of the query and of f32 lookups.
                 ((distance - 1e-6) / unit).floor().clamp(0.0, 255.0) as u8
             })

@@ -117,6 +117,7 @@ impl Obstacle {
                 let ball = parry3d_f64::shape::Ball::new(radius);
                 let pose = parry3d_f64::math::Pose::from_translation(parry3d_f64::math::Vector::new(centre.x, centre.y, centre.z));
                 parry3d_f64::query::intersection_test(&pose, &ball, &self.parry_pose, &*self.parry).map(|r| r.intersecting).unwrap_or(true)
+                    || super::shapes::inside_solid_mesh(&self.parry_pose, &self.parry, pose.translation)
             }
             shape => shape.signed_distance(&self.inverse.transform_point(centre)) <= radius,
         }

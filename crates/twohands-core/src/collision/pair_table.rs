@@ -194,7 +194,7 @@ pub(super) fn body_distance(a: &MovingBody, frame_a: &crate::math::Frame, b: &Mo
     for (sa, la) in &a.parry_parts {
         let pose_a = parry_pose(&frame_a.compose(la));
         for (sb, lb) in &b.parry_parts {
-            let d = parry3d_f64::query::distance(&pose_a, &**sa, &parry_pose(&frame_b.compose(lb)), &**sb).map(|d| d.distance).unwrap_or(0.0);
+            let d = super::checker::bounded_distance(&pose_a, sa, &parry_pose(&frame_b.compose(lb)), sb, f64::INFINITY);
             best = best.min(d);
         }
     }

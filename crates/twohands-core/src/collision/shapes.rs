@@ -1,10 +1,12 @@
 //! Collision primitives: their signed distance (for sphere fitting), bounds, and exact parry shapes.
 
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use nalgebra::{Matrix3, Vector3};
 use parry3d_f64::math::{Matrix as PMatrix, Pose as PPose, Rotation as PRotation, Vector as PVector};
-use parry3d_f64::shape::SharedShape;
+use parry3d_f64::query::PointQuery;
+use parry3d_f64::shape::{SharedShape, TriMesh, TriMeshFlags};
 
 use crate::math::Frame;
 use crate::{Error, Result};
@@ -14,6 +16,76 @@ use crate::{Error, Result};
 pub struct TriangleMesh {
     pub vertices: Vec<[f64; 3]>,
     pub triangles: Vec<[u32; 3]>,
+}
+
+impl TriangleMesh {
+    /// The mesh scaled per axis (factors nonzero). A scale of negative determinant mirrors the
+    /// mesh, which turns each triangle's winding inside out: it is reversed, so that the normals
+    /// of a closed mesh still point out.
+    pub fn scaled(&self, scale: [f64; 3]) -> TriangleMesh {
+        let mirrored = scale[0] * scale[1] * scale[2] < 0.0;
+        TriangleMesh {
+            vertices: self.vertices.iter().map(|v| [v[0] * scale[0], v[1] * scale[1], v[2] * scale[2]]).collect(),
+            triangles: if mirrored { self.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect() } else { self.triangles.clone() },
+        }
+    }
+
+    /// The mesh as a solid, when it is closed: its vertices merged where they coincide, every
+    /// edge shared by exactly two triangles that run it in opposite directions (watertight and
+    /// consistently wound), wound so that the normals point out (positive volume). `None` for
+    /// an open mesh, which is then a surface.
+    pub fn as_solid(&self) -> Option<TriangleMesh> {
+        let mut index_of: HashMap<[u64; 3], u32> = HashMap::new();
+        let mut vertices = Vec::new();
+        // Adding 0.0 turns -0.0 into 0.0, so that the two merge.
+        let remap: Vec<u32> = self
+            .vertices
+            .iter()
+            .map(|v| {
+                *index_of.entry(v.map(|x| (x + 0.0).to_bits())).or_insert_with(|| {
+                    vertices.push(*v);
+                    vertices.len() as u32 - 1
+                })
+            })
+            .collect();
+        let triangles: Vec<[u32; 3]> = self.triangles.iter().map(|t| t.map(|i| remap[i as usize])).collect();
+        // Per undirected edge: how often it is run low → high, and high → low.
+        let mut runs: HashMap<(u32, u32), (u32, u32)> = HashMap::with_capacity(triangles.len() * 3 / 2);
+        for t in &triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                if a == b {
+                    return None;
+                }
+                let entry = runs.entry((a.min(b), a.max(b))).or_default();
+                if a < b {
+                    entry.0 += 1;
+                } else {
+                    entry.1 += 1;
+                }
+            }
+        }
+        if runs.values().any(|&r| r != (1, 1)) {
+            return None;
+        }
+        let volume = signed_volume(&vertices, &triangles);
+        if !(volume.is_finite() && volume != 0.0) {
+            return None;
+        }
+        let triangles = if volume > 0.0 { triangles } else { triangles.into_iter().map(|[a, b, c]| [a, c, b]).collect() };
+        Some(TriangleMesh { vertices, triangles })
+    }
+}
+
+/// The volume a closed mesh encloses: positive when its normals point out.
+fn signed_volume(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> f64 {
+    triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| Vector3::from(vertices[i as usize]));
+            a.dot(&b.cross(&c)) / 6.0
+        })
+        .sum()
 }
 
 #[derive(Clone, Debug)]
@@ -120,13 +192,59 @@ impl Primitive {
                 (SharedShape::cylinder(*half_length, *radius), y_to_z)
             }
             Primitive::Capsule { radius, half_length } => (SharedShape::capsule_z(*half_length, *radius), Frame::IDENTITY),
-            Primitive::Mesh(mesh) => {
-                let vertices = mesh.vertices.iter().map(|v| PVector::new(v[0], v[1], v[2])).collect();
-                let shape = SharedShape::trimesh(vertices, mesh.triangles.clone()).map_err(|e| Error::invalid("mesh", format!("cannot build a triangle mesh: {e:?}")))?;
-                (shape, Frame::IDENTITY)
-            }
+            Primitive::Mesh(mesh) => (parry_trimesh(mesh)?, Frame::IDENTITY),
         })
     }
+}
+
+/// A mesh for parry: a closed mesh (see [`TriangleMesh::as_solid`]) as a solid, with the
+/// pseudo-normals that tell inside from outside (`ORIENTED`); an open one as a surface. Each keeps
+/// its connected components, so that a mesh lying inside a solid is found by one point of each.
+fn parry_trimesh(mesh: &TriangleMesh) -> Result<SharedShape> {
+    let solid = mesh.as_solid();
+    let (source, flags) = match &solid {
+        Some(solid) => (solid, TriMeshFlags::ORIENTED | TriMeshFlags::CONNECTED_COMPONENTS),
+        None => (mesh, TriMeshFlags::MERGE_DUPLICATE_VERTICES | TriMeshFlags::CONNECTED_COMPONENTS),
+    };
+    let vertices = source.vertices.iter().map(|v| PVector::new(v[0], v[1], v[2])).collect();
+    let trimesh = TriMesh::with_flags(vertices, source.triangles.clone(), flags).map_err(|e| Error::invalid("mesh", format!("cannot build a triangle mesh: {e:?}")))?;
+    Ok(SharedShape::new(trimesh))
+}
+
+/// The shape as a solid mesh, if it is one.
+fn solid_trimesh(shape: &SharedShape) -> Option<&TriMesh> {
+    shape.as_trimesh().filter(|mesh| mesh.pseudo_normals_if_oriented().is_some())
+}
+
+/// Whether a world point lies inside `shape` at `pose`, where that is a solid (closed) mesh;
+/// false for every other shape, whose insides the surface queries see already.
+pub fn inside_solid_mesh(pose: &PPose, shape: &SharedShape, point: PVector) -> bool {
+    let Some(mesh) = solid_trimesh(shape) else { return false };
+    let local = pose.inverse_transform_point(point);
+    mesh.local_aabb().contains_local_point(local) && mesh.contains_local_point(local)
+}
+
+/// For two shapes whose surfaces do not meet: whether one lies inside the other, a solid mesh.
+/// Each is connected (a mesh: per connected component), so one point of each piece decides:
+/// a primitive's centre, a vertex of each component of a mesh.
+pub fn one_inside_other(pa: &PPose, a: &SharedShape, pb: &PPose, b: &SharedShape) -> bool {
+    let inside = |p_solid: &PPose, solid: &SharedShape, p_other: &PPose, other: &SharedShape| {
+        if solid_trimesh(solid).is_none() {
+            return false;
+        }
+        match other.as_trimesh() {
+            Some(mesh) => match mesh.connected_components() {
+                Some(components) => components.ranges.windows(2).any(|range| {
+                    let face = components.grouped_faces[range[0]] as usize;
+                    let vertex = mesh.vertices()[mesh.indices()[face][0] as usize];
+                    inside_solid_mesh(p_solid, solid, p_other.transform_point(vertex))
+                }),
+                None => mesh.vertices().iter().any(|&v| inside_solid_mesh(p_solid, solid, p_other.transform_point(v))),
+            },
+            None => inside_solid_mesh(p_solid, solid, p_other.translation),
+        }
+    };
+    inside(pa, a, pb, b) || inside(pb, b, pa, a)
 }
 
 fn box_sdf(p: &Vector3<f64>, half: &[f64; 3]) -> f64 {
@@ -160,6 +278,64 @@ pub fn parry_pose(frame: &Frame) -> PPose {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 0.6 x 0.6 x 0.06 box, outward wound, with vertices repeated per triangle (as STL has them).
+    fn palm() -> TriangleMesh {
+        let corner = |i: u32| [if i & 1 == 0 { -0.3 } else { 0.3 }, if i & 2 == 0 { -0.3 } else { 0.3 }, if i & 4 == 0 { -0.03 } else { 0.03 }];
+        let quads: [[u32; 4]; 6] = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let mut vertices = Vec::new();
+        let mut triangles = Vec::new();
+        for [a, b, c, d] in quads {
+            for t in [[a, b, c], [a, c, d]] {
+                let first = vertices.len() as u32;
+                vertices.extend(t.map(corner));
+                triangles.push([first, first + 1, first + 2]);
+            }
+        }
+        TriangleMesh { vertices, triangles }
+    }
+
+    const PALM_VOLUME: f64 = 0.6 * 0.6 * 0.06;
+
+    #[test]
+    fn mirroring_keeps_the_normals_out() {
+        let mesh = palm();
+        assert!((signed_volume(&mesh.vertices, &mesh.triangles) - PALM_VOLUME).abs() < 1e-12);
+        for scale in [[1.0, -1.0, 1.0], [-0.001, 0.001, 0.001], [-1.0, -1.0, -1.0], [2.0, -1.0, -1.0]] {
+            let scaled = mesh.scaled(scale);
+            let expected = PALM_VOLUME * (scale[0] * scale[1] * scale[2]).abs();
+            let volume = signed_volume(&scaled.vertices, &scaled.triangles);
+            assert!((volume - expected).abs() < 1e-9 * expected, "{scale:?}: volume {volume}, the scaled mesh turned inside out");
+        }
+    }
+
+    #[test]
+    fn closed_meshes_are_solids_open_ones_surfaces() {
+        let mesh = palm();
+        let solid = mesh.as_solid().expect("a closed box");
+        assert_eq!(solid.vertices.len(), 8);
+        // Wound inward, it is still the solid, wound outward.
+        let inverted = TriangleMesh { vertices: mesh.vertices.clone(), triangles: mesh.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect() };
+        let turned = inverted.as_solid().unwrap();
+        assert!(signed_volume(&turned.vertices, &turned.triangles) > 0.0);
+        let open = TriangleMesh { vertices: mesh.vertices.clone(), triangles: mesh.triangles[2..].to_vec() };
+        assert!(open.as_solid().is_none());
+        let (palm, _) = Primitive::Mesh(Arc::new(mesh.clone())).to_parry().unwrap();
+        let (surface, _) = Primitive::Mesh(Arc::new(open)).to_parry().unwrap();
+        let (ball, _) = Primitive::Sphere { radius: 0.01 }.to_parry().unwrap();
+        let at = |x: f64, y: f64, z: f64| PPose::from_translation(PVector::new(x, y, z));
+        let origin = at(0.0, 0.0, 0.0);
+        assert!(one_inside_other(&origin, &palm, &at(0.1, -0.2, 0.005), &ball));
+        assert!(one_inside_other(&at(0.1, -0.2, 0.005), &ball, &origin, &palm));
+        assert!(!one_inside_other(&origin, &palm, &at(0.1, -0.2, 0.05), &ball));
+        assert!(!one_inside_other(&origin, &surface, &at(0.1, -0.2, 0.005), &ball));
+        assert!(inside_solid_mesh(&origin, &palm, PVector::new(0.29, 0.29, 0.029)));
+        assert!(!inside_solid_mesh(&origin, &palm, PVector::new(0.29, 0.31, 0.0)));
+        // A mesh inside the solid: the palm shrunk tenfold, and mirrored.
+        let (small, _) = Primitive::Mesh(Arc::new(mesh.scaled([0.1, -0.1, 0.1]))).to_parry().unwrap();
+        assert!(one_inside_other(&origin, &palm, &at(0.0, 0.1, 0.0), &small));
+        assert!(!one_inside_other(&origin, &palm, &at(0.0, 0.5, 0.0), &small));
+    }
 
     #[test]
     fn signed_distances() {

@@ -71,6 +71,17 @@ impl PackageResolver {
     }
 }
 
+/// A mesh scale: each factor finite and nonzero. A negative factor mirrors the mesh (URDFs often
+/// give the right arm the left arm's meshes so); a zero one would flatten it.
+pub fn check_mesh_scale(field: &str, scale: [f64; 3]) -> Result<()> {
+    for (axis, v) in ["x", "y", "z"].iter().zip(scale) {
+        if !(v.is_finite() && v != 0.0) {
+            return Err(Error::invalid(format!("{field} {axis}"), format!("must be nonzero and finite, got {v}")));
+        }
+    }
+    Ok(())
+}
+
 #[allow(clippy::too_many_arguments)] // one URDF geometry element's fields, named at the call
 pub(crate) fn convert_geometry(
     link: &str,
@@ -126,9 +137,7 @@ pub(crate) fn convert_geometry(
         }
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let scale = scale.as_ref().map(|s| s.0).unwrap_or([1.0; 3]);
-            for v in scale {
-                positive("mesh scale", v)?;
-            }
+            check_mesh_scale("mesh scale", scale).map_err(|e| bad(e.to_string()))?;
             let path = resolver.resolve(filename, urdf_dir).ok_or_else(|| {
                 bad(format!(
                     "mesh '{filename}' not found (looked relative to the URDF and for package:// in {} folders: the URDF's folder and its parents, ROS_PACKAGE_PATH and the given package_dirs)",

@@ -7,6 +7,6 @@ mod robot;
 mod tree;
 
 pub use config::{ArmConfig, GripperConfig, PoseConfig, RobotConfig};
-pub use geometry::{Geometry, PackageResolver, Shape};
+pub use geometry::{check_mesh_scale, Geometry, PackageResolver, Shape};
 pub use robot::{Arm, Robot, ARM_NAMES};
 pub use tree::{Joint, JointKind, Limits, Link, Model};

@@ -33,8 +33,32 @@ pub struct Robot {
     pub arms: [Arm; 2],
     /// Values of the joints that no arm moves, indexed like the full configuration.
     pub fixed_configuration: Vec<f64>,
-    /// SHA-256 of the URDF text and the canonical config; keys every cache built from this robot.
+    /// SHA-256 of the URDF text, the canonical config and the collision meshes' contents; keys
+    /// every cache built from this robot.
     pub hash: String,
+}
+
+/// SHA-256 of what a robot's models are built from: the URDF text, the canonical config, and the
+/// content of each collision mesh file the URDF names (once per file, in order of first use), so
+/// that a mesh edited in place voids every cache. Visual meshes build no model and are left out.
+fn robot_hash(model: &Model, urdf_text: &str, config: &RobotConfig) -> Result<String> {
+    let mut hasher = Sha256::new();
+    hasher.update(b"twohands-robot-v2\0");
+    hasher.update(urdf_text.as_bytes());
+    hasher.update(b"\0");
+    hasher.update(config.to_yaml().as_bytes());
+    let mut seen = std::collections::HashSet::new();
+    for geometry in model.links.iter().flat_map(|link| &link.collision) {
+        if let super::Shape::Mesh { path, .. } = &geometry.shape {
+            if seen.insert(path) {
+                let content = std::fs::read(path).map_err(|source| Error::Io { path: path.clone(), source })?;
+                hasher.update(b"\0mesh\0");
+                hasher.update((content.len() as u64).to_le_bytes());
+                hasher.update(&content);
+            }
+        }
+    }
+    Ok(hasher.finalize().iter().map(|b| format!("{b:02x}")).collect())
 }
 
 impl Robot {
@@ -107,12 +131,7 @@ impl Robot {
                 return Err(config_error(format!("fixed_joints.{name}"), format!("joint '{name}' belongs to the {} arm and cannot be fixed", arm.name)));
             }
         }
-        let mut hasher = Sha256::new();
-        hasher.update(b"twohands-robot-v1\0");
-        hasher.update(urdf_text.as_bytes());
-        hasher.update(b"\0");
-        hasher.update(config.to_yaml().as_bytes());
-        let hash = hasher.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        let hash = robot_hash(&model, urdf_text, &config)?;
         Ok(Robot {
             model,
             config,
