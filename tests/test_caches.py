@@ -31,22 +31,31 @@ STEP = textwrap.dedent(
     ball = obstacle("ball", {{"type": "sphere", "radius": 0.02}}, link_pose(robot, q, "right_link3") @ np.array({ball}))
     out = {{"hash": robot.hash}}
     for cached in (True, False):
-        checker = robot.collision_checker(acm_samples=500, use_cache=cached)
+        checker = robot.collision_checker(acm_samples=500, use_cache=cached, max_error=0.03, gripper_max_error=0.03)
         checker.set_obstacles([ball])
         for mode in ("fast", "exact"):
             out[f"{{'cached' if cached else 'fresh'}}-{{mode}}"] = checker.in_collision(q, mode)
+    # The map: built (and cached) on the first run only; the second must not find it.
     settings = twohands.ReachSettings(resolution=0.1, samples=4000)
-    cached = twohands.ReachabilityMap.for_robot(robot, settings, progress=False, log=lambda message: None)
-    fresh = twohands.ReachabilityMap.build(robot, settings, progress=False)
-    out["map-cached"] = float(cached.manipulability("right").sum())
-    out["map-fresh"] = float(fresh.manipulability("right").sum())
+    path = twohands.ReachabilityMap.cache_path(robot, settings)
+    out["map-path"] = str(path)
+    out["map-cached-before"] = path.exists()
+    if {build_map}:
+        twohands.ReachabilityMap.for_robot(robot, settings, progress=False, log=lambda message: None)
+    else:
+        try:
+            twohands.ReachabilityMap.load({old_map!r}, robot=robot, settings=settings)
+            out["old-map-accepted"] = True
+        except twohands.reach.StaleMapError:
+            out["old-map-accepted"] = False
     print(json.dumps(out))
     """
 )
 
 
-def run_step(folder: Path, cache: Path, q: list, ball: list) -> dict:
-    script = STEP.format(tests=str(TESTS), folder=str(folder), q=q, ball=ball)
+def run_step(folder: Path, cache: Path, q: list, ball: list, old_map: str = "") -> dict:
+    # A 30 mm sphere budget: a 0.6 m mesh hand at the default 6 mm takes minutes to cover.
+    script = STEP.format(tests=str(TESTS), folder=str(folder), q=q, ball=ball, build_map=not old_map, old_map=old_map)
     env = dict(os.environ, TWOHANDS_CACHE_DIR=str(cache))
     result = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
@@ -56,7 +65,7 @@ def run_step(folder: Path, cache: Path, q: list, ball: list) -> dict:
 def test_mesh_grown_in_place_voids_both_caches(tmp_path: Path) -> None:
     """The right hand's STL grows from a 0.1 m box to a 0.6 m box between two runs: the second
     run reports the contact with a ball 0.2 m from the hand's centre, cached or not, in both modes,
-    and its cached map is the map built afresh."""
+    and does not take the map cached by the first."""
     import yaml
 
     hand = write_mesh(tmp_path / "hand.stl", *box_mesh((0.1, 0.1, 0.1)))
@@ -71,11 +80,13 @@ def test_mesh_grown_in_place_voids_both_caches(tmp_path: Path) -> None:
     before = run_step(tmp_path, cache, q, ball)
     assert not any(before[key] for key in ("cached-fast", "cached-exact", "fresh-fast", "fresh-exact")), before
     write_mesh(hand, *box_mesh((0.6, 0.6, 0.6)))
-    after = run_step(tmp_path, cache, q, ball)
+    assert Path(before["map-path"]).exists()
+    after = run_step(tmp_path, cache, q, ball, old_map=before["map-path"])
     assert after["hash"] != before["hash"]
     assert all(after[key] for key in ("cached-fast", "cached-exact", "fresh-fast", "fresh-exact")), after
-    assert after["map-cached"] == after["map-fresh"]
-    assert after["map-fresh"] != before["map-fresh"], "the grown hand should change the map (more self-collisions)"
+    # The map cached before the mesh grew is neither found under the new key nor accepted if named.
+    assert after["map-path"] != before["map-path"] and not after["map-cached-before"]
+    assert after["old-map-accepted"] is False
 
 
 def test_srdf_joins_the_collision_cache_key(tmp_path: Path) -> None:
