@@ -160,7 +160,7 @@ mod tests {
     use crate::math::Frame;
     use rand::{RngExt, SeedableRng};
 
-    /// A closed box surface of 12 triangles with half extents `half`.
+    /// A closed box of 12 triangles with half extents `half`.
     fn box_mesh(half: [f64; 3]) -> TriangleMesh {
         let vertices = (0..8).map(|c| [if c & 1 == 0 { -half[0] } else { half[0] }, if c & 2 == 0 { -half[1] } else { half[1] }, if c & 4 == 0 { -half[2] } else { half[2] }]).collect();
         let quads = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]];
@@ -179,7 +179,9 @@ mod tests {
             let local = Vector3::new(rng.random_range(-0.4..0.4), rng.random_range(-0.3..0.3), rng.random_range(-0.5..0.5));
             let world = pose.transform_point(&local);
             let point = parry3d_f64::math::Vector::new(world.x, world.y, world.z);
-            let distance = (obstacle.parry.project_point(&obstacle.parry_pose, point, false).point - point).length();
+            // The box is closed, so a solid: at distance 0 from the points inside it.
+            let surface = (obstacle.parry.project_point(&obstacle.parry_pose, point, false).point - point).length();
+            let distance = if crate::collision::shapes::inside_solid_mesh(&obstacle.parry_pose, &obstacle.parry, point) { 0.0 } else { surface };
             let Some(bound) = grid.clearance(&local) else { continue };
             assert!(bound <= distance, "bound {bound} above the distance {distance} at {local:?}");
             if distance > 0.03 {
