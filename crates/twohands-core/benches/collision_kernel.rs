@@ -34,7 +34,8 @@ fn main() {
         seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
-    let (lower, upper): (Vec<f64>, Vec<f64>) = robot.arms.iter().flat_map(|a| (0..a.chain.dof()).map(|j| (a.chain.lower[j], a.chain.upper[j])).collect::<Vec<_>>()).unzip();
+    let (lower, upper): (Vec<f64>, Vec<f64>) =
+        robot.arms.iter().flat_map(|a| (0..a.chain.dof()).map(|j| (a.chain.lower[j], a.chain.upper[j])).collect::<Vec<_>>()).unzip();
     let mut data = checker.data();
     let (mut starts, mut ends) = (Vec::new(), Vec::new());
     // `cargo bench` passes `--bench`; the rest are the segment count and length.
@@ -43,11 +44,15 @@ fn main() {
     let length: f64 = arguments.get(1).map_or(0.2, |s| s.parse().expect("LENGTH: radians"));
     while starts.len() < count * n {
         let q: Vec<f64> = (0..n).map(|j| lower[j] + (upper[j] - lower[j]) * next()).collect();
-        if checker.in_collision(&mut data, &q, CheckMode::Exact) { continue; }
+        if checker.in_collision(&mut data, &q, CheckMode::Exact) {
+            continue;
+        }
         let d: Vec<f64> = (0..n).map(|_| 2.0 * next() - 1.0).collect();
         let m = d.iter().fold(0.0f64, |a, b| a.max(b.abs()));
         let e: Vec<f64> = (0..n).map(|j| (q[j] + length * d[j] / m).clamp(lower[j], upper[j])).collect();
-        if checker.in_collision(&mut data, &e, CheckMode::Exact) { continue; }
+        if checker.in_collision(&mut data, &e, CheckMode::Exact) {
+            continue;
+        }
         starts.extend(q);
         ends.extend(e);
     }
@@ -63,25 +68,45 @@ fn main() {
         best = best.min(t.elapsed().as_secs_f64());
     }
     let flagged = flags.iter().filter(|f| **f).count();
-    println!("motions: {} segments, {} states, {} flagged, {:.1} ns/state, {:.0} ns/segment", count, states, flagged, best / states as f64 * 1e9, best / count as f64 * 1e9);
+    println!(
+        "motions: {} segments, {} states, {} flagged, {:.1} ns/state, {:.0} ns/segment",
+        count,
+        states,
+        flagged,
+        best / states as f64 * 1e9,
+        best / count as f64 * 1e9
+    );
     // VAMP counts a segment's states as its L2 length times the robot's resolution (64 for its
     // Baxter, 32 for its Panda), rounded up to a multiple of its 8 lanes.
     for resolution in [64.0, 32.0] {
-        let vamp_states: f64 = (0..count).map(|i| {
-            let length = (0..n).map(|j| (ends[i * n + j] - starts[i * n + j]).powi(2)).sum::<f64>().sqrt();
-            (length * resolution / 8.0).ceil().max(1.0) * 8.0
-        }).sum();
+        let vamp_states: f64 = (0..count)
+            .map(|i| {
+                let length = (0..n).map(|j| (ends[i * n + j] - starts[i * n + j]).powi(2)).sum::<f64>().sqrt();
+                (length * resolution / 8.0).ceil().max(1.0) * 8.0
+            })
+            .sum();
         println!("  counted as VAMP counts at resolution {resolution}: {vamp_states:.0} states, {:.1} ns/state", best / vamp_states * 1e9);
     }
     for want in [false, true] {
         let (mut s2, mut e2) = (Vec::new(), Vec::new());
-        for i in 0..count { if flags[i] == want { s2.extend_from_slice(&starts[i * n..(i + 1) * n]); e2.extend_from_slice(&ends[i * n..(i + 1) * n]); } }
+        for i in 0..count {
+            if flags[i] == want {
+                s2.extend_from_slice(&starts[i * n..(i + 1) * n]);
+                e2.extend_from_slice(&ends[i * n..(i + 1) * n]);
+            }
+        }
         let k = s2.len() / n;
-        if k == 0 { continue; }
+        if k == 0 {
+            continue;
+        }
         let mut f2 = vec![false; k];
         let mut best2 = f64::INFINITY;
         let mut st = 0;
-        for _ in 0..motion_reps { let t = Instant::now(); st = collision::check_motions(&checker, &s2, &e2, step, CheckMode::Fast, Threads::Count(1), &mut f2).unwrap(); best2 = best2.min(t.elapsed().as_secs_f64()); }
+        for _ in 0..motion_reps {
+            let t = Instant::now();
+            st = collision::check_motions(&checker, &s2, &e2, step, CheckMode::Fast, Threads::Count(1), &mut f2).unwrap();
+            best2 = best2.min(t.elapsed().as_secs_f64());
+        }
         println!("  {} segments colliding={want}: {:.0} ns/segment, {:.1} ns/state ({} states)", k, best2 / k as f64 * 1e9, best2 / st as f64 * 1e9, st);
     }
     // One arm moving, the other held still for runs of 10 segments (the paper's transit and
@@ -99,12 +124,18 @@ fn main() {
             while made < 10 && tries < 1000 && s1.len() < count * n {
                 tries += 1;
                 let mut q = held.to_vec();
-                for j in joints.clone() { q[j] = lower[j] + (upper[j] - lower[j]) * next(); }
-                if checker.in_collision(&mut data, &q, CheckMode::Exact) { continue; }
+                for j in joints.clone() {
+                    q[j] = lower[j] + (upper[j] - lower[j]) * next();
+                }
+                if checker.in_collision(&mut data, &q, CheckMode::Exact) {
+                    continue;
+                }
                 let d: Vec<f64> = (0..n).map(|j| if joints.contains(&j) { 2.0 * next() - 1.0 } else { 0.0 }).collect();
                 let m = d.iter().fold(0.0f64, |a, b| a.max(b.abs()));
                 let e: Vec<f64> = (0..n).map(|j| if joints.contains(&j) { (q[j] + length * d[j] / m).clamp(lower[j], upper[j]) } else { q[j] }).collect();
-                if checker.in_collision(&mut data, &e, CheckMode::Exact) { continue; }
+                if checker.in_collision(&mut data, &e, CheckMode::Exact) {
+                    continue;
+                }
                 s1.extend(q);
                 e1.extend(e);
                 made += 1;
@@ -114,8 +145,19 @@ fn main() {
         let mut f1 = vec![false; count];
         let mut best1 = f64::INFINITY;
         let mut st = 0;
-        for _ in 0..motion_reps { let t = Instant::now(); st = collision::check_motions(&checker, &s1, &e1, step, CheckMode::Fast, Threads::Count(1), &mut f1).unwrap(); best1 = best1.min(t.elapsed().as_secs_f64()); }
-        println!("one arm moving: {} segments, {} states, {} flagged, {:.1} ns/state, {:.0} ns/segment", count, st, f1.iter().filter(|f| **f).count(), best1 / st as f64 * 1e9, best1 / count as f64 * 1e9);
+        for _ in 0..motion_reps {
+            let t = Instant::now();
+            st = collision::check_motions(&checker, &s1, &e1, step, CheckMode::Fast, Threads::Count(1), &mut f1).unwrap();
+            best1 = best1.min(t.elapsed().as_secs_f64());
+        }
+        println!(
+            "one arm moving: {} segments, {} states, {} flagged, {:.1} ns/state, {:.0} ns/segment",
+            count,
+            st,
+            f1.iter().filter(|f| **f).count(),
+            best1 / st as f64 * 1e9,
+            best1 / count as f64 * 1e9
+        );
     }
     // Single checks.
     let mut best = f64::INFINITY;
@@ -123,7 +165,9 @@ fn main() {
     for _ in 0..single_reps {
         let t = Instant::now();
         let mut hits = 0;
-        for q in starts.chunks_exact(n) { hits += checker.in_collision(&mut data, q, CheckMode::Fast) as usize; }
+        for q in starts.chunks_exact(n) {
+            hits += checker.in_collision(&mut data, q, CheckMode::Fast) as usize;
+        }
         best = best.min(t.elapsed().as_secs_f64());
         assert!(hits < count);
     }
@@ -137,7 +181,14 @@ fn main() {
         let solver = AnalyticSrsIk::new(chain, IkSettings::default()).unwrap();
         let mut workspace = solver.workspace();
         let mut kinematics = ChainData::new(chain);
-        let targets: Vec<Frame> = starts.chunks_exact(n).take(1000).map(|q| { forward_kinematics(chain, &mut kinematics, &q[..split]); kinematics.tcp }).collect();
+        let targets: Vec<Frame> = starts
+            .chunks_exact(n)
+            .take(1000)
+            .map(|q| {
+                forward_kinematics(chain, &mut kinematics, &q[..split]);
+                kinematics.tcp
+            })
+            .collect();
         let (other, seed) = (&starts[split..n], &starts[..split]);
         let mut best = f64::INFINITY;
         let mut solved = 0;
@@ -145,7 +196,21 @@ fn main() {
             solved = 0;
             let t = Instant::now();
             for target in &targets {
-                solved += collision_free_solutions(&solver, &checker, &mut data, &mut workspace, 0, target, other, seed, Ranking::Manipulability, 4, CheckMode::Exact, 0).is_ok() as usize;
+                solved += collision_free_solutions(
+                    &solver,
+                    &checker,
+                    &mut data,
+                    &mut workspace,
+                    0,
+                    target,
+                    other,
+                    seed,
+                    Ranking::Manipulability,
+                    4,
+                    CheckMode::Exact,
+                    0,
+                )
+                .is_ok() as usize;
             }
             best = best.min(t.elapsed().as_secs_f64());
         }
@@ -160,7 +225,9 @@ fn main() {
         for _ in 0..single_reps {
             hits = 0;
             let t = Instant::now();
-            for q in &held { hits += checker.in_collision(&mut data, q, CheckMode::Fast) as usize; }
+            for q in &held {
+                hits += checker.in_collision(&mut data, q, CheckMode::Fast) as usize;
+            }
             best = best.min(t.elapsed().as_secs_f64());
         }
         println!("single fast, right arm held: {:.0} ns ({} of {} collide)", best / count as f64 * 1e9, hits, count);
@@ -169,14 +236,29 @@ fn main() {
         use twohands_core::vector::Lanes;
         let model = checker.lane_model();
         let mut lanes = model.data();
-        let blocks: Vec<Vec<Lanes>> = (0..count).map(|i| (0..n).map(|j| Lanes(std::array::from_fn(|l| { let t = l as f64 / 7.0; model.lane_value(j, starts[i * n + j] + t * (ends[i * n + j] - starts[i * n + j])) }))).collect()).collect();
+        let blocks: Vec<Vec<Lanes>> = (0..count)
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        Lanes(std::array::from_fn(|l| {
+                            let t = l as f64 / 7.0;
+                            model.lane_value(j, starts[i * n + j] + t * (ends[i * n + j] - starts[i * n + j]))
+                        }))
+                    })
+                    .collect()
+            })
+            .collect();
         // The same kernel on 8 unrelated configurations (rows of different segments), and the
         // forward kinematics alone, which every block pays.
-        let scattered: Vec<Vec<Lanes>> = (0..count).map(|i| (0..n).map(|j| Lanes(std::array::from_fn(|l| model.lane_value(j, starts[((i + 97 * l) % count) * n + j])))).collect()).collect();
+        let scattered: Vec<Vec<Lanes>> =
+            (0..count).map(|i| (0..n).map(|j| Lanes(std::array::from_fn(|l| model.lane_value(j, starts[((i + 97 * l) % count) * n + j])))).collect()).collect();
         let mut unrelated = f64::INFINITY;
         for _ in 0..reps {
             let t = Instant::now();
-            for b in &scattered { lanes.q.copy_from_slice(b); std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false)); }
+            for b in &scattered {
+                lanes.q.copy_from_slice(b);
+                std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false));
+            }
             unrelated = unrelated.min(t.elapsed().as_secs_f64());
         }
         let split = robot.arms[0].chain.dof();
@@ -196,10 +278,16 @@ fn main() {
         let mut same = f64::INFINITY;
         for _ in 0..reps {
             let t = Instant::now();
-            for b in &blocks { lanes.q.copy_from_slice(b); std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false)); }
+            for b in &blocks {
+                lanes.q.copy_from_slice(b);
+                std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false));
+            }
             varying = varying.min(t.elapsed().as_secs_f64());
             let t = Instant::now();
-            for _ in &blocks { lanes.q.copy_from_slice(&blocks[7]); std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false)); }
+            for _ in &blocks {
+                lanes.q.copy_from_slice(&blocks[7]);
+                std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false));
+            }
             same = same.min(t.elapsed().as_secs_f64());
         }
         let mut kernel_only = f64::INFINITY;
@@ -208,7 +296,9 @@ fn main() {
             open = 0;
             let t = Instant::now();
             for q in starts.chunks_exact(n) {
-                for (j, lane) in lanes.q.iter_mut().enumerate() { *lane = Lanes::splat(model.lane_value(j, q[j])); }
+                for (j, lane) in lanes.q.iter_mut().enumerate() {
+                    *lane = Lanes::splat(model.lane_value(j, q[j]));
+                }
                 let v = model.check(&mut lanes, CheckMode::Fast, true);
                 open += (v.pairs_open | v.suspect != 0) as usize;
             }
@@ -216,7 +306,11 @@ fn main() {
         }
         println!("single kernel only: {:.0} ns, {:.1}% open", kernel_only / count as f64 * 1e9, open as f64 * 100.0 / count as f64);
         println!("kernel block: varying {:.0} ns, same block {:.0} ns", varying / count as f64 * 1e9, same / count as f64 * 1e9);
-        println!("kernel block of 8 unrelated configurations: {:.0} ns; lane forward kinematics of both arms: {:.0} ns", unrelated / count as f64 * 1e9, kinematics / count as f64 * 1e9);
+        println!(
+            "kernel block of 8 unrelated configurations: {:.0} ns; lane forward kinematics of both arms: {:.0} ns",
+            unrelated / count as f64 * 1e9,
+            kinematics / count as f64 * 1e9
+        );
     }
     let mut out = vec![false; count];
     let mut best = f64::INFINITY;

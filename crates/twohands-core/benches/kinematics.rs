@@ -41,9 +41,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     let mut values = vec![0.0; rows];
-    c.bench_function("manipulability_batch_100k_1thread", |b| {
-        b.iter(|| kinematics::manipulability_batch(chain, &q, &mut values, Threads::Count(1)).unwrap())
-    });
+    c.bench_function("manipulability_batch_100k_1thread", |b| b.iter(|| kinematics::manipulability_batch(chain, &q, &mut values, Threads::Count(1)).unwrap()));
 }
 
 criterion_group!(benches, bench);

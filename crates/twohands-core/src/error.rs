@@ -13,25 +13,13 @@ pub enum Error {
     #[error("malformed URDF {origin}: {message}")]
     Urdf { origin: String, message: String },
     #[error("invalid robot config {origin}: {field}: {message}")]
-    Config {
-        origin: String,
-        field: String,
-        message: String,
-    },
+    Config { origin: String, field: String, message: String },
     #[error("invalid input: {field}: {message}")]
     InvalidInput { field: String, message: String },
     #[error("{field}: expected {expected}, got {got}")]
-    Shape {
-        field: String,
-        expected: String,
-        got: String,
-    },
+    Shape { field: String, expected: String, got: String },
     #[error("unknown {what} '{name}'{hint}")]
-    Unknown {
-        what: &'static str,
-        name: String,
-        hint: String,
-    },
+    Unknown { what: &'static str, name: String, hint: String },
     #[error("invalid data file {path}: {message}")]
     DataFile { path: String, message: String },
 }
@@ -40,18 +28,11 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::InvalidInput {
-            field: field.into(),
-            message: message.into(),
-        }
+        Error::InvalidInput { field: field.into(), message: message.into() }
     }
 
     pub fn shape(field: impl Into<String>, expected: impl Into<String>, got: impl Into<String>) -> Self {
-        Error::Shape {
-            field: field.into(),
-            expected: expected.into(),
-            got: got.into(),
-        }
+        Error::Shape { field: field.into(), expected: expected.into(), got: got.into() }
     }
 }
 
@@ -59,9 +40,6 @@ impl Error {
 pub fn check_finite(field: &str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(i) => Err(Error::invalid(
-            format!("{field}[{i}]"),
-            format!("must be finite, got {}", values[i]),
-        )),
+        Some(i) => Err(Error::invalid(format!("{field}[{i}]"), format!("must be finite, got {}", values[i]))),
     }
 }

@@ -18,16 +18,10 @@ impl Default for Frame {
 }
 
 impl Frame {
-    pub const IDENTITY: Frame = Frame {
-        rotation: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
-        translation: Vector3::new(0.0, 0.0, 0.0),
-    };
+    pub const IDENTITY: Frame = Frame { rotation: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), translation: Vector3::new(0.0, 0.0, 0.0) };
 
     pub fn new(rotation: Matrix3<f64>, translation: Vector3<f64>) -> Self {
-        Self {
-            rotation,
-            translation,
-        }
+        Self { rotation, translation }
     }
 
     /// URDF convention: fixed-axis roll, pitch, yaw, i.e. R = Rz(yaw) Ry(pitch) Rx(roll).
@@ -42,10 +36,7 @@ impl Frame {
 
     #[inline(always)]
     pub fn compose(&self, other: &Frame) -> Frame {
-        Frame {
-            rotation: self.rotation * other.rotation,
-            translation: self.rotation * other.translation + self.translation,
-        }
+        Frame { rotation: self.rotation * other.rotation, translation: self.rotation * other.translation + self.translation }
     }
 
     #[inline(always)]
@@ -55,10 +46,7 @@ impl Frame {
 
     pub fn inverse(&self) -> Frame {
         let rt = self.rotation.transpose();
-        Frame {
-            rotation: rt,
-            translation: -(rt * self.translation),
-        }
+        Frame { rotation: rt, translation: -(rt * self.translation) }
     }
 
     /// Rotation about this frame's own z axis by `angle`, applied on the right.

@@ -19,7 +19,8 @@ fn no_meshes(path: &std::path::Path, _: [f64; 3]) -> twohands_core::Result<Trian
 
 fn checker() -> CollisionChecker {
     let robot = shipped();
-    let (bodies, acm, _) = collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
+    let (bodies, acm, _) =
+        collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
     let mut checker = CollisionChecker::new(robot, bodies, acm).unwrap();
     checker.set_obstacles(vec![Obstacle::new("table", Primitive::Box { half: [0.35, 0.5, 0.36] }, Frame::from_translation([0.75, 0.45, 0.36])).unwrap()]);
     checker
@@ -150,7 +151,11 @@ fn motion_checks_equal_checking_every_state() {
                 });
                 assert_eq!(swept, brute, "holding {holding}, {mode:?}, case {case}");
                 assert!(checked <= steps + 1 && (swept || checked == steps + 1), "{checked} of {} states", steps + 1);
-                if brute { hits += 1 } else { free += 1 }
+                if brute {
+                    hits += 1
+                } else {
+                    free += 1
+                }
                 starts.extend_from_slice(&start);
                 ends.extend_from_slice(&end);
                 expected.push(brute);
@@ -208,7 +213,11 @@ fn one_arm_motions_equal_checking_every_state() {
                     let (_, swept) = collision::check_motion(&checker, &mut data, &start, &end, 0.01, mode, &mut scratch);
                     let brute = brute_motion(&checker, &mut data, &start, &end, 0.01, mode);
                     assert_eq!(swept, brute, "holding {holding}, {mode:?}, run {run}");
-                    if brute { hits += 1 } else { free += 1 }
+                    if brute {
+                        hits += 1
+                    } else {
+                        free += 1
+                    }
                     let still_only = checker.first_collision(&mut data, &[&held[..split], &start[split..]].concat(), mode).is_some() && moving == 1;
                     still_hits += still_only as usize;
                     // A check elsewhere in between moves both arms in the workspace's kernel.
@@ -229,7 +238,12 @@ fn one_arm_motions_equal_checking_every_state() {
         end[0] -= 0.1;
         let (_, before) = collision::check_motion(&checker, &mut data, &start, &end, 0.01, CheckMode::Fast, &mut scratch);
         assert!(!before, "home moves must be free");
-        let hand = checker.world_spheres(&mut data, &held).into_iter().find(|(name, _, _)| name.starts_with("right_gripper_palm")).expect("the right palm has spheres").1;
+        let hand = checker
+            .world_spheres(&mut data, &held)
+            .into_iter()
+            .find(|(name, _, _)| name.starts_with("right_gripper_palm"))
+            .expect("the right palm has spheres")
+            .1;
         let mut obstacles = checker.obstacles().to_vec();
         obstacles.push(Obstacle::new("post", Primitive::Box { half: [0.05; 3] }, Frame::from_translation([hand.x, hand.y, hand.z])).unwrap());
         checker.set_obstacles(obstacles);
@@ -265,7 +279,11 @@ fn single_checks_holding_one_arm_agree_with_the_f64_checker() {
                     let fast = checker.in_collision(&mut data, &q, mode);
                     let reference = checker.first_collision(&mut data, &q, mode).is_some();
                     assert_eq!(fast, reference, "holding {holding}, {mode:?}, run {run}, check {k}");
-                    if reference { hits += 1 } else { free += 1 }
+                    if reference {
+                        hits += 1
+                    } else {
+                        free += 1
+                    }
                     match k % 9 {
                         // Other kernel work in between moves both arms in the workspace.
                         4 => {
@@ -311,7 +329,12 @@ fn single_checks_holding_one_arm_agree_with_the_f64_checker() {
         assert!(checker.in_collision(&mut data, &touching, CheckMode::Fast), "holding {holding}: the left arm was not placed again");
         // Proven free, then a box around the held arm's hand.
         assert!(!checker.in_collision(&mut data, &home, CheckMode::Fast));
-        let hand = checker.world_spheres(&mut data, &home).into_iter().find(|(name, _, _)| name.starts_with("left_gripper_palm")).expect("the left palm has spheres").1;
+        let hand = checker
+            .world_spheres(&mut data, &home)
+            .into_iter()
+            .find(|(name, _, _)| name.starts_with("left_gripper_palm"))
+            .expect("the left palm has spheres")
+            .1;
         let mut obstacles = checker.obstacles().to_vec();
         obstacles.push(Obstacle::new("post", Primitive::Box { half: [0.05; 3] }, Frame::from_translation([hand.x, hand.y, hand.z])).unwrap());
         checker.set_obstacles(obstacles);
@@ -362,7 +385,9 @@ fn check_swept_lanes(checker: &CollisionChecker) -> (usize, f64) {
             for _ in 0..20 {
                 // Any point of the joint box around the middle, not only on the segment.
                 // Mostly corners of the box, where the links move farthest.
-                let q: Vec<f64> = (0..checker.dof()).map(|j| start[j] + (end[j] - start[j]) * middles[l] + (end[j] - start[j]).abs() * halves[l] * if next() < 0.5 { -1.0 } else { 1.0 }).collect();
+                let q: Vec<f64> = (0..checker.dof())
+                    .map(|j| start[j] + (end[j] - start[j]) * middles[l] + (end[j] - start[j]).abs() * halves[l] * if next() < 0.5 { -1.0 } else { 1.0 })
+                    .collect();
                 assert!(checker.first_collision(&mut data, &q, CheckMode::Fast).is_none(), "cleared lane collides at {q:?}");
             }
         }
@@ -379,7 +404,17 @@ fn mixed_configurations(robot: &Robot, count: usize, seed: u64) -> Vec<Vec<f64>>
         (state >> 11) as f64 / (1u64 << 53) as f64
     };
     (0..count)
-        .map(|_| robot.arms.iter().flat_map(|arm| (0..arm.chain.dof()).map(|j| arm.chain.sample_lower[j] + (arm.chain.sample_upper[j] - arm.chain.sample_lower[j]) * next()).collect::<Vec<_>>()).collect())
+        .map(|_| {
+            robot
+                .arms
+                .iter()
+                .flat_map(|arm| {
+                    (0..arm.chain.dof())
+                        .map(|j| arm.chain.sample_lower[j] + (arm.chain.sample_upper[j] - arm.chain.sample_lower[j]) * next())
+                        .collect::<Vec<_>>()
+                })
+                .collect()
+        })
         .collect()
 }
 
@@ -460,7 +495,8 @@ fn swept_clearance_tables_only_certify_pairs_apart_over_the_box() {
                 swept += 1;
                 for _ in 0..10 {
                     // Corners of the box, where the links move farthest.
-                    let p: Vec<f64> = q32.iter().zip(&rates).map(|(x, r)| x + (*r as f64) * half_width.0[l] as f64 * if next() < 0.5 { -1.0 } else { 1.0 }).collect();
+                    let p: Vec<f64> =
+                        q32.iter().zip(&rates).map(|(x, r)| x + (*r as f64) * half_width.0[l] as f64 * if next() < 0.5 { -1.0 } else { 1.0 }).collect();
                     let distance = checker.pair_distance(&mut data, &p, table.a, table.b);
                     assert!(distance > 0.0, "swept certification of a pair at distance {distance}");
                 }
@@ -479,7 +515,8 @@ fn continuous_joints_far_from_zero_are_checked_modulo_a_turn() {
     robot.arms[0].chain.joints[6].continuous = true;
     robot.arms[0].chain.joints[4].continuous = true;
     let robot = Arc::new(robot);
-    let (bodies, acm, _) = collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
+    let (bodies, acm, _) =
+        collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
     let mut checker = CollisionChecker::new(robot.clone(), bodies, acm).unwrap();
     checker.set_obstacles(vec![Obstacle::new("table", Primitive::Box { half: [0.35, 0.5, 0.36] }, Frame::from_translation([0.75, 0.45, 0.36])).unwrap()]);
     let turns = std::f64::consts::TAU * 10_000_000.0;
@@ -538,7 +575,8 @@ fn robots_far_from_the_origin_are_checked_as_exactly_as_near_ones() {
             arm.chain.base_pose.translation += nalgebra::Vector3::new(distance, 0.6 * distance, 0.0);
         }
         let robot = Arc::new(robot);
-        let (bodies, acm, _) = collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 2000, seed: 0 }, &no_meshes, None, &[]).unwrap();
+        let (bodies, acm, _) =
+            collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 2000, seed: 0 }, &no_meshes, None, &[]).unwrap();
         let checker = CollisionChecker::new(robot.clone(), bodies, acm).unwrap();
         let mut data = checker.data();
         let (mut touching, mut cleared) = (0, 0);
@@ -589,7 +627,14 @@ fn assert_checked_modulo_a_turn(checker: &CollisionChecker, shifts: &[(usize, f6
 /// surface and solid contact coincide.
 #[test]
 fn world_mesh_with_grid_agrees_with_its_boxes() {
-    let boards = [([0.02, 0.8, 0.9], [0.85, 0.0, 0.75]), ([0.35, 0.02, 0.9], [0.675, 0.4, 0.75]), ([0.35, 0.02, 0.9], [0.675, -0.4, 0.75]), ([0.35, 0.8, 0.02], [0.675, 0.0, 0.3]), ([0.35, 0.8, 0.02], [0.675, 0.0, 0.75]), ([0.35, 0.8, 0.02], [0.675, 0.0, 1.2])];
+    let boards = [
+        ([0.02, 0.8, 0.9], [0.85, 0.0, 0.75]),
+        ([0.35, 0.02, 0.9], [0.675, 0.4, 0.75]),
+        ([0.35, 0.02, 0.9], [0.675, -0.4, 0.75]),
+        ([0.35, 0.8, 0.02], [0.675, 0.0, 0.3]),
+        ([0.35, 0.8, 0.02], [0.675, 0.0, 0.75]),
+        ([0.35, 0.8, 0.02], [0.675, 0.0, 1.2]),
+    ];
     let mut mesh = TriangleMesh { vertices: Vec::new(), triangles: Vec::new() };
     for (size, centre) in boards {
         let base = mesh.vertices.len() as u32;
@@ -604,7 +649,15 @@ fn world_mesh_with_grid_agrees_with_its_boxes() {
     with_mesh.set_obstacles(vec![Obstacle::new("shelf", Primitive::Mesh(Arc::new(mesh)), Frame::from_translation([0.0, 0.0, 0.0])).unwrap()]);
     assert!(with_mesh.obstacles()[0].grid.is_some(), "a world mesh gets a distance grid");
     let mut with_boxes = checker();
-    with_boxes.set_obstacles(boards.iter().enumerate().map(|(i, (size, centre))| Obstacle::new(&format!("board {i}"), Primitive::Box { half: size.map(|s| s / 2.0) }, Frame::from_translation(*centre)).unwrap()).collect());
+    with_boxes.set_obstacles(
+        boards
+            .iter()
+            .enumerate()
+            .map(|(i, (size, centre))| {
+                Obstacle::new(&format!("board {i}"), Primitive::Box { half: size.map(|s| s / 2.0) }, Frame::from_translation(*centre)).unwrap()
+            })
+            .collect(),
+    );
     let configurations: Vec<f64> = mixed_configurations(with_mesh.robot(), 3000, 29).concat();
     let count = configurations.len() / with_mesh.dof();
     let run = |checker: &CollisionChecker, mode| {

@@ -31,7 +31,9 @@ fn chain_fk_equals_tree_fk() {
         let mut data = ChainData::new(chain);
         let mut frames = Vec::new();
         for step in 0..20 {
-            let q: Vec<f64> = (0..chain.dof()).map(|i| chain.sample_lower[i] + (chain.sample_upper[i] - chain.sample_lower[i]) * ((step * 7 + i * 3) % 11) as f64 / 10.0).collect();
+            let q: Vec<f64> = (0..chain.dof())
+                .map(|i| chain.sample_lower[i] + (chain.sample_upper[i] - chain.sample_lower[i]) * ((step * 7 + i * 3) % 11) as f64 / 10.0)
+                .collect();
             let full = robot.full_configuration(if arm.name == "left" { Some(&q) } else { None }, if arm.name == "right" { Some(&q) } else { None }).unwrap();
             robot.model.link_poses(&full, &mut frames).unwrap();
             kinematics::forward_kinematics(chain, &mut data, &q);
@@ -171,13 +173,16 @@ fn config_errors_name_the_field() {
     assert!(e.contains("arms.left.base_link") && e.contains("nowhere"), "{e}");
     let e = config_error("arms:\n  left: {base_link: left_base, tcp_link: left_tool, home: [1, 2]}\n  right: {base_link: right_base, tcp_link: right_tool}\n");
     assert!(e.contains("arms.left.home") && e.contains("has 2 values"), "{e}");
-    let e = config_error("arms:\n  left: {base_link: left_base, tcp_link: left_tool, home: [0, 9, 0]}\n  right: {base_link: right_base, tcp_link: right_tool}\n");
+    let e =
+        config_error("arms:\n  left: {base_link: left_base, tcp_link: left_tool, home: [0, 9, 0]}\n  right: {base_link: right_base, tcp_link: right_tool}\n");
     assert!(e.contains("arms.left.home[1]") && e.contains("9 is outside"), "{e}");
     let e = config_error("arms:\n  left: {base_link: left_base, tcp_link: left_tool, bse: 1}\n  right: {base_link: right_base, tcp_link: right_tool}\n");
     assert!(e.contains("unknown field `bse`"), "{e}");
     let e = config_error("arms:\n  left: {base_link: left_base, tcp_link: left_tool}\n");
     assert!(e.contains("'left' and 'right'"), "{e}");
-    let e = config_error("arms:\n  left: {base_link: left_base, tcp_link: left_tool, acceleration_limits: [1, -1, 1]}\n  right: {base_link: right_base, tcp_link: right_tool}\n");
+    let e = config_error(
+        "arms:\n  left: {base_link: left_base, tcp_link: left_tool, acceleration_limits: [1, -1, 1]}\n  right: {base_link: right_base, tcp_link: right_tool}\n",
+    );
     assert!(e.contains("acceleration_limits[1]"), "{e}");
 }
 

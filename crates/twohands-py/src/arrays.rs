@@ -6,9 +6,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 pub fn vector<'a>(array: &'a PyReadonlyArray1<'_, f64>, field: &str, len: usize) -> PyResult<&'a [f64]> {
-    let slice = array
-        .as_slice()
-        .map_err(|_| PyValueError::new_err(format!("{field}: expected a C-contiguous float64 array")))?;
+    let slice = array.as_slice().map_err(|_| PyValueError::new_err(format!("{field}: expected a C-contiguous float64 array")))?;
     if slice.len() != len {
         return Err(PyValueError::new_err(format!("{field}: expected shape ({len},), got ({},)", slice.len())));
     }

@@ -14,9 +14,9 @@ use twohands_core::math::Frame;
 use twohands_core::Error;
 
 use crate::arrays::{matrix, rows_slice, vector, with_vector};
-use crate::locks;
 use crate::errors::{detached, guarded, to_py};
 use crate::ik::{IkError, PyArmIk};
+use crate::locks;
 use crate::robot::PyRobot;
 use twohands_core::ik::{self, IkSettings, Ranking};
 
@@ -158,7 +158,13 @@ type Converter = pyo3::sync::PyOnceLock<Py<PyAny>>;
 /// `value` as a float64 array: as it is where it is a C-contiguous one, else converted (or
 /// refused, naming `field`) by `twohands._arrays.<name>(value, field, dof)`, as the rest of the
 /// package does.
-fn float_array<'py, D: numpy::ndarray::Dimension>(value: &Bound<'py, PyAny>, field: &str, dof: usize, converter: &Converter, name: &str) -> PyResult<Bound<'py, numpy::PyArray<f64, D>>> {
+fn float_array<'py, D: numpy::ndarray::Dimension>(
+    value: &Bound<'py, PyAny>,
+    field: &str,
+    dof: usize,
+    converter: &Converter,
+    name: &str,
+) -> PyResult<Bound<'py, numpy::PyArray<f64, D>>> {
     if let Ok(array) = value.cast::<numpy::PyArray<f64, D>>() {
         if array.is_c_contiguous() {
             return Ok(array.clone());
@@ -209,7 +215,13 @@ impl PyCollisionChecker {
         })?;
         let cache_json = serde_json::to_string(&cache).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         let dof = checker.dof();
-        Ok(Self { inner: RwLock::new(checker), cache_json, scratch: std::sync::Mutex::new(None), exact_by_default: std::sync::atomic::AtomicBool::new(false), dof })
+        Ok(Self {
+            inner: RwLock::new(checker),
+            cache_json,
+            scratch: std::sync::Mutex::new(None),
+            exact_by_default: std::sync::atomic::AtomicBool::new(false),
+            dof,
+        })
     }
 
     #[getter]
@@ -270,7 +282,16 @@ impl PyCollisionChecker {
 
     #[pyo3(signature = (arm, name, kind, params, object_in_tcp, max_error = 0.005, mesh = None))]
     #[allow(clippy::too_many_arguments)]
-    fn attach(&self, arm: usize, name: String, kind: String, params: Vec<f64>, object_in_tcp: Vec<f64>, max_error: f64, mesh: Option<MeshArrays<'_>>) -> PyResult<()> {
+    fn attach(
+        &self,
+        arm: usize,
+        name: String,
+        kind: String,
+        params: Vec<f64>,
+        object_in_tcp: Vec<f64>,
+        max_error: f64,
+        mesh: Option<MeshArrays<'_>>,
+    ) -> PyResult<()> {
         let shape = primitive(&kind, &params, mesh, "object")?;
         let pose = pose16(&object_in_tcp, "object_in_tcp")?;
         let mut checker = self.write()?;
@@ -371,7 +392,13 @@ impl PyCollisionChecker {
     }
 
     #[pyo3(signature = (configurations, mode_name, threads = 0))]
-    fn check_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, mode_name: &str, threads: usize) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    fn check_batch<'py>(
+        &self,
+        py: Python<'py>,
+        configurations: PyReadonlyArray2<'py, f64>,
+        mode_name: &str,
+        threads: usize,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
         let checker = self.read()?;
         let (q, rows) = matrix(&configurations, "configurations", checker.dof())?;
         let mode = mode(mode_name)?;
@@ -383,7 +410,15 @@ impl PyCollisionChecker {
     /// Per segment, whether any state interpolated every `max_step` (largest joint motion)
     /// collides.
     #[pyo3(signature = (starts, ends, max_step = 0.02, mode = None, threads = 0))]
-    fn check_motions<'py>(&self, py: Python<'py>, starts: &Bound<'py, PyAny>, ends: &Bound<'py, PyAny>, max_step: f64, mode: Option<&str>, threads: usize) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    fn check_motions<'py>(
+        &self,
+        py: Python<'py>,
+        starts: &Bound<'py, PyAny>,
+        ends: &Bound<'py, PyAny>,
+        max_step: f64,
+        mode: Option<&str>,
+        threads: usize,
+    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
         Ok(self.check_motions_counted(py, starts, ends, max_step, mode, threads)?.0)
     }
 
@@ -411,7 +446,9 @@ impl PyCollisionChecker {
         let states = if rows <= SMALL_BATCH {
             // Microseconds of work: on the reused workspace (a new one costs more than a few
             // segments), with the GIL kept, as single calls do.
-            self.with_workspace(|checker, workspace| guarded(|| collision::check_motions_in(checker, &mut workspace.data, &mut workspace.state, a, b, max_step, mode, &mut out)))?
+            self.with_workspace(|checker, workspace| {
+                guarded(|| collision::check_motions_in(checker, &mut workspace.data, &mut workspace.state, a, b, max_step, mode, &mut out))
+            })?
         } else {
             let checker = self.read()?;
             detached(py, || collision::check_motions(&checker, a, b, max_step, mode, Threads::from_count(threads), &mut out))?
@@ -421,7 +458,11 @@ impl PyCollisionChecker {
 
     /// World spheres at `q`: (names, centres (S, 3), radii (S,)).
     #[allow(clippy::type_complexity)]
-    fn world_spheres<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<(Vec<String>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn world_spheres<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<(Vec<String>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
         let checker = self.read()?;
         let q = vector(&q, "q", checker.dof())?;
         let spheres = guarded(|| {
@@ -521,18 +562,33 @@ impl PyCollisionChecker {
         let mut solutions = vec![f64::NAN; rows * own];
         let mut success = vec![false; rows];
         detached(py, || {
-            let frames = (0..rows).map(|i| Frame::from_matrix_row_major(&format!("targets[{i}]"), &t[i * 16..(i + 1) * 16])).collect::<twohands_core::Result<Vec<_>>>()?;
+            let frames = (0..rows)
+                .map(|i| Frame::from_matrix_row_major(&format!("targets[{i}]"), &t[i * 16..(i + 1) * 16]))
+                .collect::<twohands_core::Result<Vec<_>>>()?;
             checker.check_joint_values("other_q", other_q, if arm == 0 { checker.robot().arms[0].chain.dof() } else { 0 })?;
             solutions.par_chunks_mut(own).zip(success.par_iter_mut()).enumerate().for_each_init(
-                    || (checker.data(), solver.workspace()),
-                    |(data, workspace), (i, (out, ok))| {
-                        let seed = &s[i * own..(i + 1) * own];
-                        if let Ok(found) = ik::collision_free_solutions(&*solver, &checker, data, workspace, arm, &frames[i], other_q, seed, ranking, max_solutions, mode, i as u64) {
-                            out.copy_from_slice(&found[0].q);
-                            *ok = true;
-                        }
-                    },
-                );
+                || (checker.data(), solver.workspace()),
+                |(data, workspace), (i, (out, ok))| {
+                    let seed = &s[i * own..(i + 1) * own];
+                    if let Ok(found) = ik::collision_free_solutions(
+                        &*solver,
+                        &checker,
+                        data,
+                        workspace,
+                        arm,
+                        &frames[i],
+                        other_q,
+                        seed,
+                        ranking,
+                        max_solutions,
+                        mode,
+                        i as u64,
+                    ) {
+                        out.copy_from_slice(&found[0].q);
+                        *ok = true;
+                    }
+                },
+            );
             Ok(())
         })?;
         let solutions = numpy::ndarray::Array2::from_shape_vec((rows, own), solutions).expect("rows of dof");

@@ -19,12 +19,14 @@ fn pose(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Frame> {
     guarded(|| Frame::from_matrix_row_major(field, slice))
 }
 
-fn inputs(start: &PyReadonlyArray2<'_, f64>, goal: &PyReadonlyArray2<'_, f64>, criterion: &str, vicinity_voxels: f64, max_candidates: usize) -> PyResult<(Frame, Frame, HandoverSettings)> {
-    let settings = HandoverSettings {
-        criterion: guarded(|| HandoverCriterion::parse(criterion))?,
-        vicinity_voxels,
-        max_candidates,
-    };
+fn inputs(
+    start: &PyReadonlyArray2<'_, f64>,
+    goal: &PyReadonlyArray2<'_, f64>,
+    criterion: &str,
+    vicinity_voxels: f64,
+    max_candidates: usize,
+) -> PyResult<(Frame, Frame, HandoverSettings)> {
+    let settings = HandoverSettings { criterion: guarded(|| HandoverCriterion::parse(criterion))?, vicinity_voxels, max_candidates };
     Ok((pose(start, "start")?, pose(goal, "goal")?, settings))
 }
 

@@ -13,12 +13,7 @@ use crate::arrays::{matrix, vector};
 use crate::errors::{detached, guarded, to_py, TwohandsError};
 use crate::robot::PyRobot;
 
-create_exception!(
-    _core,
-    IkError,
-    TwohandsError,
-    "No inverse-kinematics solution for a target pose (out of reach, or none within the joint limits)."
-);
+create_exception!(_core, IkError, TwohandsError, "No inverse-kinematics solution for a target pose (out of reach, or none within the joint limits).");
 
 /// The IK solvers of one arm, built once; per-call settings override the defaults.
 #[pyclass(name = "ArmIk", module = "twohands._core", frozen)]
@@ -61,10 +56,8 @@ impl PyArmIk {
         let default = settings == IkSettings::default();
         Ok(match name {
             "analytic" => {
-                let a = self
-                    .analytic
-                    .as_ref()
-                    .map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
+                let a =
+                    self.analytic.as_ref().map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
                 if default {
                     Solver::Borrowed(a)
                 } else {
@@ -173,10 +166,8 @@ impl PyArmIk {
         samples: usize,
         seed: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
-        let analytic = self
-            .analytic
-            .as_ref()
-            .map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
+        let analytic =
+            self.analytic.as_ref().map_err(|reason| to_py(Error::invalid("solver", format!("'analytic' is not available for this arm: {reason}"))))?;
         let dof = self.chain().dof();
         let (t, seed) = self.target_and_seed(&target, seed.as_ref())?;
         if let Some(p) = psi {
@@ -222,7 +213,9 @@ impl PyArmIk {
             Ok((frame, solver.solve(&frame, &seed, &mut |_| true)?))
         })?;
         match result {
-            Ok(solution) => Ok((PyArray1::from_vec(py, solution.q), (solution.stats.position_error, solution.stats.orientation_error, solution.stats.iterations))),
+            Ok(solution) => {
+                Ok((PyArray1::from_vec(py, solution.q), (solution.stats.position_error, solution.stats.orientation_error, solution.stats.iterations)))
+            }
             Err(failure) => Err(IkError::new_err(failure.message(&frame))),
         }
     }

@@ -11,9 +11,9 @@ use pyo3::types::PyDict;
 use twohands_core::reach::{self, ArmReach, KeepAll, ReachBuilder, ReachMap, ReachSettings, VoxelGrid};
 
 use crate::arrays::matrix;
+use crate::collision::PyCollisionChecker;
 use crate::errors::{detached, guarded};
 use crate::locks;
-use crate::collision::PyCollisionChecker;
 use crate::robot::PyRobot;
 
 #[pyclass(name = "ReachBuilder", module = "twohands._core", frozen)]
@@ -122,10 +122,7 @@ impl PyReachMap {
     ) -> PyResult<Self> {
         let grid = VoxelGrid { origin, resolution, dims };
         fn owned<T: numpy::Element + Copy>(array: &PyReadonlyArray1<'_, T>, name: &str, arm: usize) -> PyResult<Vec<T>> {
-            array
-                .as_slice()
-                .map(<[T]>::to_vec)
-                .map_err(|_| PyValueError::new_err(format!("{name}[{arm}]: expected a contiguous array")))
+            array.as_slice().map(<[T]>::to_vec).map_err(|_| PyValueError::new_err(format!("{name}[{arm}]: expected a contiguous array")))
         }
         let mut arms = Vec::new();
         for a in 0..2 {

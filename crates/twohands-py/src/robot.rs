@@ -76,12 +76,8 @@ impl PyRobot {
     }
 
     fn arm(&self, name: &str) -> PyResult<PyArm> {
-        let index = guarded(|| self.inner.arm(name).map(|_| ()))
-            .map(|_| self.inner.arms.iter().position(|a| a.name == name).expect("found above"))?;
-        Ok(PyArm {
-            robot: self.inner.clone(),
-            index,
-        })
+        let index = guarded(|| self.inner.arm(name).map(|_| ())).map(|_| self.inner.arms.iter().position(|a| a.name == name).expect("found above"))?;
+        Ok(PyArm { robot: self.inner.clone(), index })
     }
 
     /// World pose of every link (L, 4, 4), in `link_names` order, for a full configuration.
@@ -102,9 +98,7 @@ impl PyRobot {
     fn link_geometry<'py>(&self, py: Python<'py>, link: &str, kind: &str) -> PyResult<Vec<Bound<'py, PyDict>>> {
         use twohands_core::model::Shape;
         let model = &self.inner.model;
-        let id = model
-            .link_id(link)
-            .ok_or_else(|| pyo3::exceptions::PyValueError::new_err(format!("link: unknown link '{link}'")))?;
+        let id = model.link_id(link).ok_or_else(|| pyo3::exceptions::PyValueError::new_err(format!("link: unknown link '{link}'")))?;
         let geometries = match kind {
             "collision" => &model.links[id].collision,
             "visual" => &model.links[id].visual,

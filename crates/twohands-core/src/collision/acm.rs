@@ -43,21 +43,13 @@ struct AllowedCollisionsRepr {
 
 impl From<AllowedCollisions> for AllowedCollisionsRepr {
     fn from(acm: AllowedCollisions) -> Self {
-        Self {
-            pairs: acm.pairs.into_iter().map(|((a, b), r)| (a, b, r)).collect(),
-            samples: acm.samples,
-            seed: acm.seed,
-        }
+        Self { pairs: acm.pairs.into_iter().map(|((a, b), r)| (a, b, r)).collect(), samples: acm.samples, seed: acm.seed }
     }
 }
 
 impl From<AllowedCollisionsRepr> for AllowedCollisions {
     fn from(repr: AllowedCollisionsRepr) -> Self {
-        Self {
-            pairs: repr.pairs.into_iter().map(|(a, b, r)| ((a, b), r)).collect(),
-            samples: repr.samples,
-            seed: repr.seed,
-        }
+        Self { pairs: repr.pairs.into_iter().map(|(a, b, r)| ((a, b), r)).collect(), samples: repr.samples, seed: repr.seed }
     }
 }
 

@@ -13,17 +13,17 @@ use nalgebra::Vector3;
 use parry3d_f64::shape::SharedShape;
 
 use super::acm::AllowedCollisions;
+use super::distance_grid::{cached_grid, DistanceGridSettings};
 use super::environment::Obstacle;
 use super::lanes::{LaneData, LaneModel, LaneVerdict};
-use super::distance_grid::{cached_grid, DistanceGridSettings};
 use super::pair_table::{body_distance, cached_pair_tables, Extent, PairTable, PairTableSettings};
 use super::robot_model::{bound_of, object_spheres, Anchor, CollisionBody};
 use super::shapes::{one_inside_other, parry_pose, Primitive};
 use super::spheres::{cluster_spheres, Sphere};
 use crate::kinematics::{forward_kinematics, ChainData};
 use crate::math::Frame;
-use crate::vector::Lanes;
 use crate::model::Robot;
+use crate::vector::Lanes;
 use crate::{Error, Result};
 
 const GROUPS_PER_ARM: usize = 3;
@@ -241,12 +241,7 @@ impl CollisionChecker {
         let static_checks = moving
             .iter()
             .map(|m| {
-                static_parts
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, (owner, _))| !acm.is_disabled(&bodies[m.body].name, &bodies[*owner].name))
-                    .map(|(i, _)| i)
-                    .collect()
+                static_parts.iter().enumerate().filter(|(_, (owner, _))| !acm.is_disabled(&bodies[m.body].name, &bodies[*owner].name)).map(|(i, _)| i).collect()
             })
             .collect();
         let group_of = moving
@@ -267,10 +262,7 @@ impl CollisionChecker {
             })
             .collect();
         let pair_tables = tables.map_or_else(|| Arc::new(Vec::new()), |settings| cached_pair_tables(&robot, &moving, &self_pairs, &extents, settings));
-        let pair_table_of = self_pairs
-            .iter()
-            .map(|&(a, b)| pair_tables.iter().position(|t| (t.a, t.b) == (a, b) || (t.a, t.b) == (b, a)))
-            .collect();
+        let pair_table_of = self_pairs.iter().map(|&(a, b)| pair_tables.iter().position(|t| (t.a, t.b) == (a, b) || (t.a, t.b) == (b, a))).collect();
         let value_bounds = robot.arms.iter().flat_map(|arm| (0..arm.chain.dof()).map(|j| joint_value_bounds(&arm.chain, j))).collect();
         let mut checker = Self {
             value_bounds,
@@ -583,10 +575,11 @@ impl CollisionChecker {
             let inverse = anchor.compose(local).inverse();
             let touches = |c: &Vector3<f64>, r: f64| shape.signed_distance(&inverse.transform_point(c)) <= r + EXACT_MARGIN;
             a.clusters.iter().any(|(spheres, bound)| {
-                (a.clusters.len() == 1 || touches(&frame_a.transform_point(&bound.centre), bound.radius)) && spheres.clone().any(|i| {
-                    let (c, r) = self.sphere(data, i);
-                    touches(&c, r)
-                })
+                (a.clusters.len() == 1 || touches(&frame_a.transform_point(&bound.centre), bound.radius))
+                    && spheres.clone().any(|i| {
+                        let (c, r) = self.sphere(data, i);
+                        touches(&c, r)
+                    })
             })
         })
     }
@@ -777,10 +770,15 @@ impl CollisionChecker {
         };
         let mut pairs: Vec<(f64, Pair)> = Vec::new();
         for (index, m) in self.moving.iter().enumerate() {
-            let lower = |obstacle: &Obstacle| m.spheres.clone().map(|i| {
-                let (c, r) = self.sphere(data, i);
-                sphere_gap(&c, r, obstacle)
-            }).fold(f64::INFINITY, f64::min);
+            let lower = |obstacle: &Obstacle| {
+                m.spheres
+                    .clone()
+                    .map(|i| {
+                        let (c, r) = self.sphere(data, i);
+                        sphere_gap(&c, r, obstacle)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            };
             for (o, obstacle) in self.obstacles.iter().enumerate() {
                 pairs.push((lower(obstacle), Pair::Obstacle(index, o)));
             }
@@ -814,7 +812,11 @@ impl CollisionChecker {
                         _ => (&self.static_parts[o].1, Part::Body(self.static_parts[o].0)),
                     };
                     let anchor = self.link_pose(data, m);
-                    let d = m.parry_parts.iter().map(|(shape, local)| distance(&parry_pose(&anchor.compose(local)), shape, &obstacle.parry_pose, &obstacle.parry)).fold(f64::INFINITY, f64::min);
+                    let d = m
+                        .parry_parts
+                        .iter()
+                        .map(|(shape, local)| distance(&parry_pose(&anchor.compose(local)), shape, &obstacle.parry_pose, &obstacle.parry))
+                        .fold(f64::INFINITY, f64::min);
                     (d, (Part::Body(m.body), other))
                 }
                 Pair::Bodies(a, b) => {
@@ -880,7 +882,9 @@ impl CollisionChecker {
         let spheres = &data.objects[arm];
         let (bound_centre, bound_radius) = data.object_bounds[arm];
         let object_pose = || self.object_pose(data, arm);
-        for (o, obstacle) in self.obstacles.iter().enumerate().map(|(o, ob)| (Part::Obstacle(o), ob)).chain(self.static_parts.iter().map(|(owner, ob)| (Part::Body(*owner), ob))) {
+        for (o, obstacle) in
+            self.obstacles.iter().enumerate().map(|(o, ob)| (Part::Obstacle(o), ob)).chain(self.static_parts.iter().map(|(owner, ob)| (Part::Body(*owner), ob)))
+        {
             if obstacle.touches_sphere(&bound_centre, bound_radius)
                 && spheres.iter().any(|s| obstacle.touches_sphere(&s.centre, s.radius))
                 && (!exact || exact_close_poses(&object_pose(), &object.parry.0, &obstacle.parry_pose, &obstacle.parry))

@@ -78,7 +78,8 @@ impl DistanceGrid {
         let values = (0..total(counts))
             .into_par_iter()
             .map(|node| {
-                let local = lower + Vector3::new((node % counts.x) as f64, (node / counts.x % counts.y) as f64, (node / (counts.x * counts.y)) as f64) * spacing;
+                let local =
+                    lower + Vector3::new((node % counts.x) as f64, (node / counts.x % counts.y) as f64, (node / (counts.x * counts.y)) as f64) * spacing;
                 let world = obstacle.pose.transform_point(&local);
                 let point = parry3d_f64::math::Vector::new(world.x, world.y, world.z);
                 // A solid (closed) mesh is at distance 0 from the points inside it.
@@ -136,7 +137,8 @@ pub(super) fn cached_grid(obstacle: &Obstacle, settings: &DistanceGridSettings) 
     let mut hasher = std::collections::hash_map::DefaultHasher::new();
     mesh.vertices.iter().flatten().for_each(|v| v.to_bits().hash(&mut hasher));
     mesh.triangles.hash(&mut hasher);
-    let key: CacheKey = (hasher.finish(), mesh.vertices.len(), mesh.triangles.len(), settings.spacing.to_bits(), settings.padding.to_bits(), settings.max_nodes);
+    let key: CacheKey =
+        (hasher.finish(), mesh.vertices.len(), mesh.triangles.len(), settings.spacing.to_bits(), settings.padding.to_bits(), settings.max_nodes);
     if let Ok(cache) = CACHE.lock() {
         if let Some((_, grid)) = cache.iter().find(|(k, _)| *k == key) {
             return Some(grid.clone());
@@ -162,7 +164,9 @@ mod tests {
 
     /// A closed box of 12 triangles with half extents `half`.
     fn box_mesh(half: [f64; 3]) -> TriangleMesh {
-        let vertices = (0..8).map(|c| [if c & 1 == 0 { -half[0] } else { half[0] }, if c & 2 == 0 { -half[1] } else { half[1] }, if c & 4 == 0 { -half[2] } else { half[2] }]).collect();
+        let vertices = (0..8)
+            .map(|c| [if c & 1 == 0 { -half[0] } else { half[0] }, if c & 2 == 0 { -half[1] } else { half[1] }, if c & 4 == 0 { -half[2] } else { half[2] }])
+            .collect();
         let quads = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]];
         let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
         TriangleMesh { vertices, triangles }

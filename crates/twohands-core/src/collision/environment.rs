@@ -72,7 +72,12 @@ impl Obstacle {
     /// Whether the world box [lower, upper] overlaps this obstacle's bounds.
     #[inline(always)]
     pub fn bounds_overlap(&self, lower: &Vector3<f64>, upper: &Vector3<f64>) -> bool {
-        self.lower.x <= upper.x && lower.x <= self.upper.x && self.lower.y <= upper.y && lower.y <= self.upper.y && self.lower.z <= upper.z && lower.z <= self.upper.z
+        self.lower.x <= upper.x
+            && lower.x <= self.upper.x
+            && self.lower.y <= upper.y
+            && lower.y <= self.upper.y
+            && self.lower.z <= upper.z
+            && lower.z <= self.upper.z
     }
 
     /// The quick rejects: the sphere misses the obstacle's bounding sphere or its world bounds.

@@ -458,7 +458,12 @@ impl LaneModel {
             .enumerate()
             .map(|(arm, a)| {
                 let links: f64 = a.chain.joints.iter().map(|j| j.pre.translation.norm()).sum();
-                let bodies = checker.moving.iter().filter(|m| m.arm == arm).map(|m| checker.bodies[m.body].bound.centre.norm() + checker.bodies[m.body].bound.radius).fold(0.0, f64::max);
+                let bodies = checker
+                    .moving
+                    .iter()
+                    .filter(|m| m.arm == arm)
+                    .map(|m| checker.bodies[m.body].bound.centre.norm() + checker.bodies[m.body].bound.radius)
+                    .fold(0.0, f64::max);
                 let object = checker.attached[arm].as_ref().map_or(0.0, |o| a.chain.tcp_offset.translation.norm() + o.bound.centre.norm() + o.bound.radius);
                 a.chain.base_pose.translation.norm() + links + bodies.max(object)
             })
@@ -621,7 +626,10 @@ impl LaneModel {
     /// [`LaneModel::end_sweep`] ends it.
     pub fn recall_clear_arms(&self, data: &mut LaneData, still: [bool; 2], q_arms: [&[f64]; 2], mode: CheckMode) {
         for arm in 0..2 {
-            data.skip_own[arm] = still[arm] && data.arm_clear[arm].as_ref().is_some_and(|clear| clear.generation == self.generation && clear.exact == (mode == CheckMode::Exact) && clear.q == q_arms[arm]);
+            data.skip_own[arm] = still[arm]
+                && data.arm_clear[arm]
+                    .as_ref()
+                    .is_some_and(|clear| clear.generation == self.generation && clear.exact == (mode == CheckMode::Exact) && clear.q == q_arms[arm]);
             data.keep_placed[arm] = data.skip_own[arm] && data.placed_clear[arm];
         }
     }
@@ -758,7 +766,11 @@ impl LaneModel {
                 if self.group_arm[ga] == self.group_arm[gb] && data.skip_own[self.group_arm[ga]] {
                     continue;
                 }
-                let near = if ga == gb { LaneMask::ALL } else { lane_boxes_overlap(&data.group_lower[ga], &data.group_upper[ga], &data.group_lower[gb], &data.group_upper[gb]) };
+                let near = if ga == gb {
+                    LaneMask::ALL
+                } else {
+                    lane_boxes_overlap(&data.group_lower[ga], &data.group_upper[ga], &data.group_lower[gb], &data.group_upper[gb])
+                };
                 if !near.any() {
                     continue;
                 }
@@ -801,7 +813,14 @@ impl LaneModel {
         data.placed.iter_mut().for_each(|p| *p = false);
         data.cluster_placed.iter_mut().for_each(|p| *p = false);
         let (definite, suspect) = (definite.bits(), (suspect & !definite).bits());
-        let pairs_open = data.suspect_pairs.iter().map(|(_, lanes)| lanes).chain(data.suspect_primitives.iter().map(|(_, _, lanes)| lanes)).fold(0, |mask, lanes| mask | lanes) & !definite & !suspect;
+        let pairs_open = data
+            .suspect_pairs
+            .iter()
+            .map(|(_, lanes)| lanes)
+            .chain(data.suspect_primitives.iter().map(|(_, _, lanes)| lanes))
+            .fold(0, |mask, lanes| mask | lanes)
+            & !definite
+            & !suspect;
         LaneVerdict { definite, suspect, pairs_open }
     }
 
@@ -995,7 +1014,12 @@ fn boxes_overlap(lower: &Point, upper: &Point, p_lower: &[f32; 3], p_upper: &[f3
     let mut out = [0u32; LANES];
     for (l, slot) in out.iter_mut().enumerate() {
         // Bitwise, not short-circuit, so that the loop stays one vector compare per axis.
-        let inside = (lower[0].0[l] <= p_upper[0]) & (lower[1].0[l] <= p_upper[1]) & (lower[2].0[l] <= p_upper[2]) & (upper[0].0[l] >= p_lower[0]) & (upper[1].0[l] >= p_lower[1]) & (upper[2].0[l] >= p_lower[2]);
+        let inside = (lower[0].0[l] <= p_upper[0])
+            & (lower[1].0[l] <= p_upper[1])
+            & (lower[2].0[l] <= p_upper[2])
+            & (upper[0].0[l] >= p_lower[0])
+            & (upper[1].0[l] >= p_lower[1])
+            & (upper[2].0[l] >= p_lower[2]);
         *slot = if inside { u32::MAX } else { 0 };
     }
     LaneMask::from_flags(out)

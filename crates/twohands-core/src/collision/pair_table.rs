@@ -231,7 +231,13 @@ type CacheKey = (String, Vec<(usize, usize)>, Vec<u64>, u64, usize);
 static CACHE: std::sync::Mutex<Vec<(CacheKey, std::sync::Arc<Vec<PairTable>>)>> = std::sync::Mutex::new(Vec::new());
 
 /// As [`build_pair_tables`], reusing the tables of an identical earlier call in this process.
-pub(super) fn cached_pair_tables(robot: &Robot, moving: &[MovingBody], pairs: &[(usize, usize)], extents: &[Extent], settings: &PairTableSettings) -> std::sync::Arc<Vec<PairTable>> {
+pub(super) fn cached_pair_tables(
+    robot: &Robot,
+    moving: &[MovingBody],
+    pairs: &[(usize, usize)],
+    extents: &[Extent],
+    settings: &PairTableSettings,
+) -> std::sync::Arc<Vec<PairTable>> {
     let key: CacheKey = (
         robot.hash.clone(),
         pairs.to_vec(),
@@ -256,7 +262,13 @@ pub(super) fn cached_pair_tables(robot: &Robot, moving: &[MovingBody], pairs: &[
 }
 
 /// Tables for the checked pairs of one arm whose links are at most two joints apart.
-pub(super) fn build_pair_tables(robot: &Robot, moving: &[MovingBody], pairs: &[(usize, usize)], extents: &[Extent], settings: &PairTableSettings) -> Vec<PairTable> {
+pub(super) fn build_pair_tables(
+    robot: &Robot,
+    moving: &[MovingBody],
+    pairs: &[(usize, usize)],
+    extents: &[Extent],
+    settings: &PairTableSettings,
+) -> Vec<PairTable> {
     let candidates: Vec<(usize, usize)> = pairs
         .iter()
         .copied()

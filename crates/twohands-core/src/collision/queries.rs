@@ -25,10 +25,9 @@ where
 {
     let chunk = 4 * LANES;
     let body = |out: &mut [bool]| {
-        out.par_chunks_mut(chunk).enumerate().for_each_init(
-            || (checker.data(), Vec::with_capacity(checker.dof())),
-            |(data, state), (c, slots)| f(data, state, c * chunk, slots),
-        )
+        out.par_chunks_mut(chunk)
+            .enumerate()
+            .for_each_init(|| (checker.data(), Vec::with_capacity(checker.dof())), |(data, state), (c, slots)| f(data, state, c * chunk, slots))
     };
     match threads {
         Threads::Count(1) => {
@@ -84,7 +83,15 @@ const SWEEP_SINGLES: usize = 3;
 /// middle state checked first, on its own: a colliding segment ends after a few blocks. The
 /// verdict is therefore the same as checking every state, and most states cost a fraction of a
 /// check.
-pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>) -> (usize, bool) {
+pub fn check_motion(
+    checker: &CollisionChecker,
+    data: &mut CheckerData,
+    start: &[f64],
+    end: &[f64],
+    max_step: f64,
+    mode: CheckMode,
+    scratch: &mut Vec<f64>,
+) -> (usize, bool) {
     let model = checker.lane_model();
     model.begin_sweep(&mut data.lanes, start, end);
     // An arm that does not move is placed once, and checked against all but the other arm once
@@ -104,7 +111,16 @@ pub fn check_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &
 }
 
 #[allow(clippy::too_many_arguments)]
-fn sweep_motion(checker: &CollisionChecker, data: &mut CheckerData, start: &[f64], end: &[f64], max_step: f64, mode: CheckMode, scratch: &mut Vec<f64>, still: [bool; 2]) -> (usize, bool) {
+fn sweep_motion(
+    checker: &CollisionChecker,
+    data: &mut CheckerData,
+    start: &[f64],
+    end: &[f64],
+    max_step: f64,
+    mode: CheckMode,
+    scratch: &mut Vec<f64>,
+    still: [bool; 2],
+) -> (usize, bool) {
     // A plain comparison, not `f64::max`: the values are finite, and the NaN handling of `max`
     // made a serial chain that cost a sixth of this function.
     let span = start.iter().zip(end).map(|(a, b)| (b - a).abs()).fold(0.0, |largest, d| if d > largest { d } else { largest });
@@ -225,11 +241,22 @@ fn validate_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], ma
 /// `out[i]` = the segment from `starts` row i to `ends` row i collides somewhere, with states
 /// every `max_step` radians (or metres) of the largest joint motion. Returns the states checked
 /// (fewer than the segments hold when early exits cut a colliding segment short).
-pub fn check_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], max_step: f64, mode: CheckMode, threads: Threads, out: &mut [bool]) -> Result<usize> {
+pub fn check_motions(
+    checker: &CollisionChecker,
+    starts: &[f64],
+    ends: &[f64],
+    max_step: f64,
+    mode: CheckMode,
+    threads: Threads,
+    out: &mut [bool],
+) -> Result<usize> {
     validate_motions(checker, starts, ends, max_step, out)?;
     let states = std::sync::atomic::AtomicUsize::new(0);
     run(threads, out, checker, |data, state, first, slots| {
-        states.fetch_add(motions_into(checker, data, state, &starts[first * checker.dof()..], &ends[first * checker.dof()..], max_step, mode, slots), std::sync::atomic::Ordering::Relaxed);
+        states.fetch_add(
+            motions_into(checker, data, state, &starts[first * checker.dof()..], &ends[first * checker.dof()..], max_step, mode, slots),
+            std::sync::atomic::Ordering::Relaxed,
+        );
     });
     Ok(states.into_inner())
 }
@@ -238,7 +265,16 @@ pub fn check_motions(checker: &CollisionChecker, starts: &[f64], ends: &[f64], m
 /// interpolated state), which then keeps what the checks proved about still arms: for small
 /// batches, where making a workspace costs more than the checks.
 #[allow(clippy::too_many_arguments)]
-pub fn check_motions_in(checker: &CollisionChecker, data: &mut CheckerData, scratch: &mut Vec<f64>, starts: &[f64], ends: &[f64], max_step: f64, mode: CheckMode, out: &mut [bool]) -> Result<usize> {
+pub fn check_motions_in(
+    checker: &CollisionChecker,
+    data: &mut CheckerData,
+    scratch: &mut Vec<f64>,
+    starts: &[f64],
+    ends: &[f64],
+    max_step: f64,
+    mode: CheckMode,
+    out: &mut [bool],
+) -> Result<usize> {
     validate_motions(checker, starts, ends, max_step, out)?;
     Ok(motions_into(checker, data, scratch, starts, ends, max_step, mode, out))
 }
@@ -246,7 +282,16 @@ pub fn check_motions_in(checker: &CollisionChecker, data: &mut CheckerData, scra
 /// Checks the first `out.len()` segments of `starts` and `ends` (validated) in turn; returns the
 /// states checked.
 #[allow(clippy::too_many_arguments)]
-fn motions_into(checker: &CollisionChecker, data: &mut CheckerData, scratch: &mut Vec<f64>, starts: &[f64], ends: &[f64], max_step: f64, mode: CheckMode, out: &mut [bool]) -> usize {
+fn motions_into(
+    checker: &CollisionChecker,
+    data: &mut CheckerData,
+    scratch: &mut Vec<f64>,
+    starts: &[f64],
+    ends: &[f64],
+    max_step: f64,
+    mode: CheckMode,
+    out: &mut [bool],
+) -> usize {
     let n = checker.dof();
     let mut states = 0;
     for (i, slot) in out.iter_mut().enumerate() {

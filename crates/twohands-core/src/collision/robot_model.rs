@@ -22,10 +22,7 @@ pub struct SphereModelSettings {
 
 impl Default for SphereModelSettings {
     fn default() -> Self {
-        Self {
-            max_error: 0.006,
-            gripper_max_error: 0.005,
-        }
+        Self { max_error: 0.006, gripper_max_error: 0.005 }
     }
 }
 
@@ -127,11 +124,7 @@ pub fn collision_bodies(robot: &Robot, settings: &SphereModelSettings, load_mesh
             Anchor::Arm { .. } => {
                 let budget = if is_gripper { settings.gripper_max_error } else { settings.max_error };
                 let fit = fit_spheres(&parts, &SphereFitSettings { max_error: budget });
-                let placed = fit
-                    .spheres
-                    .iter()
-                    .map(|s| Sphere { centre: offset.transform_point(&s.centre), radius: s.radius })
-                    .collect();
+                let placed = fit.spheres.iter().map(|s| Sphere { centre: offset.transform_point(&s.centre), radius: s.radius }).collect();
                 (placed, fit.max_error)
             }
         };

@@ -90,13 +90,23 @@ fn signed_volume(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> f64 {
 
 #[derive(Clone, Debug)]
 pub enum Primitive {
-    Sphere { radius: f64 },
+    Sphere {
+        radius: f64,
+    },
     /// Half extents along x, y, z.
-    Box { half: [f64; 3] },
+    Box {
+        half: [f64; 3],
+    },
     /// Along z, centred.
-    Cylinder { radius: f64, half_length: f64 },
+    Cylinder {
+        radius: f64,
+        half_length: f64,
+    },
     /// Along z, centred; `half_length` is the half length of the core segment.
-    Capsule { radius: f64, half_length: f64 },
+    Capsule {
+        radius: f64,
+        half_length: f64,
+    },
     Mesh(Arc<TriangleMesh>),
 }
 
@@ -207,7 +217,8 @@ fn parry_trimesh(mesh: &TriangleMesh) -> Result<SharedShape> {
         None => (mesh, TriMeshFlags::MERGE_DUPLICATE_VERTICES | TriMeshFlags::CONNECTED_COMPONENTS),
     };
     let vertices = source.vertices.iter().map(|v| PVector::new(v[0], v[1], v[2])).collect();
-    let trimesh = TriMesh::with_flags(vertices, source.triangles.clone(), flags).map_err(|e| Error::invalid("mesh", format!("cannot build a triangle mesh: {e:?}")))?;
+    let trimesh =
+        TriMesh::with_flags(vertices, source.triangles.clone(), flags).map_err(|e| Error::invalid("mesh", format!("cannot build a triangle mesh: {e:?}")))?;
     Ok(SharedShape::new(trimesh))
 }
 

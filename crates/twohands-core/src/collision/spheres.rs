@@ -33,11 +33,7 @@ pub struct SphereFit {
 }
 
 pub fn union_sdf(parts: &[(Frame, Primitive)], inverse: &[Frame], p: &Vector3<f64>) -> f64 {
-    parts
-        .iter()
-        .zip(inverse)
-        .map(|((_, shape), inv)| shape.signed_distance(&inv.transform_point(p)))
-        .fold(f64::INFINITY, f64::min)
+    parts.iter().zip(inverse).map(|((_, shape), inv)| shape.signed_distance(&inv.transform_point(p))).fold(f64::INFINITY, f64::min)
 }
 
 fn bounds(parts: &[(Frame, Primitive)]) -> (Vector3<f64>, Vector3<f64>) {
@@ -46,11 +42,8 @@ fn bounds(parts: &[(Frame, Primitive)]) -> (Vector3<f64>, Vector3<f64>) {
     for (pose, shape) in parts {
         let (lo, hi) = shape.local_bounds();
         for corner in 0..8 {
-            let c = Vector3::new(
-                if corner & 1 == 0 { lo.x } else { hi.x },
-                if corner & 2 == 0 { lo.y } else { hi.y },
-                if corner & 4 == 0 { lo.z } else { hi.z },
-            );
+            let c =
+                Vector3::new(if corner & 1 == 0 { lo.x } else { hi.x }, if corner & 2 == 0 { lo.y } else { hi.y }, if corner & 4 == 0 { lo.z } else { hi.z });
             let w = pose.transform_point(&c);
             lower = lower.inf(&w);
             upper = upper.sup(&w);
@@ -66,10 +59,7 @@ pub fn fit_spheres(parts: &[(Frame, Primitive)], settings: &SphereFitSettings) -
     }
     // Exact spheres need no fitting, and cylinders have a closed-form cover along their axis.
     if let [(pose, Primitive::Sphere { radius })] = parts {
-        return SphereFit {
-            spheres: vec![Sphere { centre: pose.translation, radius: *radius }],
-            max_error: 0.0,
-        };
+        return SphereFit { spheres: vec![Sphere { centre: pose.translation, radius: *radius }], max_error: 0.0 };
     }
     if let [(pose, Primitive::Cylinder { radius, half_length })] = parts {
         return cylinder_cover(pose, *radius, *half_length, settings.max_error, parts);
@@ -156,13 +146,7 @@ pub fn fit_spheres(parts: &[(Frame, Primitive)], settings: &SphereFitSettings) -
         }
         chosen.push(sphere);
     }
-    let spheres: Vec<Sphere> = chosen
-        .into_iter()
-        .map(|s| Sphere {
-            centre: s.centre,
-            radius: s.radius + half_diagonal,
-        })
-        .collect();
+    let spheres: Vec<Sphere> = chosen.into_iter().map(|s| Sphere { centre: s.centre, radius: s.radius + half_diagonal }).collect();
     let max_error = measure_error(&spheres, &sdf);
     SphereFit { spheres, max_error }
 }
@@ -224,11 +208,7 @@ fn box_cover(pose: &Frame, half: &[f64; 3], max_error: f64, parts: &[(Frame, Pri
     for i in 0..best[0] {
         for j in 0..best[1] {
             for k in 0..best[2] {
-                let local = Vector3::new(
-                    -half[0] + (i as f64 + 0.5) * cell[0],
-                    -half[1] + (j as f64 + 0.5) * cell[1],
-                    -half[2] + (k as f64 + 0.5) * cell[2],
-                );
+                let local = Vector3::new(-half[0] + (i as f64 + 0.5) * cell[0], -half[1] + (j as f64 + 0.5) * cell[1], -half[2] + (k as f64 + 0.5) * cell[2]);
                 spheres.push(Sphere { centre: pose.transform_point(&local), radius });
             }
         }
@@ -298,7 +278,8 @@ mod tests {
 
     #[test]
     fn clusters_hold_every_sphere_once_and_stay_small() {
-        let spheres: Vec<Sphere> = (0..245).map(|i| Sphere { centre: Vector3::new((i % 7) as f64 * 0.01, (i / 7 % 5) as f64 * 0.02, (i / 35) as f64 * 0.01), radius: 0.01 }).collect();
+        let spheres: Vec<Sphere> =
+            (0..245).map(|i| Sphere { centre: Vector3::new((i % 7) as f64 * 0.01, (i / 7 % 5) as f64 * 0.02, (i / 35) as f64 * 0.01), radius: 0.01 }).collect();
         let clusters = cluster_spheres(&spheres, 16);
         let mut seen: Vec<usize> = clusters.iter().flatten().copied().collect();
         seen.sort();

@@ -49,11 +49,7 @@ pub struct HandoverSettings {
 
 impl Default for HandoverSettings {
     fn default() -> Self {
-        Self {
-            criterion: HandoverCriterion::Average,
-            vicinity_voxels: 3.0,
-            max_candidates: 100,
-        }
+        Self { criterion: HandoverCriterion::Average, vicinity_voxels: 3.0, max_candidates: 100 }
     }
 }
 
@@ -169,13 +165,7 @@ pub fn handover_candidates(map: &ReachMap, start: &Frame, goal: &Frame, settings
             let total = found.len();
             found.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.distance.total_cmp(&b.distance)).then(a.voxel.cmp(&b.voxel)));
             found.truncate(settings.max_candidates.max(1));
-            return Ok(HandoverSelection {
-                candidates: found,
-                criterion: settings.criterion,
-                vicinity,
-                requested_vicinity: requested,
-                total,
-            });
+            return Ok(HandoverSelection { candidates: found, criterion: settings.criterion, vicinity, requested_vicinity: requested, total });
         }
         vicinity *= 2.0;
     }

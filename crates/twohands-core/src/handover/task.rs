@@ -116,11 +116,7 @@ pub fn evaluate_task(map: &ReachMap, start: &Frame, goal: &Frame, start_usable: 
     let s = [at_pose(map, 0, &ps, start_usable), at_pose(map, 1, &ps, start_usable)];
     let g = [at_pose(map, 0, &pg, goal_usable), at_pose(map, 1, &pg, goal_usable)];
     let alone = [s[0].reachable() && g[0].reachable(), s[1].reachable() && g[1].reachable()];
-    let details = format!(
-        "{}; {}",
-        describe_pose(map, "start", &ps, &s, start_usable),
-        describe_pose(map, "goal", &pg, &g, goal_usable)
-    );
+    let details = format!("{}; {}", describe_pose(map, "start", &ps, &s, start_usable), describe_pose(map, "goal", &pg, &g, goal_usable));
     let names = &map.arm_names;
     let (strategy, summary) = match alone {
         [true, true] => {
@@ -148,12 +144,7 @@ pub fn evaluate_task(map: &ReachMap, start: &Frame, goal: &Frame, start_usable: 
             }
         }
     };
-    TaskEvaluation {
-        strategy,
-        reason: format!("{summary}: {details}"),
-        start: s,
-        goal: g,
-    }
+    TaskEvaluation { strategy, reason: format!("{summary}: {details}"), start: s, goal: g }
 }
 
 /// Evaluates the task and, when it needs a handover, ranks the handover poses.
@@ -168,8 +159,5 @@ pub fn plan_task(map: &ReachMap, start: &Frame, goal: &Frame, start_usable: u64,
         evaluation.strategy = Strategy::Infeasible;
         evaluation.reason = format!("a handover is needed but no voxel is reachable by both arms: {}", evaluation.reason);
     }
-    Ok(TaskPlan {
-        evaluation,
-        handover: Some(selection),
-    })
+    Ok(TaskPlan { evaluation, handover: Some(selection) })
 }

@@ -25,7 +25,15 @@ pub enum Seeds<'a> {
 /// targets are NaN. Target i draws its random restarts from the stream (settings.seed, i), so the
 /// results are the same for any `threads`. `accept(i, q)` may reject a solution of target i.
 /// Malformed targets or seeds are an error naming the first offending row; unreachable targets are not.
-pub fn ik_batch<A>(solver: &dyn IkSolver, targets: &[f64], seeds: Seeds<'_>, solutions: &mut [f64], success: &mut [bool], threads: Threads, accept: A) -> Result<()>
+pub fn ik_batch<A>(
+    solver: &dyn IkSolver,
+    targets: &[f64],
+    seeds: Seeds<'_>,
+    solutions: &mut [f64],
+    success: &mut [bool],
+    threads: Threads,
+    accept: A,
+) -> Result<()>
 where
     A: Fn(usize, &[f64]) -> bool + Sync + Send,
 {
@@ -36,7 +44,11 @@ where
     }
     let rows = targets.len() / 16;
     if solutions.len() != rows * dof || success.len() != rows {
-        return Err(Error::shape("solutions", format!("{rows} × {dof} values and {rows} flags"), format!("{} values and {} flags", solutions.len(), success.len())));
+        return Err(Error::shape(
+            "solutions",
+            format!("{rows} × {dof} values and {rows} flags"),
+            format!("{} values and {} flags", solutions.len(), success.len()),
+        ));
     }
     for (i, target) in targets.chunks_exact(16).enumerate() {
         Frame::from_matrix_row_major(&format!("targets[{i}]"), target)?;

@@ -77,11 +77,7 @@ pub fn collision_free_solutions(
     if found.is_empty() {
         return Err(match outcome {
             Err(failure) => failure,
-            Ok(_) => IkFailure::NotFound {
-                best_position_error: f64::NAN,
-                best_orientation_error: f64::NAN,
-                rejected: 0,
-            },
+            Ok(_) => IkFailure::NotFound { best_position_error: f64::NAN, best_orientation_error: f64::NAN, rejected: 0 },
         });
     }
     let mut ranked: Vec<RankedSolution> = found

@@ -48,14 +48,7 @@ pub struct IkSettings {
 
 impl Default for IkSettings {
     fn default() -> Self {
-        Self {
-            position_tolerance: 1e-9,
-            orientation_tolerance: 1e-9,
-            max_iterations: 100,
-            max_restarts: 50,
-            redundancy_steps: 256,
-            seed: 0,
-        }
+        Self { position_tolerance: 1e-9, orientation_tolerance: 1e-9, max_iterations: 100, max_restarts: 50, redundancy_steps: 256, seed: 0 }
     }
 }
 
@@ -123,11 +116,7 @@ impl IkFailure {
         let head = format!("no IK solution for the target at position ({:.4}, {:.4}, {:.4}) m", p[0], p[1], p[2]);
         match self {
             IkFailure::Unreachable { reason } => format!("{head}: beyond the arm's reach ({reason})"),
-            IkFailure::NotFound {
-                best_position_error,
-                best_orientation_error,
-                rejected,
-            } => {
+            IkFailure::NotFound { best_position_error, best_orientation_error, rejected } => {
                 let mut m = format!("{head}: none found within the joint limits");
                 if best_position_error.is_finite() {
                     m += &format!(" (closest: {best_position_error:.3e} m, {best_orientation_error:.3e} rad)");
@@ -154,12 +143,7 @@ pub struct IkWorkspace {
 impl IkWorkspace {
     pub fn new(chain: &ArmChain) -> Self {
         let n = chain.dof();
-        Self {
-            data: ChainData::new(chain),
-            q: vec![0.0; n],
-            candidates: Vec::with_capacity(64),
-            order: Vec::with_capacity(64),
-        }
+        Self { data: ChainData::new(chain), q: vec![0.0; n], candidates: Vec::with_capacity(64), order: Vec::with_capacity(64) }
     }
 }
 

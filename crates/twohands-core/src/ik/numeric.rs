@@ -12,7 +12,7 @@ use nalgebra::{Matrix6, Vector6};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::{reach_bound, log3, stream_seed, IkFailure, IkSettings, IkSolver, IkStats, IkWorkspace};
+use super::{log3, reach_bound, stream_seed, IkFailure, IkSettings, IkSolver, IkStats, IkWorkspace};
 use crate::kinematics::{forward_kinematics, jacobian, ArmChain};
 use crate::math::Frame;
 use crate::Result;
@@ -36,11 +36,7 @@ impl NumericIk {
         if chain.dof() == 0 {
             return Err(crate::Error::invalid("numeric IK", "the arm has no joints"));
         }
-        Ok(Self {
-            chain: chain.clone(),
-            settings,
-            reach: reach_bound(chain),
-        })
+        Ok(Self { chain: chain.clone(), settings, reach: reach_bound(chain) })
     }
 
     /// The pose error vector [position; rotation vector] from the current `data.tcp` to `target`.
@@ -171,19 +167,11 @@ impl IkSolver for NumericIk {
             if converged {
                 if accept(&workspace.q) {
                     q_out.copy_from_slice(&workspace.q);
-                    return Ok(IkStats {
-                        position_error,
-                        orientation_error,
-                        iterations,
-                    });
+                    return Ok(IkStats { position_error, orientation_error, iterations });
                 }
                 rejected += 1;
             }
         }
-        Err(IkFailure::NotFound {
-            best_position_error: best_position,
-            best_orientation_error: best_orientation,
-            rejected,
-        })
+        Err(IkFailure::NotFound { best_position_error: best_position, best_orientation_error: best_orientation, rejected })
     }
 }

@@ -137,11 +137,7 @@ impl Spherical {
             let v = rotate(&self.b, -sb, cb, &v);
             let (tc, sc, cc) = angle_about(&self.c, &self.c_perpendicular, &v);
             let Some(tc) = wrap_into_limits(tc, lower[2], upper[2], seed[2]) else { continue };
-            out[count] = Split {
-                angles: [ta, tb, tc],
-                sin: [sa, sb, sc],
-                cos: [ca, cb, cc],
-            };
+            out[count] = Split { angles: [ta, tb, tc], sin: [sa, sb, sc], cos: [ca, cb, cc] };
             count += 1;
         }
         count
@@ -361,18 +357,11 @@ impl AnalyticSrsIk {
         const SLACK: f64 = 1e-9;
         if d > self.reach_max + SLACK || d < self.reach_min - SLACK || d < 1e-12 {
             return Err(IkFailure::Unreachable {
-                reason: format!(
-                    "the wrist centre would be {d:.4} m from the shoulder; the arm spans {:.4}–{:.4} m",
-                    self.reach_min, self.reach_max
-                ),
+                reason: format!("the wrist centre would be {d:.4} m from the shoulder; the arm spans {:.4}–{:.4} m", self.reach_min, self.reach_max),
             });
         }
         let n = to_wrist / d;
-        let reference = if n.dot(&self.reference_primary).abs() < 0.95 {
-            self.reference_primary
-        } else {
-            self.reference_secondary
-        };
+        let reference = if n.dot(&self.reference_primary).abs() < 0.95 { self.reference_primary } else { self.reference_secondary };
         let e1 = (reference - n * reference.dot(&n)).normalize();
         let e2 = n.cross(&e1);
 
@@ -381,21 +370,8 @@ impl AnalyticSrsIk {
         let (ru, rv) = (self.wrist_radius, self.shoulder_radius);
         let cos_phi = ((ru * ru + rv * rv - planar2) / (2.0 * ru * rv)).clamp(-1.0, 1.0);
         let phi = cos_phi.acos();
-        let mut setup = TargetSetup {
-            rg: g.rotation,
-            n,
-            e1,
-            e2,
-            branches: [ElbowBranch {
-                q4: 0.0,
-                sin4: 0.0,
-                cos4: 1.0,
-                f1: n,
-                f2: e1,
-                f3: e2,
-            }; 2],
-            branch_count: 0,
-        };
+        let mut setup =
+            TargetSetup { rg: g.rotation, n, e1, e2, branches: [ElbowBranch { q4: 0.0, sin4: 0.0, cos4: 1.0, f1: n, f2: e1, f3: e2 }; 2], branch_count: 0 };
         let values = [self.theta0 - phi, self.theta0 + phi];
         let count = if phi > 0.0 { 2 } else { 1 };
         for &value in &values[..count] {
@@ -413,14 +389,7 @@ impl AnalyticSrsIk {
                 }
             }
             let f2 = f2.normalize();
-            setup.branches[setup.branch_count] = ElbowBranch {
-                q4,
-                sin4,
-                cos4,
-                f1,
-                f2,
-                f3: f1.cross(&f2),
-            };
+            setup.branches[setup.branch_count] = ElbowBranch { q4, sin4, cos4, f1, f2, f3: f1.cross(&f2) };
             setup.branch_count += 1;
         }
         Ok(setup)
@@ -499,11 +468,7 @@ impl AnalyticSrsIk {
                 continue;
             }
             q_out.copy_from_slice(&q);
-            return Some(IkStats {
-                position_error,
-                orientation_error,
-                iterations: scan.samples,
-            });
+            return Some(IkStats { position_error, orientation_error, iterations: scan.samples });
         }
         None
     }
@@ -535,14 +500,7 @@ impl IkSolver for AnalyticSrsIk {
         let psi_seed = self.seed_swivel(&mut workspace.data, &setup, seed);
         let steps = self.settings.redundancy_steps;
         let half = steps / 2;
-        let mut scan = Scan {
-            setup: &setup,
-            psi_seed,
-            step: std::f64::consts::TAU / steps as f64,
-            steps,
-            samples: 0,
-            rejected: 0,
-        };
+        let mut scan = Scan { setup: &setup, psi_seed, step: std::f64::consts::TAU / steps as f64, steps, samples: 0, rejected: 0 };
         // Near the seed's swivel angle, every step in order of distance; beyond, coarse to fine.
         for m in 0..=NEAR_STEPS.min(half) {
             if let Some(stats) = self.try_offset(&mut scan, workspace, target, seed, accept, q_out, m) {
@@ -572,10 +530,6 @@ impl IkSolver for AnalyticSrsIk {
             first_level = false;
         }
         let rejected = scan.rejected;
-        Err(IkFailure::NotFound {
-            best_position_error: f64::NAN,
-            best_orientation_error: f64::NAN,
-            rejected,
-        })
+        Err(IkFailure::NotFound { best_position_error: f64::NAN, best_orientation_error: f64::NAN, rejected })
     }
 }

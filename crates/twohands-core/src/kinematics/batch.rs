@@ -24,10 +24,18 @@ fn check_batch(chain: &ArmChain, configurations: &[f64], output: &[f64], per_row
 /// TCP poses as row-major 4x4 matrices, 16 values per configuration.
 pub fn fk_batch(chain: &ArmChain, configurations: &[f64], poses: &mut [f64], threads: Threads) -> Result<()> {
     check_batch(chain, configurations, poses, 16, "poses")?;
-    for_each_row(configurations, chain.dof(), poses, 16, threads, || ChainData::new(chain), |data, q, out| {
-        forward_kinematics(chain, data, q);
-        data.tcp.to_matrix_row_major(out);
-    });
+    for_each_row(
+        configurations,
+        chain.dof(),
+        poses,
+        16,
+        threads,
+        || ChainData::new(chain),
+        |data, q, out| {
+            forward_kinematics(chain, data, q);
+            data.tcp.to_matrix_row_major(out);
+        },
+    );
     Ok(())
 }
 
@@ -35,23 +43,39 @@ pub fn fk_batch(chain: &ArmChain, configurations: &[f64], poses: &mut [f64], thr
 pub fn jacobian_batch(chain: &ArmChain, configurations: &[f64], jacobians: &mut [f64], threads: Threads) -> Result<()> {
     let n = chain.dof();
     check_batch(chain, configurations, jacobians, 6 * n, "jacobians")?;
-    for_each_row(configurations, n, jacobians, 6 * n, threads, || ChainData::new(chain), |data, q, out| {
-        forward_kinematics(chain, data, q);
-        jacobian(chain, data);
-        for (c, column) in data.jacobian.iter().enumerate() {
-            for r in 0..6 {
-                out[r * n + c] = column[r];
+    for_each_row(
+        configurations,
+        n,
+        jacobians,
+        6 * n,
+        threads,
+        || ChainData::new(chain),
+        |data, q, out| {
+            forward_kinematics(chain, data, q);
+            jacobian(chain, data);
+            for (c, column) in data.jacobian.iter().enumerate() {
+                for r in 0..6 {
+                    out[r * n + c] = column[r];
+                }
             }
-        }
-    });
+        },
+    );
     Ok(())
 }
 
 /// Manipulability per configuration (FK, Jacobian and determinant each).
 pub fn manipulability_batch(chain: &ArmChain, configurations: &[f64], values: &mut [f64], threads: Threads) -> Result<()> {
     check_batch(chain, configurations, values, 1, "values")?;
-    for_each_row(configurations, chain.dof(), values, 1, threads, || ChainData::new(chain), |data, q, out| {
-        out[0] = manipulability(chain, data, q);
-    });
+    for_each_row(
+        configurations,
+        chain.dof(),
+        values,
+        1,
+        threads,
+        || ChainData::new(chain),
+        |data, q, out| {
+            out[0] = manipulability(chain, data, q);
+        },
+    );
     Ok(())
 }

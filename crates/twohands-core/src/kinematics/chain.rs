@@ -61,11 +61,7 @@ pub struct ChainData {
 
 impl ChainData {
     pub fn new(chain: &ArmChain) -> Self {
-        Self {
-            joint_frames: vec![Frame::IDENTITY; chain.dof()],
-            tcp: Frame::IDENTITY,
-            jacobian: vec![[0.0; 6]; chain.dof()],
-        }
+        Self { joint_frames: vec![Frame::IDENTITY; chain.dof()], tcp: Frame::IDENTITY, jacobian: vec![[0.0; 6]; chain.dof()] }
     }
 }
 
@@ -92,12 +88,7 @@ impl ArmChain {
             effort: Vec::new(),
             sample_lower: Vec::new(),
             sample_upper: Vec::new(),
-            links: vec![ChainLink {
-                link: base,
-                name: model.links[base].name.clone(),
-                joint: None,
-                offset: Frame::IDENTITY,
-            }],
+            links: vec![ChainLink { link: base, name: model.links[base].name.clone(), joint: None, offset: Frame::IDENTITY }],
         };
         // `pending` runs from the last moved joint frame (or the base) to the current link.
         let mut pending = Frame::IDENTITY;

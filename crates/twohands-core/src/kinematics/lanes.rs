@@ -229,7 +229,9 @@ mod tests {
             let mut data = ChainData::new(chain);
             let mut frames = vec![LaneFrame::ZERO; chain.dof()];
             for _ in 0..200 {
-                let q: Vec<Vec<f64>> = (0..LANES).map(|_| (0..chain.dof()).map(|j| chain.sample_lower[j] + (chain.sample_upper[j] - chain.sample_lower[j]) * rng.random::<f64>()).collect()).collect();
+                let q: Vec<Vec<f64>> = (0..LANES)
+                    .map(|_| (0..chain.dof()).map(|j| chain.sample_lower[j] + (chain.sample_upper[j] - chain.sample_lower[j]) * rng.random::<f64>()).collect())
+                    .collect();
                 let q_lanes: Vec<Lanes> = (0..chain.dof()).map(|j| Lanes(std::array::from_fn(|l| q[l][j] as f32))).collect();
                 lanes.forward_kinematics(&q_lanes, &mut frames);
                 let tcp = lanes.tcp(&frames[chain.dof() - 1]);

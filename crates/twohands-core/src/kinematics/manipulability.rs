@@ -114,7 +114,15 @@ mod tests {
     #[test]
     fn rank_deficient_is_zero() {
         // Two equal columns in a 6-column Jacobian: singular.
-        let m = SMatrix::<f64, 6, 6>::from_fn(|r, c| if c == 5 { (r as f64) * 0.1 } else if r == c { 1.0 } else { 0.0 });
+        let m = SMatrix::<f64, 6, 6>::from_fn(|r, c| {
+            if c == 5 {
+                (r as f64) * 0.1
+            } else if r == c {
+                1.0
+            } else {
+                0.0
+            }
+        });
         let mut columns: Vec<[f64; 6]> = (0..6).map(|c| std::array::from_fn(|r| m[(r, c)])).collect();
         columns[5] = columns[4];
         assert!(manipulability_from_jacobian(&columns) < 1e-7);

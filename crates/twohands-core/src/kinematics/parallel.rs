@@ -31,10 +31,7 @@ const ROWS_PER_TASK: usize = 512;
 pub fn pool(count: usize) -> Arc<rayon::ThreadPool> {
     static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
     let mut pools = POOLS.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
-    pools
-        .entry(count)
-        .or_insert_with(|| Arc::new(rayon::ThreadPoolBuilder::new().num_threads(count).build().expect("thread pool")))
-        .clone()
+    pools.entry(count).or_insert_with(|| Arc::new(rayon::ThreadPoolBuilder::new().num_threads(count).build().expect("thread pool"))).clone()
 }
 
 /// Calls `f(workspace, input_row, output_row)` for every row, with one workspace per task.
@@ -53,10 +50,7 @@ where
         }
     };
     let run = |output: &mut [f64]| {
-        input
-            .par_chunks(ROWS_PER_TASK * input_stride)
-            .zip(output.par_chunks_mut(ROWS_PER_TASK * output_stride))
-            .for_each(|(i, o)| serial(i, o));
+        input.par_chunks(ROWS_PER_TASK * input_stride).zip(output.par_chunks_mut(ROWS_PER_TASK * output_stride)).for_each(|(i, o)| serial(i, o));
     };
     match threads {
         Threads::Count(1) => serial(input, output),

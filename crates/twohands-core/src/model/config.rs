@@ -69,11 +69,7 @@ impl RobotConfig {
                 Some((path, rest)) if !path.contains(' ') => (path.to_string(), rest.to_string()),
                 _ => ("<document>".to_string(), message),
             };
-            Error::Config {
-                origin: origin.to_string(),
-                field,
-                message: format!("{message}{location}"),
-            }
+            Error::Config { origin: origin.to_string(), field, message: format!("{message}{location}") }
         })
     }
 

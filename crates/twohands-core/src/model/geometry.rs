@@ -7,12 +7,25 @@ use crate::{Error, Result};
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
-    Box { size: [f64; 3] },
-    Cylinder { radius: f64, length: f64 },
-    Capsule { radius: f64, length: f64 },
-    Sphere { radius: f64 },
+    Box {
+        size: [f64; 3],
+    },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
     /// A mesh file, already resolved to an absolute path that exists.
-    Mesh { path: PathBuf, scale: [f64; 3] },
+    Mesh {
+        path: PathBuf,
+        scale: [f64; 3],
+    },
 }
 
 /// A shape placed in its link's frame.
@@ -49,10 +62,7 @@ impl PackageResolver {
             let (package, relative) = rest.split_once('/')?;
             for dir in &self.search_dirs {
                 let as_package = dir.file_name().is_some_and(|n| n == package);
-                let candidates = [
-                    as_package.then(|| dir.join(relative)),
-                    Some(dir.join(package).join(relative)),
-                ];
+                let candidates = [as_package.then(|| dir.join(relative)), Some(dir.join(package).join(relative))];
                 if let Some(found) = candidates.into_iter().flatten().find(|p| p.is_file()) {
                     return Some(found);
                 }
@@ -61,11 +71,7 @@ impl PackageResolver {
         } else {
             let path = reference.strip_prefix("file://").unwrap_or(reference);
             let path = Path::new(path);
-            let path = if path.is_absolute() {
-                path.to_path_buf()
-            } else {
-                urdf_dir.map(|d| d.join(path)).unwrap_or_else(|| path.to_path_buf())
-            };
+            let path = if path.is_absolute() { path.to_path_buf() } else { urdf_dir.map(|d| d.join(path)).unwrap_or_else(|| path.to_path_buf()) };
             path.is_file().then_some(path)
         }
     }
@@ -95,10 +101,7 @@ pub(crate) fn convert_geometry(
     origin_label: &str,
 ) -> Result<Geometry> {
     let field = format!("link '{link}' {kind}[{index}]");
-    let bad = |message: String| Error::Urdf {
-        origin: origin_label.to_string(),
-        message: format!("{field}: {message}"),
-    };
+    let bad = |message: String| Error::Urdf { origin: origin_label.to_string(), message: format!("{field}: {message}") };
     let positive = |what: &str, v: f64| -> Result<()> {
         if v.is_finite() && v > 0.0 {
             Ok(())
@@ -118,18 +121,12 @@ pub(crate) fn convert_geometry(
         urdf_rs::Geometry::Cylinder { radius, length } => {
             positive("cylinder radius", *radius)?;
             positive("cylinder length", *length)?;
-            Shape::Cylinder {
-                radius: *radius,
-                length: *length,
-            }
+            Shape::Cylinder { radius: *radius, length: *length }
         }
         urdf_rs::Geometry::Capsule { radius, length } => {
             positive("capsule radius", *radius)?;
             positive("capsule length", *length)?;
-            Shape::Capsule {
-                radius: *radius,
-                length: *length,
-            }
+            Shape::Capsule { radius: *radius, length: *length }
         }
         urdf_rs::Geometry::Sphere { radius } => {
             positive("sphere radius", *radius)?;
@@ -147,9 +144,5 @@ pub(crate) fn convert_geometry(
             Shape::Mesh { path, scale }
         }
     };
-    Ok(Geometry {
-        name: name.clone(),
-        origin: Frame::from_xyz_rpy(origin.xyz.0, origin.rpy.0),
-        shape,
-    })
+    Ok(Geometry { name: name.clone(), origin: Frame::from_xyz_rpy(origin.xyz.0, origin.rpy.0), shape })
 }

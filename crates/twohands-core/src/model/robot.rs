@@ -64,31 +64,19 @@ fn robot_hash(model: &Model, urdf_text: &str, config: &RobotConfig) -> Result<St
 impl Robot {
     /// Loads a URDF file and a config file. The config's `urdf` key is used when `urdf` is `None`.
     pub fn from_files(urdf: Option<&Path>, config_path: &Path, package_dirs: &[PathBuf]) -> Result<Robot> {
-        let config_text = std::fs::read_to_string(config_path).map_err(|source| Error::Io {
-            path: config_path.to_path_buf(),
-            source,
-        })?;
+        let config_text = std::fs::read_to_string(config_path).map_err(|source| Error::Io { path: config_path.to_path_buf(), source })?;
         let origin = config_path.display().to_string();
         let config = RobotConfig::from_yaml(&config_text, &origin)?;
         let urdf_path = match (urdf, &config.urdf) {
             (Some(p), _) => p.to_path_buf(),
             (None, Some(relative)) => config_path.parent().unwrap_or(Path::new(".")).join(relative),
-            (None, None) => {
-                return Err(Error::Config {
-                    origin,
-                    field: "urdf".into(),
-                    message: "no URDF given and the config has no 'urdf' key".into(),
-                })
-            }
+            (None, None) => return Err(Error::Config { origin, field: "urdf".into(), message: "no URDF given and the config has no 'urdf' key".into() }),
         };
         Self::from_urdf_file_and_config(&urdf_path, config, &origin, package_dirs)
     }
 
     pub fn from_urdf_file_and_config(urdf_path: &Path, config: RobotConfig, config_origin: &str, package_dirs: &[PathBuf]) -> Result<Robot> {
-        let text = std::fs::read_to_string(urdf_path).map_err(|source| Error::Io {
-            path: urdf_path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(urdf_path).map_err(|source| Error::Io { path: urdf_path.to_path_buf(), source })?;
         let mut model = Model::from_urdf_file(urdf_path, package_dirs)?;
         model.urdf_path = Some(urdf_path.to_path_buf());
         Self::new(model, &text, config, config_origin)
@@ -96,11 +84,7 @@ impl Robot {
 
     /// Builds the robot from a parsed model; `urdf_text` only feeds the hash.
     pub fn new(model: Model, urdf_text: &str, config: RobotConfig, config_origin: &str) -> Result<Robot> {
-        let config_error = |field: String, message: String| Error::Config {
-            origin: config_origin.to_string(),
-            field,
-            message,
-        };
+        let config_error = |field: String, message: String| Error::Config { origin: config_origin.to_string(), field, message };
         let names: Vec<&str> = config.arms.keys().map(String::as_str).collect();
         if names != ["left", "right"] {
             return Err(config_error("arms".into(), format!("must name exactly the arms 'left' and 'right', got {names:?}")));
@@ -108,13 +92,10 @@ impl Robot {
         let mut fixed_configuration = vec![0.0; model.nq()];
         for (name, value) in &config.fixed_joints {
             let field = format!("fixed_joints.{name}");
-            let joint = model
-                .joint_id(name)
-                .ok_or_else(|| config_error(field.clone(), format!("joint '{name}' is not in the URDF")))?;
+            let joint = model.joint_id(name).ok_or_else(|| config_error(field.clone(), format!("joint '{name}' is not in the URDF")))?;
             let j = &model.joints[joint];
-            let q_index = j
-                .q_index
-                .ok_or_else(|| config_error(field.clone(), format!("joint '{name}' is fixed in the URDF; only movable joints take a value")))?;
+            let q_index =
+                j.q_index.ok_or_else(|| config_error(field.clone(), format!("joint '{name}' is fixed in the URDF; only movable joints take a value")))?;
             if !value.is_finite() || *value < j.limits.lower || *value > j.limits.upper {
                 return Err(config_error(field, format!("{value} is outside the joint's limits [{}, {}]", j.limits.lower, j.limits.upper)));
             }
@@ -132,13 +113,7 @@ impl Robot {
             }
         }
         let hash = robot_hash(&model, urdf_text, &config)?;
-        Ok(Robot {
-            model,
-            config,
-            arms: [left, right],
-            fixed_configuration,
-            hash,
-        })
+        Ok(Robot { model, config, arms: [left, right], fixed_configuration, hash })
     }
 
     pub fn arm(&self, name: &str) -> Result<&Arm> {
@@ -163,19 +138,9 @@ impl Robot {
     }
 }
 
-fn build_arm(
-    model: &Model,
-    name: &str,
-    config: &ArmConfig,
-    fixed_configuration: &[f64],
-    config_error: &dyn Fn(String, String) -> Error,
-) -> Result<Arm> {
+fn build_arm(model: &Model, name: &str, config: &ArmConfig, fixed_configuration: &[f64], config_error: &dyn Fn(String, String) -> Error) -> Result<Arm> {
     let field = |what: &str| format!("arms.{name}.{what}");
-    let find_link = |what: &str, link: &str| {
-        model
-            .link_id(link)
-            .ok_or_else(|| config_error(field(what), format!("link '{link}' is not in the URDF")))
-    };
+    let find_link = |what: &str, link: &str| model.link_id(link).ok_or_else(|| config_error(field(what), format!("link '{link}' is not in the URDF")));
     let base = find_link("base_link", &config.base_link)?;
     let (tip_name, tip_field, tcp_offset) = match (&config.tcp_link, &config.tip_link) {
         (Some(tcp), None) => {
@@ -239,7 +204,10 @@ fn build_arm(
             let f = field(&format!("gripper.finger_joints[{i}]"));
             let joint = model.joint_id(joint_name).ok_or_else(|| config_error(f.clone(), format!("joint '{joint_name}' is not in the URDF")))?;
             if !matches!(model.joints[joint].kind, JointKind::Prismatic | JointKind::Revolute) {
-                return Err(config_error(f, format!("joint '{joint_name}' is {}, a finger joint must be prismatic or revolute", model.joints[joint].kind.name())));
+                return Err(config_error(
+                    f,
+                    format!("joint '{joint_name}' is {}, a finger joint must be prismatic or revolute", model.joints[joint].kind.name()),
+                ));
             }
             finger_joints.push(joint);
         }

@@ -81,10 +81,7 @@ pub struct Model {
 
 impl Model {
     pub fn from_urdf_file(path: &Path, package_dirs: &[PathBuf]) -> Result<Model> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
         let dir = path.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
         let dir = dir.map(|d| d.canonicalize().unwrap_or_else(|_| d.to_path_buf()));
         let mut model = Self::from_urdf_str(&text, dir.as_deref(), package_dirs, &path.display().to_string())?;
@@ -94,10 +91,7 @@ impl Model {
 
     /// `urdf_dir` anchors relative mesh paths and the package search; `origin` names the source in errors.
     pub fn from_urdf_str(text: &str, urdf_dir: Option<&Path>, package_dirs: &[PathBuf], origin: &str) -> Result<Model> {
-        let urdf_error = |message: String| Error::Urdf {
-            origin: origin.to_string(),
-            message,
-        };
+        let urdf_error = |message: String| Error::Urdf { origin: origin.to_string(), message };
         let parsed = urdf_rs::read_from_string(text).map_err(|e| urdf_error(e.to_string()))?;
         let resolver = PackageResolver::for_urdf(urdf_dir, package_dirs);
 
@@ -115,12 +109,7 @@ impl Model {
             for (i, v) in urdf_link.visual.iter().enumerate() {
                 visual.push(convert_geometry(&urdf_link.name, "visual", i, &v.name, &v.origin, &v.geometry, &resolver, urdf_dir, origin)?);
             }
-            links.push(Link {
-                name: urdf_link.name.clone(),
-                parent_joint: None,
-                collision,
-                visual,
-            });
+            links.push(Link { name: urdf_link.name.clone(), parent_joint: None, collision, visual });
         }
         if links.is_empty() {
             return Err(urdf_error("the robot has no <link>".into()));
@@ -147,12 +136,8 @@ impl Model {
                     )))
                 }
             };
-            let find_link = |role: &str, name: &str| {
-                link_index
-                    .get(name)
-                    .copied()
-                    .ok_or_else(|| urdf_error(format!("{}: link '{name}' is not defined", field(role))))
-            };
+            let find_link =
+                |role: &str, name: &str| link_index.get(name).copied().ok_or_else(|| urdf_error(format!("{}: link '{name}' is not defined", field(role))));
             let parent_link = find_link("parent", &j.parent.link)?;
             let child_link = find_link("child", &j.child.link)?;
             if parent_link == child_link {
@@ -173,26 +158,11 @@ impl Model {
                 }
             }
             let limits = match kind {
-                JointKind::Continuous => Limits {
-                    lower: f64::NEG_INFINITY,
-                    upper: f64::INFINITY,
-                    velocity: l.velocity,
-                    effort: l.effort,
-                },
-                JointKind::Fixed => Limits {
-                    lower: 0.0,
-                    upper: 0.0,
-                    velocity: 0.0,
-                    effort: 0.0,
-                },
+                JointKind::Continuous => Limits { lower: f64::NEG_INFINITY, upper: f64::INFINITY, velocity: l.velocity, effort: l.effort },
+                JointKind::Fixed => Limits { lower: 0.0, upper: 0.0, velocity: 0.0, effort: 0.0 },
                 _ => {
                     if l.lower > l.upper {
-                        return Err(urdf_error(format!(
-                            "{}: lower {} is greater than upper {}",
-                            field("limit"),
-                            l.lower,
-                            l.upper
-                        )));
+                        return Err(urdf_error(format!("{}: lower {} is greater than upper {}", field("limit"), l.lower, l.upper)));
                     }
                     if l.velocity < 0.0 || l.effort < 0.0 {
                         return Err(urdf_error(format!(
@@ -202,12 +172,7 @@ impl Model {
                             l.effort
                         )));
                     }
-                    Limits {
-                        lower: l.lower,
-                        upper: l.upper,
-                        velocity: l.velocity,
-                        effort: l.effort,
-                    }
+                    Limits { lower: l.lower, upper: l.upper, velocity: l.velocity, effort: l.effort }
                 }
             };
             if let Some(previous) = links[child_link].parent_joint {
@@ -236,11 +201,7 @@ impl Model {
             [] => return Err(urdf_error("no root link: every link has a parent joint, so the joints form a cycle".into())),
             many => {
                 let names: Vec<&str> = many.iter().map(|&i| links[i].name.as_str()).collect();
-                return Err(urdf_error(format!(
-                    "{} root links ({}): every link but one must be the child of a joint",
-                    many.len(),
-                    names.join(", ")
-                )));
+                return Err(urdf_error(format!("{} root links ({}): every link but one must be the child of a joint", many.len(), names.join(", "))));
             }
         };
 
@@ -281,16 +242,7 @@ impl Model {
             }
         }
         let joint_index = sorted.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
-        Ok(Model {
-            name: parsed.name,
-            links,
-            joints: sorted,
-            root_link,
-            movable_joints,
-            urdf_path: None,
-            link_index,
-            joint_index,
-        })
+        Ok(Model { name: parsed.name, links, joints: sorted, root_link, movable_joints, urdf_path: None, link_index, joint_index })
     }
 
     pub fn nq(&self) -> usize {

@@ -34,11 +34,7 @@ pub struct ReachSettings {
 
 impl Default for ReachSettings {
     fn default() -> Self {
-        Self {
-            resolution: 0.03,
-            samples_per_arm: 4_000_000,
-            seed: 0,
-        }
+        Self { resolution: 0.03, samples_per_arm: 4_000_000, seed: 0 }
     }
 }
 
@@ -81,10 +77,7 @@ struct Accumulator {
 
 impl Accumulator {
     fn new(voxels: usize) -> Self {
-        Self {
-            voxels: vec![VoxelTotals::default(); voxels],
-            rejected: 0,
-        }
+        Self { voxels: vec![VoxelTotals::default(); voxels], rejected: 0 }
     }
 }
 
@@ -159,15 +152,7 @@ impl ReachBuilder {
         let grid = VoxelGrid::covering(lower, upper, settings.resolution)?;
         let workers = rayon::current_num_threads().max(1);
         let accumulators = [(); 2].map(|_| (0..workers).map(|_| Accumulator::new(grid.len())).collect());
-        Ok(Self {
-            robot,
-            settings,
-            grid,
-            bins: DirectionBins::new(),
-            filter,
-            accumulators,
-            chunks_done: [0; 2],
-        })
+        Ok(Self { robot, settings, grid, bins: DirectionBins::new(), filter, accumulators, chunks_done: [0; 2] })
     }
 
     pub fn grid(&self) -> &VoxelGrid {
@@ -255,17 +240,8 @@ impl ReachBuilder {
                     directions[v] |= totals.directions;
                 }
             }
-            let manipulability = counts
-                .iter()
-                .zip(&sums)
-                .map(|(&c, &s)| if c == 0 { 0.0 } else { s as f64 / FIXED_POINT / c as f64 })
-                .collect();
-            ArmReach {
-                counts,
-                manipulability,
-                directions,
-                rejected_samples: rejected,
-            }
+            let manipulability = counts.iter().zip(&sums).map(|(&c, &s)| if c == 0 { 0.0 } else { s as f64 / FIXED_POINT / c as f64 }).collect();
+            ArmReach { counts, manipulability, directions, rejected_samples: rejected }
         });
         ReachMap {
             grid: self.grid,

@@ -39,15 +39,7 @@ impl ReachMap {
                 }
             }
         }
-        Ok(ReachMap {
-            grid,
-            arms,
-            arm_names,
-            samples_per_arm,
-            seed,
-            filter,
-            bins: DirectionBins::new(),
-        })
+        Ok(ReachMap { grid, arms, arm_names, samples_per_arm, seed, filter, bins: DirectionBins::new() })
     }
 
     pub fn arm_index(&self, name: &str) -> Result<usize> {
