@@ -6,7 +6,7 @@
 //! point p whose nearest node is n, d(p) ≥ d(n) − |p − n| ≥ d(n) − h·√3/2 for spacing h: a sphere
 //! of radius r is clear of the mesh wherever that bound exceeds r. Lookups only ever prove
 //! clearance; everything else goes to the exact test, so a grid never changes a verdict. Meshes
-//! are triangle surfaces here, as in parry's and coal's mesh tests.
+//! are solids where closed (0 inside), surfaces where open (docs/collision.md).
 
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -82,8 +82,12 @@ impl DistanceGrid {
                     lower + Vector3::new((node % counts.x) as f64, (node / counts.x % counts.y) as f64, (node / (counts.x * counts.y)) as f64) * spacing;
                 let world = obstacle.pose.transform_point(&local);
                 let point = parry3d_f64::math::Vector::new(world.x, world.y, world.z);
-                let projection = obstacle.parry.project_point(&obstacle.parry_pose, point, false);
-                let distance = (projection.point - point).length();
+                // A solid (closed) mesh is at distance 0 from the points inside it.
+                let distance = if super::shapes::inside_solid_mesh(&obstacle.parry_pose, &obstacle.parry, point) {
+                    0.0
+                } else {
+                    (obstacle.parry.project_point(&obstacle.parry_pose, point, false).point - point).length()
+                };
                 // Rounded down, less a hair for the round-off of the query and of f32 lookups.
                 ((distance - 1e-6) / unit).floor().clamp(0.0, 255.0) as u8
             })
@@ -158,7 +162,7 @@ mod tests {
     use crate::math::Frame;
     use rand::{RngExt, SeedableRng};
 
-    /// A closed box surface of 12 triangles with half extents `half`.
+    /// A closed box of 12 triangles with half extents `half`.
     fn box_mesh(half: [f64; 3]) -> TriangleMesh {
         let vertices = (0..8)
             .map(|c| [if c & 1 == 0 { -half[0] } else { half[0] }, if c & 2 == 0 { -half[1] } else { half[1] }, if c & 4 == 0 { -half[2] } else { half[2] }])
@@ -179,7 +183,9 @@ mod tests {
             let local = Vector3::new(rng.random_range(-0.4..0.4), rng.random_range(-0.3..0.3), rng.random_range(-0.5..0.5));
             let world = pose.transform_point(&local);
             let point = parry3d_f64::math::Vector::new(world.x, world.y, world.z);
-            let distance = (obstacle.parry.project_point(&obstacle.parry_pose, point, false).point - point).length();
+            // The box is closed, so a solid: at distance 0 from the points inside it.
+            let surface = (obstacle.parry.project_point(&obstacle.parry_pose, point, false).point - point).length();
+            let distance = if crate::collision::shapes::inside_solid_mesh(&obstacle.parry_pose, &obstacle.parry, point) { 0.0 } else { surface };
             let Some(bound) = grid.clearance(&local) else { continue };
             assert!(bound <= distance, "bound {bound} above the distance {distance} at {local:?}");
             if distance > 0.03 {
