@@ -49,6 +49,16 @@ def robot(meshes) -> twohands.Robot:
     return write_robot(meshes["folder"], urdf, "solid_hands")
 
 
+@pytest.fixture(scope="module")
+def checker(robot: twohands.Robot):
+    """One checker for the tests of `robot`, which set their own obstacles and held objects.
+    Covering the 0.6 m palm at the default 5 mm takes minutes; 3 cm keeps the spheres conservative
+    (what these tests need) and fast to fit."""
+    checker = robot.collision_checker(acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
+    yield checker
+    checker.detach("right")
+
+
 def free_configuration(checker, seed: int) -> np.ndarray:
     robot = checker.robot
     q = np.hstack([robot.arms[side].random_configurations(500, seed=seed + k) for k, side in enumerate(("left", "right"))])
@@ -63,9 +73,10 @@ def link_pose(robot: twohands.Robot, q: np.ndarray, link: str) -> np.ndarray:
 
 
 @pytest.mark.parametrize("mode", ["fast", "exact"])
-def test_ball_inside_a_mesh_link(robot: twohands.Robot, mode: str) -> None:
+def test_ball_inside_a_mesh_link(robot: twohands.Robot, checker, mode: str) -> None:
     """A 2 cm ball inside the palm (an STL box): a contact in both modes, at distance 0."""
-    checker = robot.collision_checker(acm_samples=2000, use_cache=False)
+    checker.detach("right")
+    checker.set_obstacles([])
     q = free_configuration(checker, 1)
     palm = link_pose(robot, q, "left_link3") @ np.array([[1, 0, 0, HAND_AT + 0.1], [0, 1, 0, -0.15], [0, 0, 1, 0.005], [0, 0, 0, 1.0]])
     checker.set_obstacles([obstacle("ball", {"type": "sphere", "radius": 0.01}, palm)])
@@ -76,10 +87,11 @@ def test_ball_inside_a_mesh_link(robot: twohands.Robot, mode: str) -> None:
 
 
 @pytest.mark.parametrize("mode", ["fast", "exact"])
-def test_link_and_held_object_inside_a_mesh_obstacle(robot: twohands.Robot, meshes, mode: str) -> None:
+def test_link_and_held_object_inside_a_mesh_obstacle(robot: twohands.Robot, checker, meshes, mode: str) -> None:
     """The right hand (a 6 cm box) inside a 10 cm STL cube; then, the hand elsewhere, a 2 cm ball
     held 30 cm beyond the TCP inside the cube."""
-    checker = robot.collision_checker(acm_samples=2000, use_cache=False)
+    checker.detach("right")
+    checker.set_obstacles([])
     q = free_configuration(checker, 2)
     around_hand = link_pose(robot, q, "right_link3") @ np.array([[1, 0, 0, HAND_AT], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
     cube = {"type": "mesh", "path": str(meshes["cube"])}
@@ -98,14 +110,15 @@ def test_link_and_held_object_inside_a_mesh_obstacle(robot: twohands.Robot, mesh
     assert checker.min_distance(q)[0] == 0.0
 
 
-def test_open_mesh_is_a_surface(robot: twohands.Robot, meshes) -> None:
+def test_open_mesh_is_a_surface(robot: twohands.Robot, checker, meshes) -> None:
     """The cube without one face: a ball inside it is free (exact mode), as documented."""
     vertices, faces = box_mesh((0.1, 0.1, 0.1))
     normals = np.cross(vertices[faces[:, 1]] - vertices[faces[:, 0]], vertices[faces[:, 2]] - vertices[faces[:, 0]])
     top = normals[:, 2] > 0.5 * np.linalg.norm(normals, axis=1)
     open_path = meshes["folder"] / "open_cube.stl"
     open_path.write_bytes(__import__("trimesh").Trimesh(vertices, faces[~top], process=False).export(file_type="stl"))
-    checker = robot.collision_checker(acm_samples=2000, use_cache=False)
+    checker.detach("right")
+    checker.set_obstacles([])
     q = free_configuration(checker, 3)
     offset = np.eye(4)
     offset[0, 3] = 0.3
@@ -125,8 +138,10 @@ def test_mesh_boxes_agree_with_primitive_boxes(meshes) -> None:
     thick = write_mesh(folder / "thick_palm.stl", *box_mesh((0.3, 0.3, 0.15)))
     as_mesh = two_arm_urdf(mesh_geometry(meshes["torso"]), '<box size="0.3 0.04 0.04"/>', '<box size="0.3 0.04 0.04"/>', hand(mesh_geometry(thick)), hand(mesh_geometry(meshes["cube"])))
     as_box = two_arm_urdf('<box size="0.3 0.6 0.5"/>', '<box size="0.3 0.04 0.04"/>', '<box size="0.3 0.04 0.04"/>', hand('<box size="0.3 0.3 0.15"/>'), hand('<box size="0.1 0.1 0.1"/>'))
-    a = write_robot(folder, as_mesh, "as_mesh").collision_checker(acm_samples=2000, use_cache=False)
-    b = write_robot(folder, as_box, "as_box").collision_checker(acm_samples=2000, use_cache=False)
+    # Coarse covers (3 cm): the verdicts compared are exact ones and fast mode's conservatism; the
+    # default budgets take minutes to cover the mesh boxes.
+    a = write_robot(folder, as_mesh, "as_mesh").collision_checker(acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
+    b = write_robot(folder, as_box, "as_box").collision_checker(acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
     rng = np.random.default_rng(0)
     balls = [obstacle(f"ball{k}", {"type": "sphere", "radius": 0.02}, np.block([[np.eye(3), rng.uniform([0.2, -0.5, 0.3], [0.7, 0.5, 1.0])[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]])) for k in range(12)]
     pose = np.eye(4)
