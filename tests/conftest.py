@@ -11,6 +11,32 @@ import yaml
 import twohands
 
 
+class PinocchioConfiguration:
+    """twohands' dual configuration (left arm, then right arm) as a Pinocchio q of `model` (built from
+    the robot's URDF); the other joints stay at twohands' fixed configuration (fingers, head)."""
+
+    def __init__(self, robot: twohands.Robot, model) -> None:
+        import numpy as np
+
+        self.model = model
+        self.base = robot.fixed_configuration.copy()
+        self.left, self.right = robot.arms["left"].model_q_indices, robot.arms["right"].model_q_indices
+        self.split = robot.arms["left"].dof
+        joints = [model.joints[model.getJointId(name)] for name in robot.joint_names]
+        assert all(joint.nq == 1 for joint in joints), "continuous joints would need (cos, sin)"
+        self.q_index = np.array([joint.idx_q for joint in joints])
+
+    def __call__(self, dual_q):
+        import pinocchio as pin
+
+        full = self.base.copy()
+        full[self.left] = dual_q[: self.split]
+        full[self.right] = dual_q[self.split :]
+        q = pin.neutral(self.model)
+        q[self.q_index] = full
+        return q
+
+
 def example_robot_data_dir() -> Path:
     """Robots of the example-robot-data pip package (it has no loader, so find them by path)."""
     for entry in sys.path:

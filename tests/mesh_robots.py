@@ -18,6 +18,8 @@ import yaml
 
 import twohands
 
+from conftest import PinocchioConfiguration
+
 
 def write_mesh(path: Path, vertices: np.ndarray, faces: np.ndarray) -> Path:
     """Writes a binary STL, checking that it is a closed, outward-wound solid."""
@@ -137,18 +139,7 @@ class CoalContacts:
             for request in self.geometry_data.collisionRequests:
                 request.enable_cached_gjk_guess = False
                 request.gjk_initial_guess = coal.GJKInitialGuess.DefaultGuess
-        self.base = robot.fixed_configuration.copy()
-        self.left, self.right = robot.arms["left"].model_q_indices, robot.arms["right"].model_q_indices
-        self.split = robot.arms["left"].dof
-        self.q_index = np.array([self.model.joints[self.model.getJointId(name)].idx_q for name in robot.joint_names])
-
-    def q(self, dual_q: np.ndarray) -> np.ndarray:
-        full = self.base.copy()
-        full[self.left] = dual_q[: self.split]
-        full[self.right] = dual_q[self.split :]
-        q = pin.neutral(self.model)
-        q[self.q_index] = full
-        return q
+        self.q = PinocchioConfiguration(robot, self.model)
 
     def colliding_pairs(self, dual_q: np.ndarray) -> list[tuple[str, str]]:
         pin.computeCollisions(self.model, self.data, self.geometry, self.geometry_data, self.q(dual_q), False)

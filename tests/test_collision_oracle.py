@@ -28,7 +28,7 @@ import twohands
 from twohands.collision import CollisionChecker
 from twohands.scene import Obstacle
 
-from conftest import example_robot_data_dir
+from conftest import PinocchioConfiguration, example_robot_data_dir
 
 SAMPLES = 10_000
 NEAR_DISTANCE = 0.05  # m: coal-free configurations closer than this to an obstacle are "near"
@@ -145,15 +145,7 @@ class CoalOracle:
         urdf = str(robot.urdf_path)
         self.model = pin.buildModelFromUrdf(urdf)
         self.data = self.model.createData()
-        # twohands' dual configuration (left arm, right arm) to Pinocchio's q; other joints stay
-        # at twohands' fixed configuration (fingers, head).
-        self.base = robot.fixed_configuration.copy()
-        self.left = robot.arms["left"].model_q_indices
-        self.right = robot.arms["right"].model_q_indices
-        self.split = robot.arms["left"].dof
-        self.joints = [self.model.joints[self.model.getJointId(name)] for name in robot.joint_names]
-        assert all(joint.nq == 1 for joint in self.joints), "continuous joints would need (cos, sin)"
-        self.q_index = np.array([joint.idx_q for joint in self.joints])
+        self.q = PinocchioConfiguration(robot, self.model)
         package_dirs = [str(example_robot_data_dir().parent.parent)]
         geometry = pin.buildGeomFromUrdf(self.model, urdf, pin.COLLISION, package_dirs=package_dirs)
         links = [self.model.frames[g.parentFrame].name for g in geometry.geometryObjects]
@@ -234,14 +226,6 @@ class CoalOracle:
         for i, j in pairs:
             model.addCollisionPair(pin.CollisionPair(i, j))
         return model, fresh_guesses(pin.GeometryData(model))
-
-    def q(self, dual_q: np.ndarray) -> np.ndarray:
-        full = self.base.copy()
-        full[self.left] = dual_q[: self.split]
-        full[self.right] = dual_q[self.split :]
-        q = pin.neutral(self.model)
-        q[self.q_index] = full
-        return q
 
     def collides(self, dual_q: np.ndarray) -> bool:
         return pin.computeCollisions(self.model, self.data, self.geometry, self.geometry_data, self.q(dual_q), True)
