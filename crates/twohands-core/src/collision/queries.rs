@@ -195,6 +195,9 @@ fn sweep_motion(
     // In continuous checks a stretch (first, last) stands for states first − ½ to last + ½.
     let mut cover = 0;
     if let Some(tolerance) = motion.continuous {
+        // Fast mode's continuous checks come here in exact mode (see `check_motion`), whose
+        // kernel lists every hit for the f64 measurement and proves none definite.
+        debug_assert_eq!(mode, CheckMode::Exact);
         steps = steps.max((data.lanes.sweep_reach() / tolerance).ceil().min(MAX_CONTINUOUS_STATES) as usize);
         cover = 1;
     }
@@ -231,12 +234,11 @@ fn sweep_motion(
             let (a, d) = (start[j], end[j] - start[j]);
             *lanes = model.lane_values(j, &middles.map(|t| a + d * t));
         }
-        // A continuous single still stands for an interval, so its definite hits are settled.
-        let verdict = model.check(&mut data.lanes, mode, singles && cover == 0);
+        let verdict = model.check(&mut data.lanes, mode, singles);
         model.keep_arms_placed(&mut data.lanes, still);
         let lanes = block.len();
         let single = (0..lanes).filter(|&l| stretch(l).0 == stretch(l).1).fold(0u32, |mask, l| mask | 1 << l);
-        if cover == 0 && verdict.definite & single != 0 {
+        if verdict.definite & single != 0 {
             checked += (verdict.definite & single).trailing_zeros() as usize + 1;
             break true;
         }
@@ -252,12 +254,10 @@ fn sweep_motion(
             // A continuous single that its interval's widening certifies is free; one that it
             // does not is checked at its state, as `in_collision` checks it.
             let measured = if cover == 1 { checker.stretch_clearance(data, scratch, &verdict, l) } else { Stretch::Open };
-            let collides = if measured != Stretch::Open {
-                measured == Stretch::Contact
-            } else if verdict.definite >> l & 1 == 1 {
-                checker.first_collision(data, scratch, mode).is_some()
-            } else {
-                checker.settle(data, scratch, &verdict, l, mode)
+            let collides = match measured {
+                Stretch::Free => false,
+                Stretch::Contact => true,
+                Stretch::Open => checker.settle(data, scratch, &verdict, l, mode),
             };
             if collides {
                 checked += 1;
