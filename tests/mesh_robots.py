@@ -112,7 +112,7 @@ class CoalContacts:
         geometry = pin.buildGeomFromUrdf(self.model, urdf, pin.COLLISION, package_dirs=package_dirs or [])
         links = [self.model.frames[g.parentFrame].name for g in geometry.geometryObjects]
         with_geometry = set(links)
-        parent_of = {joint.find("child").get("link"): joint.find("parent").get("link") for joint in ElementTree.parse(urdf).getroot().iter("joint")}
+        parent_of = {joint.find("child").get("link"): joint.find("parent").get("link") for joint in ElementTree.parse(urdf).getroot().findall("joint")}
 
         def geometric_parent(link: str) -> Optional[str]:
             while (link := parent_of.get(link)) is not None:

@@ -101,6 +101,10 @@ pub(super) struct MovingBody {
     /// anchor frame.
     pub(super) clusters: Vec<(std::ops::Range<usize>, Sphere)>,
     pub(super) parry_parts: Vec<(SharedShape, Frame)>,
+    /// The same parts with each mesh replaced by its convex hull: a hull holds its mesh, so its
+    /// distance bounds the true one from below, and GJK on it costs microseconds where a mesh
+    /// pair costs tens. The clearance tables are built on them.
+    pub(super) hull_parts: Vec<(SharedShape, Frame)>,
     /// True geometry, placed in the anchor frame, for sphere-against-shape tests.
     pub(super) parts: Vec<(Frame, Primitive)>,
 }
@@ -226,7 +230,18 @@ impl CollisionChecker {
                         parry_parts.push((parry, body.offset.compose(origin).compose(&convention)));
                     }
                     let parts = body.parts.iter().map(|(origin, shape)| (body.offset.compose(origin), shape.clone())).collect();
-                    moving.push(MovingBody { body: index, arm, joint, spheres: start..radius.len(), clusters, parry_parts, parts });
+                    let hull_parts = parry_parts
+                        .iter()
+                        .zip(&body.parts)
+                        .map(|((shape, local), (_, primitive))| match primitive {
+                            Primitive::Mesh(mesh) => {
+                                let points: Vec<_> = mesh.vertices.iter().map(|v| parry3d_f64::math::Vector::new(v[0], v[1], v[2])).collect();
+                                (SharedShape::convex_hull(&points).unwrap_or_else(|| shape.clone()), *local)
+                            }
+                            _ => (shape.clone(), *local),
+                        })
+                        .collect();
+                    moving.push(MovingBody { body: index, arm, joint, spheres: start..radius.len(), clusters, parry_parts, hull_parts, parts });
                 }
             }
         }

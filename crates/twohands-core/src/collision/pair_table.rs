@@ -17,6 +17,7 @@
 // Lane loops index several arrays in step on purpose: that is the form LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
 
+use parry3d_f64::shape::SharedShape;
 use rayon::prelude::*;
 
 use super::checker::MovingBody;
@@ -190,10 +191,24 @@ fn pack_bytes(bytes: &[u8]) -> Vec<u32> {
 
 /// Exact distance between two moving bodies with the given anchor frames.
 pub(super) fn body_distance(a: &MovingBody, frame_a: &crate::math::Frame, b: &MovingBody, frame_b: &crate::math::Frame) -> f64 {
+    parts_distance(&a.parry_parts, frame_a, &b.parry_parts, frame_b)
+}
+
+/// A lower bound of the distance between two moving bodies: that of their parts' convex hulls.
+fn hull_distance(a: &MovingBody, frame_a: &crate::math::Frame, b: &MovingBody, frame_b: &crate::math::Frame) -> f64 {
+    parts_distance(&a.hull_parts, frame_a, &b.hull_parts, frame_b)
+}
+
+fn parts_distance(
+    a: &[(SharedShape, crate::math::Frame)],
+    frame_a: &crate::math::Frame,
+    b: &[(SharedShape, crate::math::Frame)],
+    frame_b: &crate::math::Frame,
+) -> f64 {
     let mut best = f64::INFINITY;
-    for (sa, la) in &a.parry_parts {
+    for (sa, la) in a {
         let pose_a = parry_pose(&frame_a.compose(la));
-        for (sb, lb) in &b.parry_parts {
+        for (sb, lb) in b {
             let d = super::checker::bounded_distance(&pose_a, sa, &parry_pose(&frame_b.compose(lb)), sb, f64::INFINITY);
             best = best.min(d);
         }
@@ -307,7 +322,7 @@ pub(super) fn build_pair_tables(
                     rest /= counts[k];
                 }
                 forward_kinematics(chain, data, q);
-                body_distance(&moving[a], &data.joint_frames[ja], &moving[b], &data.joint_frames[jb])
+                hull_distance(&moving[a], &data.joint_frames[ja], &moving[b], &data.joint_frames[jb])
             };
             let zero = vec![0.0; joints.len()];
             let sub_cells = REFINE.pow(joints.len() as u32);
