@@ -21,20 +21,13 @@ import pinocchio as pin
 import twohands
 from twohands.collision import CollisionChecker
 
+from timing import best_of
+
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from conftest import BAXTER_CONFIG, example_robot_data_dir  # noqa: E402
 from test_collision_oracle import BAXTER_SRDF_PAIRS, CoalOracle, baxter_scene, srdf_text  # noqa: E402
 from test_continuous_motion import segments as thin_segments  # noqa: E402
 from test_continuous_motion import thin_scene  # noqa: E402
-
-
-def best_of(repeats: int, function) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def random_dual(robot: twohands.Robot, count: int, seed: int) -> np.ndarray:

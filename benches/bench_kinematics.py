@@ -16,14 +16,7 @@ import pinocchio as pin
 
 import twohands
 
-
-def best_of(repeats: int, function) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
+from timing import best_of
 
 
 def pinocchio_loop(robot: twohands.Robot, arm: twohands.Arm, configurations: np.ndarray) -> np.ndarray:

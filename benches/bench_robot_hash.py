@@ -9,26 +9,18 @@ import argparse
 import hashlib
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import yaml
 
 import twohands
 
+from timing import best_of
+
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from test_mirrored_meshes import TALOS_CONFIG  # noqa: E402
 
 from conftest import BAXTER_CONFIG, example_robot_data_dir  # noqa: E402
-
-
-def best(repeats: int, function) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> None:
@@ -48,8 +40,8 @@ def main() -> None:
             robot = load()
             paths = sorted({str(g["path"]) for link in robot.link_names for g in robot.link_geometry(link) if g["type"] == "mesh"})
             size = sum(Path(p).stat().st_size for p in paths)
-            loading = best(repeats, load)
-            hashing = best(repeats, lambda: [hashlib.sha256(Path(p).read_bytes()).digest() for p in paths])
+            loading = best_of(repeats, load)
+            hashing = best_of(repeats, lambda: [hashlib.sha256(Path(p).read_bytes()).digest() for p in paths])
             print(f"| {name} | {len(paths)} files, {size / 1e6:.2f} MB | {loading * 1e3:.1f} ms | {hashing * 1e3:.2f} ms |")
 
 
