@@ -490,19 +490,9 @@ def test_disabled_pairs_have_reasons_coal_confirms(request: pytest.FixtureReques
     assert reasons.get("never"), "no pair disabled as 'never': the test below would prove nothing"
 
 
-# Found by the test below, and left open: on Baxter the sampled ACM disables as "never" pairs that
-# its 20,000 uniform samples never bring together but coal finds in contact among the oracle's
-# samples (which put grippers near obstacles and near each other): a hand and the sonar ring or
-# the head, an upper elbow and its own gripper's finger tip (2 and 5 configurations of 10,000).
-# Twohands flags those configurations anyway (other pairs collide there), so no false negative
-# is counted, but a pair disabled as "never" must not be in contact at all.
-NEVER_CONTACTS_FOUND = {"baxter/baxter", "baxter_srdf/baxter"}
-
-
-@pytest.mark.parametrize(
-    "case",
-    [pytest.param(case, marks=pytest.mark.xfail(strict=True, reason="the sampled ACM's 'never' pairs on Baxter: see NEVER_CONTACTS_FOUND")) if case in NEVER_CONTACTS_FOUND else case for case in CASES],
-)
+# The oracle's samples put grippers near obstacles, near the head and near each other, where
+# uniform samples rarely go: a pair the sampled ACM disables as "never" must hold there too.
+@pytest.mark.parametrize("case", list(CASES))
 def test_no_coal_contact_in_a_pair_disabled_as_never(request: pytest.FixtureRequest, results: dict, case: str) -> None:
     result = result_for(request, results, case)
     assert result.never_contacts == 0, f"coal finds pairs disabled as 'never' in contact: {result.summary()}"

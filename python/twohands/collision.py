@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 
 Mode = Literal["fast", "exact"]
 ARM_INDEX = {"left": 0, "right": 1}
-CACHE_VERSION = 2
+CACHE_VERSION = _core.COLLISION_CACHE_VERSION  # the core bumps it when the cached model changes
 
 
 @lru_cache(maxsize=64)

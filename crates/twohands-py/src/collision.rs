@@ -11,8 +11,8 @@ use pyo3::types::PyDict;
 use twohands_core::collision::{
     self, AcmSettings, CheckMode, CollisionChecker, CollisionModelCache, MotionCheck, Obstacle, Primitive, SphereModelSettings, TriangleMesh,
 };
-use twohands_core::kinematics::Threads;
 use twohands_core::math::Frame;
+use twohands_core::parallel::Threads;
 use twohands_core::Error;
 
 use crate::arrays::{matrix, rows_slice, vector, with_vector};
@@ -646,5 +646,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyCollisionChecker>()?;
     m.add_function(wrap_pyfunction!(srdf_disabled_pairs, m)?)?;
     m.add("EXACT_MARGIN", collision::EXACT_MARGIN)?;
+    m.add("COLLISION_CACHE_VERSION", collision::CACHE_FORMAT_VERSION)?;
     Ok(())
 }

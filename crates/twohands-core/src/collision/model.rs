@@ -42,7 +42,10 @@ pub struct CollisionModelCache {
     pub acm: AllowedCollisions,
 }
 
-pub const CACHE_FORMAT_VERSION: u32 = 2;
+pub const CACHE_FORMAT_VERSION: u32 = 3;
+
+/// Per body pair: samples in contact exactly, and samples whose sphere models overlap.
+type PairCounts = HashMap<(usize, usize), [usize; 2]>;
 
 fn uniform_configuration(robot: &Robot, rng: &mut ChaCha8Rng, q: &mut Vec<f64>) {
     q.clear();
@@ -53,7 +56,8 @@ fn uniform_configuration(robot: &Robot, rng: &mut ChaCha8Rng, q: &mut Vec<f64>) 
     }
 }
 
-/// Samples configurations and disables the pairs that always or never collide (exact geometry).
+/// Samples configurations and disables the pairs that always collide (exact geometry) or never
+/// come near (their sphere models never overlap).
 pub fn sample_allowed_collisions(robot: &Arc<Robot>, bodies: &[CollisionBody], settings: &AcmSettings) -> Result<AllowedCollisions> {
     let mut acm = structural(robot, bodies);
     let checker = CollisionChecker::with_pair_tables(robot.clone(), bodies.to_vec(), acm.clone(), None)?;
@@ -64,20 +68,24 @@ pub fn sample_allowed_collisions(robot: &Arc<Robot>, bodies: &[CollisionBody], s
             let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ (chunk as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let mut data = checker.data();
             let mut q = Vec::new();
-            let mut counts: HashMap<(usize, usize), usize> = HashMap::new();
+            let mut counts = PairCounts::new();
             for _ in 0..256.min(settings.samples - chunk * 256) {
                 uniform_configuration(robot, &mut rng, &mut q);
-                for (a, b) in checker.all_collisions(&mut data, &q, CheckMode::Exact) {
-                    if let (Part::Body(a), Part::Body(b)) = (a, b) {
-                        *counts.entry((a.min(b), a.max(b))).or_default() += 1;
+                for (mode, slot) in [(CheckMode::Exact, 0), (CheckMode::Fast, 1)] {
+                    for (a, b) in checker.all_collisions(&mut data, &q, mode) {
+                        if let (Part::Body(a), Part::Body(b)) = (a, b) {
+                            counts.entry((a.min(b), a.max(b))).or_default()[slot] += 1;
+                        }
                     }
                 }
             }
             counts
         })
-        .reduce(HashMap::new, |mut a, b| {
+        .reduce(PairCounts::new, |mut a, b| {
             for (k, v) in b {
-                *a.entry(k).or_default() += v;
+                let entry = a.entry(k).or_default();
+                entry[0] += v[0];
+                entry[1] += v[1];
             }
             a
         });
@@ -89,11 +97,26 @@ pub fn sample_allowed_collisions(robot: &Arc<Robot>, bodies: &[CollisionBody], s
             if acm.is_disabled(&bodies[a].name, &bodies[b].name) {
                 continue;
             }
-            let hits = counts.get(&(a, b)).copied().unwrap_or(0);
+            let [hits, sphere_hits] = counts.get(&(a, b)).copied().unwrap_or([0, 0]);
             // Uniform samples rarely bring the two arms' links together, yet handovers do exactly
             // that: pairs across the arms are never disabled for want of a sampled collision.
             let across_arms = matches!((bodies[a].anchor, bodies[b].anchor), (Anchor::Arm { arm: x, .. }, Anchor::Arm { arm: y, .. }) if x != y);
-            if hits == 0 && !across_arms {
+            // "Never" needs a margin, not just no contact: a pair that touches in a few of 10,000
+            // configurations often shows none in the sample. The sphere models cover each body
+            // with up to `max_error` to spare, so a pair whose models never overlapped stayed
+            // that far apart in every sample; one whose models did overlap stays checked.
+            // A hand (what the last arm joint moves) is what a plan drives into the corners that
+            // uniform samples rarely visit (next to the head, the torso, its own folded arm), so
+            // its pairs stay checked too.
+            let hand = |body: &CollisionBody| match body.anchor {
+                Anchor::Arm { arm, joint } => body.is_gripper || joint + 1 == robot.arms[arm].chain.dof(),
+                Anchor::Static => false,
+            };
+            // The torso, head and base are where arms fold and reach over; a rare contact there
+            // is as real as a frequent one, and each such pair costs a sphere test against fixed
+            // geometry, so arm-against-static pairs stay checked as well.
+            let against_static = bodies[a].anchor == Anchor::Static || bodies[b].anchor == Anchor::Static;
+            if sphere_hits == 0 && !across_arms && !against_static && !hand(&bodies[a]) && !hand(&bodies[b]) {
                 acm.disable(&bodies[a].name, &bodies[b].name, DisableReason::Never);
             } else if hits as f64 >= ALWAYS_FRACTION * settings.samples as f64 {
                 acm.disable(&bodies[a].name, &bodies[b].name, DisableReason::Always);
