@@ -11,9 +11,9 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use twohands_core::collision::{self, AcmSettings, CheckMode, CollisionChecker, MotionCheck, Obstacle, Primitive, SphereModelSettings, TriangleMesh};
-use twohands_core::kinematics::Threads;
 use twohands_core::math::Frame;
 use twohands_core::model::Robot;
+use twohands_core::parallel::Threads;
 
 fn no_meshes(path: &std::path::Path, _: [f64; 3]) -> twohands_core::Result<TriangleMesh> {
     panic!("no meshes {}", path.display())

@@ -6,8 +6,9 @@ use std::path::PathBuf;
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use twohands_core::kinematics::{self, ChainData, Threads};
+use twohands_core::kinematics::{self, ChainData};
 use twohands_core::model::Robot;
+use twohands_core::parallel::Threads;
 
 fn shipped_robot() -> Robot {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../python/twohands/robots/dual_lwa4d");

@@ -10,6 +10,7 @@ pub mod ik;
 pub mod kinematics;
 pub mod math;
 pub mod model;
+pub mod parallel;
 pub mod reach;
 pub mod vector;
 

@@ -6,9 +6,9 @@ use std::sync::Arc;
 use twohands_core::collision::{
     self, AcmSettings, CheckMode, CollisionChecker, DisableReason, MotionCheck, Obstacle, Primitive, SphereModelSettings, TriangleMesh,
 };
-use twohands_core::kinematics::Threads;
 use twohands_core::math::Frame;
 use twohands_core::model::Robot;
+use twohands_core::parallel::Threads;
 
 fn shipped() -> Arc<Robot> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../python/twohands/robots/dual_lwa4d");

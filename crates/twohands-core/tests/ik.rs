@@ -6,9 +6,11 @@ use std::time::Instant;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use twohands_core::ik::{ik_batch, pose_errors, AnalyticSrsIk, IkFailure, IkSettings, IkSolver, NumericIk, Seeds};
-use twohands_core::kinematics::{forward_kinematics, ArmChain, ChainData, Threads};
+use twohands_core::kinematics::{forward_kinematics, ChainData};
 use twohands_core::math::Frame;
+use twohands_core::model::ArmChain;
 use twohands_core::model::Robot;
+use twohands_core::parallel::Threads;
 
 fn shipped_robot() -> Robot {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../python/twohands/robots/dual_lwa4d");

@@ -204,7 +204,7 @@ fn batch_equals_single() {
     let q: Vec<f64> = (0..rows * 3).map(|i| ((i * 37 % 101) as f64 / 101.0) * 0.2).collect();
     let mut values = vec![0.0; rows];
     let mut poses = vec![0.0; rows * 16];
-    for threads in [kinematics::Threads::Count(1), kinematics::Threads::All, kinematics::Threads::Count(2)] {
+    for threads in [twohands_core::parallel::Threads::Count(1), twohands_core::parallel::Threads::All, twohands_core::parallel::Threads::Count(2)] {
         kinematics::manipulability_batch(chain, &q, &mut values, threads).unwrap();
         kinematics::fk_batch(chain, &q, &mut poses, threads).unwrap();
         let mut data = ChainData::new(chain);
@@ -216,6 +216,6 @@ fn batch_equals_single() {
     }
     let mut bad = q.clone();
     bad[7] = f64::NAN;
-    let e = kinematics::manipulability_batch(chain, &bad, &mut values, kinematics::Threads::All).unwrap_err().to_string();
+    let e = kinematics::manipulability_batch(chain, &bad, &mut values, twohands_core::parallel::Threads::All).unwrap_err().to_string();
     assert!(e.contains("configurations[2, 1]"), "{e}");
 }

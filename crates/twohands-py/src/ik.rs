@@ -5,8 +5,9 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArra
 use pyo3::create_exception;
 use pyo3::prelude::*;
 use twohands_core::ik::{self, AnalyticSrsIk, IkSettings, IkSolver, NumericIk, Seeds};
-use twohands_core::kinematics::{ArmChain, Threads};
 use twohands_core::math::Frame;
+use twohands_core::model::ArmChain;
+use twohands_core::parallel::Threads;
 use twohands_core::Error;
 
 use crate::arrays::{matrix, vector};

@@ -7,9 +7,11 @@ use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use twohands_core::kinematics::{self, ArmChain, ChainData, Threads};
+use twohands_core::kinematics::{self, ChainData};
 use twohands_core::math::Frame;
+use twohands_core::model::ArmChain;
 use twohands_core::model::{Robot, RobotConfig};
+use twohands_core::parallel::Threads;
 
 use crate::arrays::{matrix, vector};
 use crate::errors::{detached, guarded};

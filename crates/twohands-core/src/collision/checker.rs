@@ -148,7 +148,7 @@ pub struct CollisionChecker {
 /// The values of joint `j` of `chain` that a check takes: within a turn of its limits for a
 /// limited revolute joint, within ±1e9 for the others (continuous joints are taken modulo 2π in
 /// f64, which that keeps exact to about 1e-7 rad).
-fn joint_value_bounds(chain: &crate::kinematics::ArmChain, j: usize) -> (f64, f64) {
+fn joint_value_bounds(chain: &crate::model::ArmChain, j: usize) -> (f64, f64) {
     const FAR: f64 = 1e9;
     if chain.joints[j].prismatic || chain.joints[j].continuous {
         (-FAR, FAR)

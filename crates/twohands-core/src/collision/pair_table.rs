@@ -22,7 +22,8 @@ use rayon::prelude::*;
 
 use super::checker::MovingBody;
 use super::shapes::parry_pose;
-use crate::kinematics::{forward_kinematics, ArmChain, ChainData};
+use crate::kinematics::{forward_kinematics, ChainData};
+use crate::model::ArmChain;
 use crate::model::Robot;
 use crate::vector::{lane_indices, LaneMask, Lanes, LANES};
 

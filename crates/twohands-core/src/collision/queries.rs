@@ -4,7 +4,7 @@ use rayon::prelude::*;
 
 use super::checker::{CheckMode, CheckerData, CollisionChecker};
 use super::clearance::Stretch;
-use crate::kinematics::{pool, Threads};
+use crate::parallel::{pool, Threads};
 use crate::vector::{Lanes, LANES};
 use crate::{Error, Result};
 

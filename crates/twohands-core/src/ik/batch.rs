@@ -3,8 +3,8 @@
 use rayon::prelude::*;
 
 use super::{IkSolver, IkWorkspace};
-use crate::kinematics::{pool, Threads};
 use crate::math::Frame;
+use crate::parallel::{pool, Threads};
 use crate::{Error, Result};
 
 /// Targets per rayon task: an IK solve takes microseconds, so small tasks balance well.

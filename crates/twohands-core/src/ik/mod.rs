@@ -27,8 +27,9 @@ pub use srs::AnalyticSrsIk;
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::kinematics::{ArmChain, ChainData};
+use crate::kinematics::ChainData;
 use crate::math::Frame;
+use crate::model::ArmChain;
 
 /// Settings of both solvers. The defaults are the ones `docs/ik.md` measures.
 #[derive(Clone, Debug, PartialEq)]

@@ -15,8 +15,9 @@ use rand_chacha::ChaCha8Rng;
 
 use super::step::{add_damped_step, error_norms, normal_matrix, pose_error};
 use super::{reach_bound, stream_seed, IkFailure, IkSettings, IkSolver, IkStats, IkWorkspace};
-use crate::kinematics::{forward_kinematics, jacobian, ArmChain};
+use crate::kinematics::{forward_kinematics, jacobian};
 use crate::math::Frame;
+use crate::model::ArmChain;
 use crate::Result;
 
 /// Give up a start when ‖e‖² has not dropped below this ratio over this many iterations.

@@ -24,8 +24,9 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::step::{add_damped_step, error_norms, normal_matrix, pose_error};
 use super::{pose_errors, wrap_into_limits, IkFailure, IkSettings, IkSolver, IkStats, IkWorkspace};
-use crate::kinematics::{forward_kinematics, jacobian, ArmChain, ChainData};
+use crate::kinematics::{forward_kinematics, jacobian, ChainData};
 use crate::math::Frame;
+use crate::model::ArmChain;
 use crate::{Error, Result};
 
 /// Axes must meet within this distance (m) for the arm to count as SRS.

@@ -1,8 +1,9 @@
 //! Batched kinematics over (N, dof) row-major configuration arrays.
 
-use super::chain::{forward_kinematics, jacobian, ArmChain, ChainData};
+use super::chain::{forward_kinematics, jacobian, ChainData};
 use super::manipulability::manipulability;
-use super::parallel::{for_each_row, Threads};
+use crate::model::ArmChain;
+use crate::parallel::{for_each_row, Threads};
 use crate::{Error, Result};
 
 fn check_batch(chain: &ArmChain, configurations: &[f64], output: &[f64], per_row: usize, name: &str) -> Result<usize> {

@@ -8,8 +8,8 @@
 // Lane loops index several arrays in step on purpose: that is the form LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
 
-use super::chain::ArmChain;
 use crate::math::Frame;
+use crate::model::ArmChain;
 use crate::vector::{Lanes, LANES};
 
 /// A frame per lane: rotation columns `x`, `y`, `z` and translation `t`, each (x, y, z).

@@ -1,6 +1,7 @@
 //! Yoshikawa manipulability sqrt(det(J Jᵀ)).
 
-use super::chain::{forward_kinematics, jacobian, ArmChain, ChainData};
+use super::chain::{forward_kinematics, jacobian, ChainData};
+use crate::model::ArmChain;
 
 /// FK, Jacobian and manipulability at `q`; leaves the frames and Jacobian in `data`.
 #[inline]

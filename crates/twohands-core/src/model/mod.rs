@@ -1,12 +1,16 @@
 //! The robot model: an immutable kinematic tree read from a URDF, plus the
 //! config that names the two arms. Mutable state lives in the kinematics workspaces.
 
+mod chain;
 mod config;
 mod geometry;
+mod layout;
 mod robot;
 mod tree;
 
+pub use chain::{ArmChain, ChainJoint, ChainLink};
 pub use config::{ArmConfig, GripperConfig, PoseConfig, RobotConfig};
 pub use geometry::{check_mesh_scale, Geometry, PackageResolver, Shape};
+pub use layout::{ArmId, DualLayout};
 pub use robot::{Arm, Robot, ARM_NAMES};
 pub use tree::{Joint, JointKind, Limits, Link, Model};

@@ -5,9 +5,10 @@ use std::path::{Path, PathBuf};
 use sha2::{Digest, Sha256};
 
 use super::config::{ArmConfig, RobotConfig};
+use super::layout::{ArmId, DualLayout};
 use super::tree::{JointKind, Model};
-use crate::kinematics::ArmChain;
 use crate::math::Frame;
+use crate::model::ArmChain;
 use crate::{Error, Result};
 
 /// The two arms every config must name, in this order.
@@ -114,6 +115,15 @@ impl Robot {
         }
         let hash = robot_hash(&model, urdf_text, &config)?;
         Ok(Robot { model, config, arms: [left, right], fixed_configuration, hash })
+    }
+
+    /// Where each arm's joints sit in a dual configuration (left arm first).
+    pub fn layout(&self) -> DualLayout {
+        DualLayout::new(self.arms[0].chain.dof(), self.arms[1].chain.dof())
+    }
+
+    pub fn arm_by_id(&self, arm: ArmId) -> &Arm {
+        &self.arms[arm.index()]
     }
 
     pub fn arm(&self, name: &str) -> Result<&Arm> {

@@ -14,7 +14,8 @@ use rayon::prelude::*;
 use super::directions::DirectionBins;
 use super::grid::VoxelGrid;
 use super::map::{ArmReach, ReachMap};
-use crate::kinematics::{manipulability, ArmChain, ChainData};
+use crate::kinematics::{manipulability, ChainData};
+use crate::model::ArmChain;
 use crate::model::Robot;
 use crate::{Error, Result};
 
