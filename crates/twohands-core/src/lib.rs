@@ -5,6 +5,7 @@
 
 pub mod collision;
 pub mod error;
+pub mod grasp;
 pub mod handover;
 pub mod ik;
 pub mod kinematics;

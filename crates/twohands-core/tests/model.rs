@@ -219,3 +219,34 @@ fn batch_equals_single() {
     let e = kinematics::manipulability_batch(chain, &bad, &mut values, twohands_core::parallel::Threads::All).unwrap_err().to_string();
     assert!(e.contains("configurations[2, 1]"), "{e}");
 }
+
+#[test]
+fn shipped_robot_gripper_from_its_geometry() {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../python/twohands/robots/dual_lwa4d");
+    let robot = Robot::from_files(None, &dir.join("robot.yaml"), &[]).unwrap();
+    for arm in &robot.arms {
+        let gripper = arm.gripper.as_ref().expect("the shipped arms have grippers");
+        // docs/default-robot.md: two fingers of 0-0.05 m stroke each, the TCP 0.05 m beyond the palm.
+        assert!((gripper.max_opening - 0.10).abs() < 1e-12, "{}", gripper.max_opening);
+        assert!((gripper.palm_depth.unwrap() - 0.05).abs() < 1e-12, "{:?}", gripper.palm_depth);
+        assert_eq!((gripper.closed.clone(), gripper.open.clone()), (vec![0.0, 0.0], vec![0.05, 0.05]));
+        assert_eq!(gripper.finger_values(0.07), vec![0.035, 0.035]);
+    }
+    assert!(small_robot().arms.iter().all(|arm| arm.gripper.is_none()));
+}
+
+#[test]
+fn gripper_config_errors_name_the_field() {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../python/twohands/robots/dual_lwa4d");
+    let text = std::fs::read_to_string(dir.join("robot.yaml")).unwrap();
+    for (replacement, field) in [
+        ("finger_joints: [left_finger_1_joint, left_finger_2_joint]\n      max_opening: -1", "arms.left.gripper.max_opening"),
+        ("finger_joints: [left_finger_1_joint, left_finger_2_joint]\n      open: [0.05]", "arms.left.gripper.open"),
+        ("finger_joints: [left_finger_1_joint, left_finger_2_joint]\n      closed: [0.0, 0.2]", "arms.left.gripper.closed[1]"),
+    ] {
+        let bad = text.replace("finger_joints: [left_finger_1_joint, left_finger_2_joint]", replacement);
+        let config = RobotConfig::from_yaml(&bad, "robot.yaml").unwrap();
+        let error = Robot::from_urdf_file_and_config(&dir.join("dual_lwa4d.urdf"), config, "robot.yaml", &[]).unwrap_err().to_string();
+        assert!(error.contains(field), "{field}: {error}");
+    }
+}

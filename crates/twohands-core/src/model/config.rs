@@ -57,6 +57,18 @@ pub struct GripperConfig {
     pub links: Vec<String>,
     #[serde(default)]
     pub finger_joints: Vec<String>,
+    /// The widest opening between the jaws [m]; derived from prismatic finger limits when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_opening: Option<f64>,
+    /// How far behind the TCP the palm sits along the approach axis [m]; derived from the palm's
+    /// primitive geometry when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub palm_depth: Option<f64>,
+    /// Finger joint values with the jaws open and closed; default: the limits far from and near 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub open: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closed: Option<Vec<f64>>,
 }
 
 impl RobotConfig {

@@ -4,6 +4,7 @@
 mod chain;
 mod config;
 mod geometry;
+mod gripper;
 mod layout;
 mod robot;
 mod tree;
@@ -11,6 +12,7 @@ mod tree;
 pub use chain::{ArmChain, ChainJoint, ChainLink};
 pub use config::{ArmConfig, GripperConfig, PoseConfig, RobotConfig};
 pub use geometry::{check_mesh_scale, Geometry, PackageResolver, Shape};
+pub use gripper::Gripper;
 pub use layout::{ArmId, DualLayout};
 pub use robot::{Arm, Robot, ARM_NAMES};
 pub use tree::{Joint, JointKind, Limits, Link, Model};

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use sha2::{Digest, Sha256};
 
 use super::config::{ArmConfig, RobotConfig};
+use super::gripper::{build_gripper, Gripper, GripperOfArm};
 use super::layout::{ArmId, DualLayout};
 use super::tree::{JointKind, Model};
 use crate::math::Frame;
@@ -23,6 +24,8 @@ pub struct Arm {
     pub tcp_link: String,
     pub gripper_links: Vec<usize>,
     pub finger_joints: Vec<usize>,
+    /// The gripper as grasp planning sees it (`None` without finger joints).
+    pub gripper: Option<Gripper>,
     pub home: Vec<f64>,
     pub acceleration_limits: Option<Vec<f64>>,
 }
@@ -222,8 +225,11 @@ fn build_arm(model: &Model, name: &str, config: &ArmConfig, fixed_configuration:
             finger_joints.push(joint);
         }
     }
+    let of_arm = GripperOfArm { links: &gripper_links, finger_joints: &finger_joints, tip_link: tip, tcp_offset, reference: fixed_configuration };
+    let gripper = build_gripper(model, config.gripper.as_ref(), &of_arm, &field("gripper"), config_error)?;
     Ok(Arm {
         name: name.to_string(),
+        gripper,
         chain,
         base_link: config.base_link.clone(),
         tcp_link: tip_name,
