@@ -354,3 +354,46 @@ fn a_seed_outside_the_limits_is_clamped() {
         }
     }
 }
+
+/// Free everywhere: the straight line's own checks (IK continuity) are what is tested.
+struct Free;
+
+impl twohands_core::planning::MotionValidity for Free {
+    type Workspace = ();
+    fn workspace(&self) {}
+    fn is_valid(&self, _: &mut (), _: &[f64]) -> bool {
+        true
+    }
+    fn is_motion_valid(&self, _: &mut (), _: &[f64], _: &[f64]) -> bool {
+        true
+    }
+}
+
+#[test]
+fn cartesian_lines_keep_the_tcp_on_the_segment() {
+    use twohands_core::planning::{cartesian_line, CartesianSettings};
+    let robot = shipped_robot();
+    let chain = &robot.arms[0].chain;
+    let solver = AnalyticSrsIk::new(chain, IkSettings::default()).unwrap();
+    let start = robot.arms[0].home.clone();
+    let mut data = ChainData::new(chain);
+    forward_kinematics(chain, &mut data, &start);
+    let from = data.tcp;
+    // 10 cm back along the TCP's own -z: a pregrasp retreat.
+    let to = Frame::new(from.rotation, from.translation - from.rotation.column(2).into_owned() * 0.10);
+    let settings = CartesianSettings::default();
+    let path = cartesian_line(&solver, &Free, &mut (), &start, &to, &settings).unwrap().expect("a short straight retreat from home");
+    assert_eq!(path[0], start);
+    assert!(path.len() >= 21, "{} configurations for 10 cm at 5 mm", path.len());
+    for (i, q) in path.iter().enumerate() {
+        forward_kinematics(chain, &mut data, q);
+        let along = (data.tcp.translation - from.translation).dot(&(to.translation - from.translation).normalize());
+        let off_line = ((data.tcp.translation - from.translation) - (to.translation - from.translation).normalize() * along).norm();
+        assert!(off_line < 1e-6, "configuration {i}: {off_line} m off the line");
+        if i > 0 {
+            assert!(q.iter().zip(&path[i - 1]).all(|(a, b)| (a - b).abs() <= settings.max_joint_step));
+        }
+    }
+    forward_kinematics(chain, &mut data, path.last().unwrap());
+    assert!((data.tcp.translation - to.translation).norm() < 1e-6);
+}
