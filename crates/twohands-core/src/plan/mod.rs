@@ -1,0 +1,12 @@
+//! From a task to a plan: the world a plan moves through (`world.rs`), the plan before timing
+//! (`motion_plan.rs`), the rejected options (`report.rs`) and the pipeline (`pipeline.rs`).
+
+mod motion_plan;
+mod pipeline;
+mod report;
+mod world;
+
+pub use motion_plan::{HoldSpan, Motion, MotionPlan, Segment, UsedGrasp};
+pub use pipeline::{plan_motion, PipelineOutcome, PipelineSettings, TaskInput};
+pub use report::Report;
+pub use world::{ObjectState, PlanningWorld};

@@ -1,0 +1,49 @@
+//! A plan before timing: the motions of each arm and finger in order, and who holds the object.
+
+use crate::grasp::Grasp;
+use crate::math::Frame;
+use crate::model::ArmId;
+
+/// One motion of the plan: one arm's joints along a path, or one gripper's jaws.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Motion {
+    /// The arm's joint values, waypoint by waypoint (straight in joint space between them).
+    Arm { arm: ArmId, path: Vec<Vec<f64>> },
+    /// The jaws of `arm` from one opening to another [m].
+    Fingers { arm: ArmId, from: f64, to: f64 },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    /// What the motion does, e.g. "left: approach the start grasp".
+    pub name: String,
+    pub motion: Motion,
+}
+
+/// A hand holds the object rigidly from the end of segment `from_segment` (its jaws closed)
+/// until the start of segment `until_segment` (they open).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HoldSpan {
+    pub arm: ArmId,
+    pub from_segment: usize,
+    pub until_segment: usize,
+    pub object_in_tcp: Frame,
+}
+
+/// A grasp the plan uses, and where.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UsedGrasp {
+    pub arm: ArmId,
+    /// "start" (picked up there) or "handover" (taken over there).
+    pub at: &'static str,
+    pub grasp: Grasp,
+    /// The arm's manipulability with this grasp where it takes the object and where it leaves it.
+    pub manipulability: [f64; 2],
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MotionPlan {
+    pub segments: Vec<Segment>,
+    pub holds: Vec<HoldSpan>,
+    pub grasps: Vec<UsedGrasp>,
+}

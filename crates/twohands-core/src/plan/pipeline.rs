@@ -1,0 +1,575 @@
+//! From a task to a motion plan: Algorithm 1 (DualArmPlanner) and its single-arm counterpart,
+//! with the reachability map as a prior and IK as the judge.
+//!
+//! ```text
+//! for each arm A the map puts near the start and the goal:           single arm first
+//!     G ← GraspGeneration(A, T_s, T_g);  for x ∈ G: try pick, carry, place with x
+//! for each handover direction (A_s → A_g) and candidate T_h, best first:
+//!     G_s ← GraspGeneration(A_s, T_s, T_h)
+//!     for x ∈ G_s:
+//!         Simulate(x, A_s, T_h)                      A_s holds the object at T_h
+//!         G_g ← GraspGeneration(A_g, T_h, T_g)        A_s's hand and arm are obstacles
+//!         if G_g ≠ ∅: plan both arms' paths with x and G_g.front(); done
+//! ```
+
+use std::time::Instant;
+
+use super::motion_plan::{HoldSpan, Motion, MotionPlan, Segment, UsedGrasp};
+use super::report::Report;
+use super::world::{ObjectState, PlanningWorld};
+use crate::collision::Primitive;
+use crate::grasp::{grasp_set, intersect_by_goal_manipulability, sample_grasps, Grasp, GraspPair, GraspRejections, GraspSampling, GraspSetSettings};
+use crate::ik::IkSolver;
+use crate::math::Frame;
+use crate::model::{ArmId, Gripper, Robot};
+use crate::planning::{
+    cartesian_line, ik_birrt, shortcut, CartesianSettings, GoalConfigurations, IkBiRrtSettings, JointSpace, MotionValidity, PlannerStats, ShortcutSettings,
+};
+use crate::{Error, Result};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PipelineSettings {
+    pub grasps: GraspSetSettings,
+    pub sampling: GraspSampling,
+    pub birrt: IkBiRrtSettings,
+    pub shortcut: ShortcutSettings,
+    pub cartesian: CartesianSettings,
+    /// How far the object is lifted off its support, and lowered onto it [m].
+    pub lift_distance: f64,
+    /// Handover candidates tried, best first.
+    pub max_handover_candidates: usize,
+    /// Grasps tried per stage before giving up on a candidate.
+    pub max_grasp_attempts: usize,
+}
+
+impl Default for PipelineSettings {
+    fn default() -> Self {
+        Self {
+            grasps: GraspSetSettings::default(),
+            sampling: GraspSampling::default(),
+            birrt: IkBiRrtSettings::default(),
+            shortcut: ShortcutSettings::default(),
+            cartesian: CartesianSettings::default(),
+            lift_distance: 0.05,
+            max_handover_candidates: 5,
+            max_grasp_attempts: 6,
+        }
+    }
+}
+
+/// The task, with what the reachability map says of it.
+#[derive(Clone, Debug)]
+pub struct TaskInput {
+    pub object: Primitive,
+    pub start: Frame,
+    pub goal: Frame,
+    /// Arms to try alone, in order (those the map puts near both the start and the goal).
+    pub single_arm: Vec<ArmId>,
+    /// Handover directions to try, in order, as (first arm, second arm).
+    pub handover_directions: Vec<(ArmId, ArmId)>,
+    /// Handover poses, best first, with both arms' manipulability from the map [left, right].
+    pub handovers: Vec<(Frame, [f64; 2])>,
+}
+
+/// What the pipeline found.
+#[derive(Clone, Debug)]
+pub struct PipelineOutcome {
+    /// `None`: infeasible (see `reason` and `report`).
+    pub motion: Option<MotionPlan>,
+    /// "single_left", "handover_left_to_right", ..., or "infeasible".
+    pub strategy: String,
+    pub reason: String,
+    pub handover: Option<(Frame, [f64; 2])>,
+    pub report: Report,
+    /// Wall time per stage [s], in order.
+    pub stage_seconds: Vec<(String, f64)>,
+}
+
+struct Pipeline<'a, W: PlanningWorld> {
+    robot: &'a Robot,
+    solvers: [&'a dyn IkSolver; 2],
+    world: &'a W,
+    settings: &'a PipelineSettings,
+    report: Report,
+    stage_seconds: Vec<(String, f64)>,
+    /// Seeds each planner call differently but reproducibly.
+    calls: u64,
+}
+
+fn home(robot: &Robot, arm: ArmId) -> Vec<f64> {
+    robot.arm_by_id(arm).home.clone()
+}
+
+fn lifted(pose: &Frame, height: f64) -> Frame {
+    Frame::new(pose.rotation, pose.translation + nalgebra::Vector3::z() * height)
+}
+
+/// A pick (or a hand-over take): the straight approach to the grasp.
+struct Approach {
+    /// Pregrasp to grasp.
+    path: Vec<Vec<f64>>,
+}
+
+/// One object pose of Algorithm 2: where the object is, where the other arm stands, and the
+/// object's state for a given grasp.
+struct PoseOfTask<'s> {
+    pose: &'s Frame,
+    other_q: &'s [f64],
+    object: &'s dyn Fn(&Grasp) -> ObjectState,
+}
+
+/// A grasp taken by an arm at an object pose.
+struct GraspAt<'g> {
+    grasp: &'g Grasp,
+    q: &'g [f64],
+    pose: &'g Frame,
+}
+
+impl<'a, W: PlanningWorld> Pipeline<'a, W> {
+    fn timed<T>(&mut self, stage: &str, f: impl FnOnce(&mut Self) -> T) -> T {
+        let began = Instant::now();
+        let out = f(self);
+        self.stage_seconds.push((stage.to_string(), began.elapsed().as_secs_f64()));
+        out
+    }
+
+    fn gripper(&self, arm: ArmId) -> Result<&'a Gripper> {
+        self.robot.arm_by_id(arm).gripper.as_ref().ok_or_else(|| {
+            Error::invalid(format!("arms.{arm}.gripper"), "grasp planning needs the arm's gripper (links and finger_joints) in the robot config")
+        })
+    }
+
+    fn space(&self, arm: ArmId) -> JointSpace {
+        let chain = &self.robot.arm_by_id(arm).chain;
+        JointSpace { lower: chain.sample_lower.clone(), upper: chain.sample_upper.clone() }
+    }
+
+    /// SampleGrasps(A, T) with the object in `state` and the other arm at `other_q`.
+    fn sample(
+        &mut self,
+        stage: &str,
+        arm: ArmId,
+        grasps: &[Grasp],
+        pose: &Frame,
+        other_q: &[f64],
+        state: &dyn Fn(&Grasp) -> ObjectState,
+    ) -> Result<Vec<crate::grasp::GraspSolution>> {
+        let mut rejections = GraspRejections::default();
+        let world = self.world;
+        let mut error = None;
+        let mut is_free = |grasp: &Grasp, q: &[f64]| match world.validity(arm, other_q, &state(grasp)) {
+            Ok(validity) => {
+                let mut workspace = validity.workspace();
+                validity.is_valid(&mut workspace, q)
+            }
+            Err(e) => {
+                error.get_or_insert(e);
+                false
+            }
+        };
+        let found = sample_grasps(self.solvers[arm.index()], grasps, pose, &home(self.robot, arm), &self.settings.sampling, &mut is_free, &mut rejections);
+        if let Some(error) = error {
+            return Err(error);
+        }
+        self.report.grasps(stage, grasps.len(), &rejections);
+        Ok(found)
+    }
+
+    /// Algorithm 2 for `arm` between two object poses, each with its own state.
+    fn generate(&mut self, stage: &str, arm: ArmId, grasps: &[Grasp], first: PoseOfTask, second: PoseOfTask) -> Result<Vec<GraspPair>> {
+        let at_first = self.sample(&format!("{stage} (first pose)"), arm, grasps, first.pose, first.other_q, first.object)?;
+        if at_first.is_empty() {
+            return Ok(Vec::new());
+        }
+        // Only grasps valid at the first pose matter at the second.
+        let kept: Vec<Grasp> = at_first.iter().map(|s| grasps[s.grasp].clone()).collect();
+        let at_second = self.sample(&format!("{stage} (second pose)"), arm, &kept, second.pose, second.other_q, second.object)?;
+        Ok(intersect_by_goal_manipulability(at_first, at_second))
+    }
+
+    /// A shortcut IK-BiRRT path of `arm` from `from` to one of `goals`.
+    fn connect(&mut self, stage: &str, arm: ArmId, from: &[f64], goals: Vec<Vec<f64>>, other_q: &[f64], object: &ObjectState) -> Result<Option<Vec<Vec<f64>>>> {
+        let validity = self.world.validity(arm, other_q, object)?;
+        let space = self.space(arm);
+        self.calls += 1;
+        let birrt = IkBiRrtSettings { seed: self.settings.birrt.seed ^ self.calls.wrapping_mul(0x9E37_79B9_7F4A_7C15), ..self.settings.birrt.clone() };
+        let mut stats = PlannerStats::default();
+        match ik_birrt(&space, &validity, from, &mut GoalConfigurations::new(goals), &birrt, &mut stats)? {
+            Ok(mut path) => {
+                let mut workspace = validity.workspace();
+                let settings = ShortcutSettings { seed: birrt.seed, ..self.settings.shortcut.clone() };
+                shortcut(&validity, &mut workspace, &mut path, &settings);
+                Ok(Some(path))
+            }
+            Err(failure) => {
+                self.report.count(stage, failure.describe(), 1);
+                Ok(None)
+            }
+        }
+    }
+
+    /// A straight TCP line of `arm` from `from` to `to`, checked in `object`'s state.
+    fn line(&mut self, stage: &str, arm: ArmId, from: &[f64], to: &Frame, other_q: &[f64], object: &ObjectState) -> Result<Option<Vec<Vec<f64>>>> {
+        let validity = self.world.validity(arm, other_q, object)?;
+        let mut workspace = validity.workspace();
+        match cartesian_line(self.solvers[arm.index()], &validity, &mut workspace, from, to, &self.settings.cartesian)? {
+            Ok(path) => Ok(Some(path)),
+            Err(failure) => {
+                let reason = match failure {
+                    crate::planning::CartesianFailure::NoIk { .. } => "no IK along the straight line",
+                    crate::planning::CartesianFailure::Collision { .. } => "straight line in collision",
+                };
+                self.report.count(stage, reason, 1);
+                Ok(None)
+            }
+        }
+    }
+
+    /// The approach to a grasp at `pose`: the straight line back from the grasp configuration to
+    /// the pregrasp pose, reversed. The object rests there, touchable by this gripper, unless
+    /// `object` says otherwise (during a hand-over, the other hand holds it).
+    fn approach(&mut self, stage: &str, arm: ArmId, at: GraspAt, other_q: &[f64], object: &ObjectState) -> Result<Option<Approach>> {
+        let pregrasp = at.grasp.pregrasp_pose(at.pose);
+        Ok(self.line(stage, arm, at.q, &pregrasp, other_q, object)?.map(|mut path| {
+            path.reverse();
+            Approach { path }
+        }))
+    }
+
+    /// The vertical line from the grasp configuration at `pose` up by the lift distance: the first
+    /// step is checked with the object still resting (it leaves its support), the rest with it held.
+    fn lift(&mut self, stage: &str, arm: ArmId, at: GraspAt, other_q: &[f64]) -> Result<Option<Vec<Vec<f64>>>> {
+        let resting = ObjectState::Resting { pose: *at.pose, touchable_by: Some(arm) };
+        let up = lifted(&at.grasp.tcp_pose(at.pose), self.settings.lift_distance);
+        let Some(path) = self.line(stage, arm, at.q, &up, other_q, &resting)? else { return Ok(None) };
+        let held = self.world.validity(arm, other_q, &ObjectState::Held { by: arm, object_in_tcp: at.grasp.object_in_tcp(), also_by: None })?;
+        let mut workspace = held.workspace();
+        let clear = path.iter().skip(1).all(|q| held.is_valid(&mut workspace, q))
+            && path.windows(2).skip(1).all(|w| held.is_motion_valid(&mut workspace, &w[0], &w[1]));
+        if !clear {
+            self.report.count(stage, "held object in collision while lifting", 1);
+            return Ok(None);
+        }
+        Ok(Some(path))
+    }
+
+    fn single_arm(&mut self, arm: ArmId, task: &TaskInput) -> Result<Option<MotionPlan>> {
+        let gripper = self.gripper(arm)?;
+        let grasps = grasp_set(&task.object, gripper, &self.settings.grasps)?;
+        let other = arm.other();
+        let other_home = home(self.robot, other);
+        let (start, goal) = (task.start, task.goal);
+        let at_start = move |_: &Grasp| ObjectState::Resting { pose: start, touchable_by: Some(arm) };
+        let at_goal = move |_: &Grasp| ObjectState::Resting { pose: goal, touchable_by: Some(arm) };
+        let stage = format!("{arm} grasps, one arm");
+        let pairs = self.timed(&stage, |p| {
+            p.generate(
+                &stage,
+                arm,
+                &grasps,
+                PoseOfTask { pose: &start, other_q: &other_home, object: &at_start },
+                PoseOfTask { pose: &goal, other_q: &other_home, object: &at_goal },
+            )
+        })?;
+        for pair in pairs.iter().take(self.settings.max_grasp_attempts) {
+            let grasp = &grasps[pair.grasp];
+            if let Some(plan) = self.timed(&format!("{arm} paths, one arm"), |p| p.single_arm_paths(arm, grasp, pair, task, gripper))? {
+                return Ok(Some(plan));
+            }
+        }
+        Ok(None)
+    }
+
+    fn single_arm_paths(&mut self, arm: ArmId, grasp: &Grasp, pair: &GraspPair, task: &TaskInput, gripper: &Gripper) -> Result<Option<MotionPlan>> {
+        let other_q = home(self.robot, arm.other());
+        let home_q = home(self.robot, arm);
+        let stage = format!("{arm} paths");
+        let held = ObjectState::Held { by: arm, object_in_tcp: grasp.object_in_tcp(), also_by: None };
+        let Some(pick) = self.approach(
+            &stage,
+            arm,
+            GraspAt { grasp, q: &pair.at_start.q, pose: &task.start },
+            &other_q,
+            &ObjectState::Resting { pose: task.start, touchable_by: Some(arm) },
+        )?
+        else {
+            return Ok(None);
+        };
+        let Some(lift) = self.lift(&stage, arm, GraspAt { grasp, q: &pair.at_start.q, pose: &task.start }, &other_q)? else { return Ok(None) };
+        let Some(mut lower) = self.lift(&stage, arm, GraspAt { grasp, q: &pair.at_goal.q, pose: &task.goal }, &other_q)? else { return Ok(None) };
+        lower.reverse();
+        let Some(transit) =
+            self.connect(&stage, arm, &home_q, vec![pick.path[0].clone()], &other_q, &ObjectState::Resting { pose: task.start, touchable_by: None })?
+        else {
+            return Ok(None);
+        };
+        let Some(carry) = self.connect(&stage, arm, lift.last().expect("a line has states"), vec![lower[0].clone()], &other_q, &held)? else { return Ok(None) };
+        let retreat_pose = grasp.retreat_pose(&task.goal);
+        let Some(retreat) =
+            self.line(&stage, arm, &pair.at_goal.q, &retreat_pose, &other_q, &ObjectState::Resting { pose: task.goal, touchable_by: Some(arm) })?
+        else {
+            return Ok(None);
+        };
+        let Some(back) = self.connect(
+            &stage,
+            arm,
+            retreat.last().expect("a line has states"),
+            vec![home_q],
+            &other_q,
+            &ObjectState::Resting { pose: task.goal, touchable_by: None },
+        )?
+        else {
+            return Ok(None);
+        };
+        let open = gripper.max_opening;
+        let mut plan = MotionPlan::default();
+        let mut push = |name: &str, motion: Motion| {
+            plan.segments.push(Segment { name: format!("{arm}: {name}"), motion });
+            plan.segments.len() - 1
+        };
+        push("to the pregrasp", Motion::Arm { arm, path: transit });
+        push("approach", Motion::Arm { arm, path: pick.path });
+        let closed = push("close", Motion::Fingers { arm, from: open, to: grasp.width });
+        push("lift", Motion::Arm { arm, path: lift });
+        push("carry", Motion::Arm { arm, path: carry });
+        push("place", Motion::Arm { arm, path: lower });
+        let opened = push("open", Motion::Fingers { arm, from: grasp.width, to: open });
+        push("retreat", Motion::Arm { arm, path: retreat });
+        push("home", Motion::Arm { arm, path: back });
+        plan.holds.push(HoldSpan { arm, from_segment: closed, until_segment: opened, object_in_tcp: grasp.object_in_tcp() });
+        plan.grasps.push(UsedGrasp { arm, at: "start", grasp: grasp.clone(), manipulability: [pair.at_start.manipulability, pair.at_goal.manipulability] });
+        Ok(Some(plan))
+    }
+
+    fn handover(&mut self, first: ArmId, second: ArmId, handover: &Frame, task: &TaskInput) -> Result<Option<MotionPlan>> {
+        let (first_gripper, second_gripper) = (self.gripper(first)?, self.gripper(second)?);
+        let first_grasps = grasp_set(&task.object, first_gripper, &self.settings.grasps)?;
+        let second_grasps = grasp_set(&task.object, second_gripper, &self.settings.grasps)?;
+        let (start, goal, handover) = (task.start, task.goal, *handover);
+        let (first_home, second_home) = (home(self.robot, first), home(self.robot, second));
+        let at_start = move |_: &Grasp| ObjectState::Resting { pose: start, touchable_by: Some(first) };
+        let held_by_first = move |g: &Grasp| ObjectState::Held { by: first, object_in_tcp: g.object_in_tcp(), also_by: None };
+        let stage = format!("{first} grasps, start to handover");
+        let first_pairs = self.timed(&stage, |p| {
+            p.generate(
+                &stage,
+                first,
+                &first_grasps,
+                PoseOfTask { pose: &start, other_q: &second_home, object: &at_start },
+                PoseOfTask { pose: &handover, other_q: &second_home, object: &held_by_first },
+            )
+        })?;
+        for x in first_pairs.iter().take(self.settings.max_grasp_attempts) {
+            // Simulate(x, A_s, T_h): the first arm holds the object at the handover.
+            let first_grasp = first_grasps[x.grasp].clone();
+            let first_at_handover = x.at_goal.q.clone();
+            let object_in_first = first_grasp.object_in_tcp();
+            let shared = move |_: &Grasp| ObjectState::Held { by: first, object_in_tcp: object_in_first, also_by: Some(second) };
+            let at_goal = move |_: &Grasp| ObjectState::Resting { pose: goal, touchable_by: Some(second) };
+            let stage = format!("{second} grasps, handover to goal");
+            let second_pairs = self.timed(&stage, |p| {
+                p.generate(
+                    &stage,
+                    second,
+                    &second_grasps,
+                    PoseOfTask { pose: &handover, other_q: &first_at_handover, object: &shared },
+                    PoseOfTask { pose: &goal, other_q: &first_home, object: &at_goal },
+                )
+            })?;
+            for y in second_pairs.iter().take(self.settings.max_grasp_attempts) {
+                let second_grasp = second_grasps[y.grasp].clone();
+                let plan = self.timed(&format!("paths, {first} to {second}"), |p| {
+                    p.handover_paths(first, second, (&first_grasp, x), (&second_grasp, y), &handover, task)
+                })?;
+                if let Some(mut plan) = plan {
+                    plan.grasps = vec![
+                        UsedGrasp {
+                            arm: first,
+                            at: "start",
+                            grasp: first_grasp.clone(),
+                            manipulability: [x.at_start.manipulability, x.at_goal.manipulability],
+                        },
+                        UsedGrasp { arm: second, at: "handover", grasp: second_grasp, manipulability: [y.at_start.manipulability, y.at_goal.manipulability] },
+                    ];
+                    return Ok(Some(plan));
+                }
+            }
+        }
+        Ok(None)
+    }
+
+    fn handover_paths(
+        &mut self,
+        first: ArmId,
+        second: ArmId,
+        (first_grasp, x): (&Grasp, &GraspPair),
+        (second_grasp, y): (&Grasp, &GraspPair),
+        handover: &Frame,
+        task: &TaskInput,
+    ) -> Result<Option<MotionPlan>> {
+        let (first_home, second_home) = (home(self.robot, first), home(self.robot, second));
+        let stage = "handover paths";
+        let first_holds = ObjectState::Held { by: first, object_in_tcp: first_grasp.object_in_tcp(), also_by: None };
+        let second_holds = ObjectState::Held { by: second, object_in_tcp: second_grasp.object_in_tcp(), also_by: None };
+        // The first arm: pick at the start and carry to the handover, the second arm at home.
+        let Some(pick) = self.approach(
+            stage,
+            first,
+            GraspAt { grasp: first_grasp, q: &x.at_start.q, pose: &task.start },
+            &second_home,
+            &ObjectState::Resting { pose: task.start, touchable_by: Some(first) },
+        )?
+        else {
+            return Ok(None);
+        };
+        let Some(lift) = self.lift(stage, first, GraspAt { grasp: first_grasp, q: &x.at_start.q, pose: &task.start }, &second_home)? else { return Ok(None) };
+        let Some(transit) =
+            self.connect(stage, first, &first_home, vec![pick.path[0].clone()], &second_home, &ObjectState::Resting { pose: task.start, touchable_by: None })?
+        else {
+            return Ok(None);
+        };
+        let first_at_handover = x.at_goal.q.clone();
+        let Some(carry) = self.connect(stage, first, lift.last().expect("a line has states"), vec![first_at_handover.clone()], &second_home, &first_holds)?
+        else {
+            return Ok(None);
+        };
+        // The second arm takes it at the handover, the first arm holding still.
+        let shared_by_first = ObjectState::Held { by: first, object_in_tcp: first_grasp.object_in_tcp(), also_by: Some(second) };
+        let Some(take) =
+            self.approach(stage, second, GraspAt { grasp: second_grasp, q: &y.at_start.q, pose: handover }, &first_at_handover, &shared_by_first)?
+        else {
+            return Ok(None);
+        };
+        let Some(second_transit) = self.connect(stage, second, &second_home, vec![take.path[0].clone()], &first_at_handover, &first_holds)? else {
+            return Ok(None);
+        };
+        // The first arm lets go and withdraws, the second holding still.
+        let second_at_handover = y.at_start.q.clone();
+        let shared_by_second = ObjectState::Held { by: second, object_in_tcp: second_grasp.object_in_tcp(), also_by: Some(first) };
+        let Some(release) = self.line(stage, first, &first_at_handover, &first_grasp.retreat_pose(handover), &second_at_handover, &shared_by_second)? else {
+            return Ok(None);
+        };
+        let Some(first_back) =
+            self.connect(stage, first, release.last().expect("a line has states"), vec![first_home.clone()], &second_at_handover, &second_holds)?
+        else {
+            return Ok(None);
+        };
+        // The second arm carries it to the goal and places it, the first arm at home.
+        let Some(mut lower) = self.lift(stage, second, GraspAt { grasp: second_grasp, q: &y.at_goal.q, pose: &task.goal }, &first_home)? else {
+            return Ok(None);
+        };
+        lower.reverse();
+        let Some(second_carry) = self.connect(stage, second, &second_at_handover, vec![lower[0].clone()], &first_home, &second_holds)? else { return Ok(None) };
+        let Some(retreat) = self.line(
+            stage,
+            second,
+            &y.at_goal.q,
+            &second_grasp.retreat_pose(&task.goal),
+            &first_home,
+            &ObjectState::Resting { pose: task.goal, touchable_by: Some(second) },
+        )?
+        else {
+            return Ok(None);
+        };
+        let Some(second_back) = self.connect(
+            stage,
+            second,
+            retreat.last().expect("a line has states"),
+            vec![second_home],
+            &first_home,
+            &ObjectState::Resting { pose: task.goal, touchable_by: None },
+        )?
+        else {
+            return Ok(None);
+        };
+        let (first_open, second_open) = (self.gripper(first)?.max_opening, self.gripper(second)?.max_opening);
+        let mut plan = MotionPlan::default();
+        let mut push = |arm: ArmId, name: &str, motion: Motion| {
+            plan.segments.push(Segment { name: format!("{arm}: {name}"), motion });
+            plan.segments.len() - 1
+        };
+        push(first, "to the pregrasp", Motion::Arm { arm: first, path: transit });
+        push(first, "approach", Motion::Arm { arm: first, path: pick.path });
+        let first_closed = push(first, "close", Motion::Fingers { arm: first, from: first_open, to: first_grasp.width });
+        push(first, "lift", Motion::Arm { arm: first, path: lift });
+        push(first, "carry to the handover", Motion::Arm { arm: first, path: carry });
+        push(second, "to the handover pregrasp", Motion::Arm { arm: second, path: second_transit });
+        push(second, "approach", Motion::Arm { arm: second, path: take.path });
+        let second_closed = push(second, "close", Motion::Fingers { arm: second, from: second_open, to: second_grasp.width });
+        let first_opened = push(first, "open", Motion::Fingers { arm: first, from: first_grasp.width, to: first_open });
+        push(first, "retreat", Motion::Arm { arm: first, path: release });
+        push(first, "home", Motion::Arm { arm: first, path: first_back });
+        push(second, "carry to the goal", Motion::Arm { arm: second, path: second_carry });
+        push(second, "place", Motion::Arm { arm: second, path: lower });
+        let second_opened = push(second, "open", Motion::Fingers { arm: second, from: second_grasp.width, to: second_open });
+        push(second, "retreat", Motion::Arm { arm: second, path: retreat });
+        push(second, "home", Motion::Arm { arm: second, path: second_back });
+        plan.holds.push(HoldSpan { arm: first, from_segment: first_closed, until_segment: first_opened, object_in_tcp: first_grasp.object_in_tcp() });
+        plan.holds.push(HoldSpan { arm: second, from_segment: second_closed, until_segment: second_opened, object_in_tcp: second_grasp.object_in_tcp() });
+        Ok(Some(plan))
+    }
+}
+
+/// Plans `task` in `world`: single arm where one can do it, else a handover, else infeasible
+/// with the reason. Errors only for bad input.
+pub fn plan_motion<W: PlanningWorld>(
+    robot: &Robot,
+    solvers: [&dyn IkSolver; 2],
+    world: &W,
+    task: &TaskInput,
+    settings: &PipelineSettings,
+) -> Result<PipelineOutcome> {
+    settings.grasps.validate()?;
+    settings.birrt.validate()?;
+    settings.cartesian.validate()?;
+    if !(settings.lift_distance.is_finite() && settings.lift_distance >= 0.0) {
+        return Err(Error::invalid("planner.lift_distance", format!("must be non-negative and finite, got {}", settings.lift_distance)));
+    }
+    task.object.validate("object")?;
+    let mut pipeline = Pipeline { robot, solvers, world, settings, report: Report::default(), stage_seconds: Vec::new(), calls: 0 };
+    let infeasible = |pipeline: Pipeline<W>, reason: String| PipelineOutcome {
+        motion: None,
+        strategy: "infeasible".into(),
+        reason,
+        handover: None,
+        report: pipeline.report,
+        stage_seconds: pipeline.stage_seconds,
+    };
+    for (what, pose) in [("start", &task.start), ("goal", &task.goal)] {
+        if let Some(obstacle) = world.object_inside_obstacle(pose) {
+            return Ok(infeasible(pipeline, format!("the object at the {what} pose lies inside obstacle '{obstacle}'")));
+        }
+    }
+    for &arm in &task.single_arm {
+        if let Some(motion) = pipeline.single_arm(arm, task)? {
+            return Ok(PipelineOutcome {
+                motion: Some(motion),
+                strategy: format!("single_{arm}"),
+                reason: format!("the {arm} arm grasps the object at the start and places it at the goal"),
+                handover: None,
+                report: pipeline.report,
+                stage_seconds: pipeline.stage_seconds,
+            });
+        }
+    }
+    for &(first, second) in &task.handover_directions {
+        for (pose, manipulability) in task.handovers.iter().take(settings.max_handover_candidates) {
+            if let Some(motion) = pipeline.handover(first, second, pose, task)? {
+                return Ok(PipelineOutcome {
+                    motion: Some(motion),
+                    strategy: format!("handover_{first}_to_{second}"),
+                    reason: format!("the {first} arm picks the object and hands it to the {second} arm"),
+                    handover: Some((*pose, *manipulability)),
+                    report: pipeline.report,
+                    stage_seconds: pipeline.stage_seconds,
+                });
+            }
+        }
+    }
+    let reason = if task.single_arm.is_empty() && task.handover_directions.is_empty() {
+        "the reachability map puts no arm near the start, or none near the goal".to_string()
+    } else {
+        format!("every option was rejected: {}", pipeline.report.summary())
+    };
+    Ok(infeasible(pipeline, reason))
+}

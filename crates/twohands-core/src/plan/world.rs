@@ -1,0 +1,32 @@
+//! What the pipeline asks of the world, in the states a plan passes through: one arm moves, the
+//! other stands still, and the object rests somewhere or is held.
+
+use crate::math::Frame;
+use crate::model::ArmId;
+use crate::planning::MotionValidity;
+use crate::Result;
+
+/// Where the object is while one arm moves.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObjectState {
+    /// Resting at `pose`; the gripper of `touchable_by`, if any, may touch it (it is grasping it
+    /// or letting it go: the jaws are around it).
+    Resting { pose: Frame, touchable_by: Option<ArmId> },
+    /// Held rigidly by `by` at `object_in_tcp`; during the exchange the other gripper, `also_by`,
+    /// may touch it too.
+    Held { by: ArmId, object_in_tcp: Frame, also_by: Option<ArmId> },
+}
+
+/// The world of a plan: the robot, the obstacles and the object.
+pub trait PlanningWorld {
+    type Validity: MotionValidity;
+
+    /// Validity of configurations of arm `moving` (its own joints only) with the other arm at
+    /// `other_q` and the object as `object`. Its motion checks leave nothing unchecked between
+    /// states (continuous mode), so every path built from it is collision-free throughout.
+    fn validity(&self, moving: ArmId, other_q: &[f64], object: &ObjectState) -> Result<Self::Validity>;
+
+    /// The obstacle that the object at `pose` sinks into, if any (contact with a support it
+    /// rests on is not sinking: the object is lifted by a small tolerance first).
+    fn object_inside_obstacle(&self, pose: &Frame) -> Option<String>;
+}
