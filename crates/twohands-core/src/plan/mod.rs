@@ -6,7 +6,7 @@ mod pipeline;
 mod report;
 mod world;
 
-pub use motion_plan::{HoldSpan, Motion, MotionPlan, Segment, UsedGrasp};
+pub use motion_plan::{HoldSpan, Motion, MotionPlan, Segment, Support, Surroundings, UsedGrasp};
 pub use pipeline::{plan_motion, PipelineOutcome, PipelineSettings, TaskInput};
 pub use report::Report;
 pub use world::{ObjectState, PlanningWorld};

@@ -1,5 +1,6 @@
 //! A plan before timing: the motions of each arm and finger in order, and who holds the object.
 
+use super::world::ObjectState;
 use crate::grasp::Grasp;
 use crate::math::Frame;
 use crate::model::ArmId;
@@ -13,11 +14,32 @@ pub enum Motion {
     Fingers { arm: ArmId, from: f64, to: f64 },
 }
 
+/// What an arm motion was planned against: the other arm's configuration and the object's
+/// state. Timing rounds the path's corners, and checks the timed motion against the same.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surroundings {
+    pub other_q: Vec<f64>,
+    pub object: ObjectState,
+    /// Lifts start with the object on its support, and places end there: that one step is
+    /// checked with the object resting (at this pose), the others with it held.
+    pub support: Option<Support>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Support {
+    /// The motion's first step leaves the support the object rested on at this pose.
+    Leaving(Frame),
+    /// Its last step puts the object down at this pose.
+    Reaching(Frame),
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Segment {
-    /// What the motion does, e.g. "left: approach the start grasp".
+    /// What the motion does, e.g. "left: approach".
     pub name: String,
     pub motion: Motion,
+    /// For arm motions: what the motion must clear.
+    pub surroundings: Option<Surroundings>,
 }
 
 /// A hand holds the object rigidly from the end of segment `from_segment` (its jaws closed)

@@ -14,7 +14,7 @@
 
 use std::time::Instant;
 
-use super::motion_plan::{HoldSpan, Motion, MotionPlan, Segment, UsedGrasp};
+use super::motion_plan::{HoldSpan, Motion, MotionPlan, Segment, Support, Surroundings, UsedGrasp};
 use super::report::Report;
 use super::world::{ObjectState, PlanningWorld};
 use crate::collision::Primitive;
@@ -322,20 +322,25 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             return Ok(None);
         };
         let open = gripper.max_opening;
+        let resting_start = ObjectState::Resting { pose: task.start, touchable_by: None };
+        let touching_start = ObjectState::Resting { pose: task.start, touchable_by: Some(arm) };
+        let resting_goal = ObjectState::Resting { pose: task.goal, touchable_by: None };
+        let touching_goal = ObjectState::Resting { pose: task.goal, touchable_by: Some(arm) };
+        let around = |object: &ObjectState, support: Option<Support>| Some(Surroundings { other_q: other_q.clone(), object: object.clone(), support });
         let mut plan = MotionPlan::default();
-        let mut push = |name: &str, motion: Motion| {
-            plan.segments.push(Segment { name: format!("{arm}: {name}"), motion });
+        let mut push = |name: &str, motion: Motion, surroundings: Option<Surroundings>| {
+            plan.segments.push(Segment { name: format!("{arm}: {name}"), motion, surroundings });
             plan.segments.len() - 1
         };
-        push("to the pregrasp", Motion::Arm { arm, path: transit });
-        push("approach", Motion::Arm { arm, path: pick.path });
-        let closed = push("close", Motion::Fingers { arm, from: open, to: grasp.width });
-        push("lift", Motion::Arm { arm, path: lift });
-        push("carry", Motion::Arm { arm, path: carry });
-        push("place", Motion::Arm { arm, path: lower });
-        let opened = push("open", Motion::Fingers { arm, from: grasp.width, to: open });
-        push("retreat", Motion::Arm { arm, path: retreat });
-        push("home", Motion::Arm { arm, path: back });
+        push("to the pregrasp", Motion::Arm { arm, path: transit }, around(&resting_start, None));
+        push("approach", Motion::Arm { arm, path: pick.path }, around(&touching_start, None));
+        let closed = push("close", Motion::Fingers { arm, from: open, to: grasp.width }, None);
+        push("lift", Motion::Arm { arm, path: lift }, around(&held, Some(Support::Leaving(task.start))));
+        push("carry", Motion::Arm { arm, path: carry }, around(&held, None));
+        push("place", Motion::Arm { arm, path: lower }, around(&held, Some(Support::Reaching(task.goal))));
+        let opened = push("open", Motion::Fingers { arm, from: grasp.width, to: open }, None);
+        push("retreat", Motion::Arm { arm, path: retreat }, around(&touching_goal, None));
+        push("home", Motion::Arm { arm, path: back }, around(&resting_goal, None));
         plan.holds.push(HoldSpan { arm, from_segment: closed, until_segment: opened, object_in_tcp: grasp.object_in_tcp() });
         plan.grasps.push(UsedGrasp { arm, at: "start", grasp: grasp.clone(), manipulability: [pair.at_start.manipulability, pair.at_goal.manipulability] });
         Ok(Some(plan))
@@ -475,7 +480,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             stage,
             second,
             retreat.last().expect("a line has states"),
-            vec![second_home],
+            vec![second_home.clone()],
             &first_home,
             &ObjectState::Resting { pose: task.goal, touchable_by: None },
         )?
@@ -483,27 +488,33 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             return Ok(None);
         };
         let (first_open, second_open) = (self.gripper(first)?.max_opening, self.gripper(second)?.max_opening);
+        let around =
+            |other_q: &[f64], object: &ObjectState, support: Option<Support>| Some(Surroundings { other_q: other_q.to_vec(), object: object.clone(), support });
+        let resting_start = ObjectState::Resting { pose: task.start, touchable_by: None };
+        let touching_start = ObjectState::Resting { pose: task.start, touchable_by: Some(first) };
+        let resting_goal = ObjectState::Resting { pose: task.goal, touchable_by: None };
+        let touching_goal = ObjectState::Resting { pose: task.goal, touchable_by: Some(second) };
         let mut plan = MotionPlan::default();
-        let mut push = |arm: ArmId, name: &str, motion: Motion| {
-            plan.segments.push(Segment { name: format!("{arm}: {name}"), motion });
+        let mut push = |arm: ArmId, name: &str, motion: Motion, surroundings: Option<Surroundings>| {
+            plan.segments.push(Segment { name: format!("{arm}: {name}"), motion, surroundings });
             plan.segments.len() - 1
         };
-        push(first, "to the pregrasp", Motion::Arm { arm: first, path: transit });
-        push(first, "approach", Motion::Arm { arm: first, path: pick.path });
-        let first_closed = push(first, "close", Motion::Fingers { arm: first, from: first_open, to: first_grasp.width });
-        push(first, "lift", Motion::Arm { arm: first, path: lift });
-        push(first, "carry to the handover", Motion::Arm { arm: first, path: carry });
-        push(second, "to the handover pregrasp", Motion::Arm { arm: second, path: second_transit });
-        push(second, "approach", Motion::Arm { arm: second, path: take.path });
-        let second_closed = push(second, "close", Motion::Fingers { arm: second, from: second_open, to: second_grasp.width });
-        let first_opened = push(first, "open", Motion::Fingers { arm: first, from: first_grasp.width, to: first_open });
-        push(first, "retreat", Motion::Arm { arm: first, path: release });
-        push(first, "home", Motion::Arm { arm: first, path: first_back });
-        push(second, "carry to the goal", Motion::Arm { arm: second, path: second_carry });
-        push(second, "place", Motion::Arm { arm: second, path: lower });
-        let second_opened = push(second, "open", Motion::Fingers { arm: second, from: second_grasp.width, to: second_open });
-        push(second, "retreat", Motion::Arm { arm: second, path: retreat });
-        push(second, "home", Motion::Arm { arm: second, path: second_back });
+        push(first, "to the pregrasp", Motion::Arm { arm: first, path: transit }, around(&second_home, &resting_start, None));
+        push(first, "approach", Motion::Arm { arm: first, path: pick.path }, around(&second_home, &touching_start, None));
+        let first_closed = push(first, "close", Motion::Fingers { arm: first, from: first_open, to: first_grasp.width }, None);
+        push(first, "lift", Motion::Arm { arm: first, path: lift }, around(&second_home, &first_holds, Some(Support::Leaving(task.start))));
+        push(first, "carry to the handover", Motion::Arm { arm: first, path: carry }, around(&second_home, &first_holds, None));
+        push(second, "to the handover pregrasp", Motion::Arm { arm: second, path: second_transit }, around(&first_at_handover, &first_holds, None));
+        push(second, "approach", Motion::Arm { arm: second, path: take.path }, around(&first_at_handover, &shared_by_first, None));
+        let second_closed = push(second, "close", Motion::Fingers { arm: second, from: second_open, to: second_grasp.width }, None);
+        let first_opened = push(first, "open", Motion::Fingers { arm: first, from: first_grasp.width, to: first_open }, None);
+        push(first, "retreat", Motion::Arm { arm: first, path: release }, around(&second_at_handover, &shared_by_second, None));
+        push(first, "home", Motion::Arm { arm: first, path: first_back }, around(&second_at_handover, &second_holds, None));
+        push(second, "carry to the goal", Motion::Arm { arm: second, path: second_carry }, around(&first_home, &second_holds, None));
+        push(second, "place", Motion::Arm { arm: second, path: lower }, around(&first_home, &second_holds, Some(Support::Reaching(task.goal))));
+        let second_opened = push(second, "open", Motion::Fingers { arm: second, from: second_grasp.width, to: second_open }, None);
+        push(second, "retreat", Motion::Arm { arm: second, path: retreat }, around(&first_home, &touching_goal, None));
+        push(second, "home", Motion::Arm { arm: second, path: second_back }, around(&first_home, &resting_goal, None));
         plan.holds.push(HoldSpan { arm: first, from_segment: first_closed, until_segment: first_opened, object_in_tcp: first_grasp.object_in_tcp() });
         plan.holds.push(HoldSpan { arm: second, from_segment: second_closed, until_segment: second_opened, object_in_tcp: second_grasp.object_in_tcp() });
         Ok(Some(plan))
