@@ -39,7 +39,7 @@ def disarm() -> None:
 
 @pytest.fixture(scope="module")
 def instances(default_robot: twohands.Robot) -> dict:
-    checker = default_robot.collision_checker()._core
+    checker = twohands.CollisionChecker(default_robot)._core
     arm_ik = _core.ArmIk.from_robot(default_robot._core, "left")
     reach_map = twohands.ReachabilityMap.build(default_robot, twohands.reach.ReachSettings(0.1, 2_000, 0, self_collision=False), progress=False)._core
     return {
@@ -47,6 +47,7 @@ def instances(default_robot: twohands.Robot) -> dict:
         "Arm": default_robot._core.arm("left"),
         "CollisionChecker": checker,
         "ArmIk": arm_ik,
+        "IkSettings": _core.IkSettings(),
         "ReachBuilder": _core.ReachBuilder(default_robot._core, 0.1, 10, 0),
         "ReachMap": reach_map,
     }
@@ -78,7 +79,7 @@ def arguments(instances: dict) -> tuple[dict, dict]:
         "ReachMap.from_arrays.seed": 0,
         "ArmIk.from_robot.arm": "left",
         "Robot.arm.name": "left",
-        "plan_task.start": np.eye(4),
+        "evaluate_task.start": np.eye(4),
         "handover_candidates.start": np.eye(4),
         **{f"ReachMap.{m}.arm": "left" for m in ("rejected_samples", "counts", "manipulability", "directions", "reachable_voxels", "reachability_change", "query")},
     }
@@ -143,7 +144,7 @@ def test_every_entry_point_raises_a_panic_as_runtime_error(instances: dict) -> N
 
 
 def test_a_panic_with_the_gil_held_is_a_runtime_error(default_robot: twohands.Robot) -> None:
-    checker = default_robot.collision_checker(twohands.Scene.default())
+    checker = twohands.CollisionChecker(default_robot, twohands.Scene.default())
     q = checker.configuration(default_robot.arms["left"].home, default_robot.arms["right"].home)
     obstacles = checker.obstacle_names
     assert obstacles
@@ -162,7 +163,7 @@ def test_a_panic_with_the_gil_held_is_a_runtime_error(default_robot: twohands.Ro
 def test_a_panic_without_the_gil_is_a_runtime_error(default_robot: twohands.Robot, call: str) -> None:
     """Batches release the GIL; a panic there is caught before the GIL is taken back, and the
     objects stay usable (from this thread and from another)."""
-    checker = default_robot.collision_checker()
+    checker = twohands.CollisionChecker(default_robot)
     left = default_robot.arms["left"]
     q = np.repeat(checker.configuration(left.home, default_robot.arms["right"].home)[None], 20, axis=0)
     calls = {

@@ -31,7 +31,7 @@ STEP = textwrap.dedent(
     ball = obstacle("ball", {{"type": "sphere", "radius": 0.02}}, link_pose(robot, q, "right_link3") @ np.array({ball}))
     out = {{"hash": robot.hash}}
     for cached in (True, False):
-        checker = robot.collision_checker(acm_samples=500, use_cache=cached, max_error=0.03, gripper_max_error=0.03)
+        checker = twohands.CollisionChecker(robot, acm_samples=500, use_cache=cached, max_error=0.03, gripper_max_error=0.03)
         checker.set_obstacles([ball])
         for mode in ("fast", "exact"):
             out[f"{{'cached' if cached else 'fresh'}}-{{mode}}"] = checker.in_collision(q, mode)

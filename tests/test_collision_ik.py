@@ -11,7 +11,7 @@ from twohands.collision import CollisionChecker
 
 @pytest.fixture(scope="module")
 def checker(default_robot: twohands.Robot) -> CollisionChecker:
-    return default_robot.collision_checker(twohands.Scene.default())
+    return CollisionChecker(default_robot, twohands.Scene.default())
 
 
 def test_collision_free_solutions_reach_the_target_and_are_free(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
@@ -128,10 +128,10 @@ def test_mesh_obstacles_from_a_scene_file(tmp_path, default_robot: twohands.Robo
     }
     (tmp_path / "scene.yaml").write_text(yaml.safe_dump(scene_data))
     scene = twohands.Scene.from_yaml(tmp_path / "scene.yaml")
-    checker = default_robot.collision_checker(scene)
+    checker = CollisionChecker(default_robot, scene)
     home = checker.configuration(left.home, default_robot.arms["right"].home)
     for mode in ("fast", "exact"):
         assert any("crate" in pair for pair in checker.collisions(home, mode)), mode
     moved = scene_data | {"obstacles": [{**scene_data["obstacles"][0], "pose": {"position": [0.9, 0.9, 2.0]}}]}
     (tmp_path / "far.yaml").write_text(yaml.safe_dump(moved))
-    assert not default_robot.collision_checker(twohands.Scene.from_yaml(tmp_path / "far.yaml")).in_collision(home, mode="exact")
+    assert not CollisionChecker(default_robot, twohands.Scene.from_yaml(tmp_path / "far.yaml")).in_collision(home, mode="exact")

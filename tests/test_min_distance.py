@@ -78,7 +78,7 @@ def setting(default_robot: twohands.Robot):
 
 
 def test_the_issue_reproducer_measures_the_held_object_against_the_torso(default_robot: twohands.Robot) -> None:
-    checker = default_robot.collision_checker()
+    checker = CollisionChecker(default_robot)
     checker.attach("right", CYLINDER, CYLINDER_IN_TCP)
     q = np.array([2.2462, 0.5816, -1.7722, -0.0773, 1.0590, -0.9953, -0.7480, -2.6627, 0.4278, 2.1420, 1.0899, 0.9597, -0.5133, -1.6685])
     distance, pair = checker.min_distance(q)

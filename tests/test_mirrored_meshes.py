@@ -60,8 +60,8 @@ def test_mirrored_mesh_has_its_true_shape(mirrored_pair) -> None:
     pose = {"position": [0.35, 0.0, 0.75]}
     in_scene = Obstacle.model_validate({"name": "wedge", "shape": {"type": "mesh", "path": str(arm_file), "scale": [1, -1, 1]}, "pose": pose})
     written = Obstacle.model_validate({"name": "wedge", "shape": {"type": "mesh", "path": str(arm_mirror)}, "pose": pose})
-    a = scaled.collision_checker(acm_samples=2000, use_cache=False)
-    b = explicit.collision_checker(acm_samples=2000, use_cache=False)
+    a = twohands.CollisionChecker(scaled, acm_samples=2000, use_cache=False)
+    b = twohands.CollisionChecker(explicit, acm_samples=2000, use_cache=False)
     a.set_obstacles([in_scene])
     b.set_obstacles([written])
     assert a.allowed_pairs() == b.allowed_pairs()
@@ -83,7 +83,7 @@ def test_mirrored_meshes_miss_no_coal_contact(mirrored_pair) -> None:
     """coal reads the scaled URDF itself (assimp, with the negative scale): every configuration it
     finds in contact, both modes flag."""
     scaled = mirrored_pair[0]
-    checker = scaled.collision_checker(acm_samples=2000, use_cache=False)
+    checker = twohands.CollisionChecker(scaled, acm_samples=2000, use_cache=False)
     oracle = CoalContacts(scaled, moving_links(checker))
     q = np.hstack([scaled.arms[side].random_configurations(SAMPLES, seed=11 + k) for k, side in enumerate(("left", "right"))])
     coal_hits = np.array([bool(oracle.colliding_pairs(row)) for row in q])
@@ -139,7 +139,7 @@ def test_talos_fk_matches_pinocchio(talos: twohands.Robot) -> None:
 def test_talos_checks_miss_no_coal_contact(talos: twohands.Robot) -> None:
     # 3 cm covers: any budget gives conservative spheres; the default 6 mm takes minutes to cover
     # Talos' mesh links (docs/benchmarks.md).
-    checker = talos.collision_checker(acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
+    checker = twohands.CollisionChecker(talos, acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
     mirrored_links = {link for link in talos.link_names if any(np.prod(g.get("scale", (1, 1, 1))) < 0 for g in talos.link_geometry(link) if g["type"] == "mesh")}
     assert {"arm_right_1_link", "arm_right_4_link"} <= mirrored_links
     # The pairs twohands checks: those disabled as always colliding (the torso's parts overlap) or

@@ -54,7 +54,7 @@ def checker(robot: twohands.Robot):
     """One checker for the tests of `robot`, which set their own obstacles and held objects.
     Covering the 0.6 m palm at the default 5 mm takes minutes; 3 cm keeps the spheres conservative
     (what these tests need) and fast to fit."""
-    checker = robot.collision_checker(acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
+    checker = twohands.CollisionChecker(robot, acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
     yield checker
     checker.detach("right")
 
@@ -140,8 +140,8 @@ def test_mesh_boxes_agree_with_primitive_boxes(meshes) -> None:
     as_box = two_arm_urdf('<box size="0.3 0.6 0.5"/>', '<box size="0.3 0.04 0.04"/>', '<box size="0.3 0.04 0.04"/>', hand('<box size="0.3 0.3 0.15"/>'), hand('<box size="0.1 0.1 0.1"/>'))
     # Coarse covers (3 cm): the verdicts compared are exact ones and fast mode's conservatism; the
     # default budgets take minutes to cover the mesh boxes.
-    a = write_robot(folder, as_mesh, "as_mesh").collision_checker(acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
-    b = write_robot(folder, as_box, "as_box").collision_checker(acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
+    a = twohands.CollisionChecker(write_robot(folder, as_mesh, "as_mesh"), acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
+    b = twohands.CollisionChecker(write_robot(folder, as_box, "as_box"), acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
     rng = np.random.default_rng(0)
     balls = [obstacle(f"ball{k}", {"type": "sphere", "radius": 0.02}, np.block([[np.eye(3), rng.uniform([0.2, -0.5, 0.3], [0.7, 0.5, 1.0])[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]])) for k in range(12)]
     pose = np.eye(4)

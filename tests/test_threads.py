@@ -32,7 +32,7 @@ for arm in ("left", "right"):
     out[f"manipulability_{arm}"] = reach_map.manipulability(arm)
     out[f"directions_{arm}"] = reach_map.directions(arm)
     out[f"rejected_{arm}"] = np.array(reach_map.rejected_samples(arm))
-checker = robot.collision_checker(twohands.Scene.default())
+checker = twohands.CollisionChecker(robot, twohands.Scene.default())
 left = robot.arms["left"]
 targets = left.fk_batch(left.random_configurations(120, seed=21))
 for solver in ("analytic", "numeric"):

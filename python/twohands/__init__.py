@@ -4,22 +4,23 @@ from ._core import IkError, RobotConfigError, TwohandsError, UrdfError
 from ._core import __version__ as __version__
 from .collision import CollisionChecker
 from .reach import ReachabilityMap, ReachSettings
-from .robot import Arm, Robot
+from .robot import Arm, IkSettings, Robot
 from .scene import Scene, SceneError
-from .task import HandoverCandidate, TaskEvaluation, evaluate_task, handover_candidates
+from .task import HandoverCandidate, TaskDecision, evaluate_task, handover_candidates
 
 __all__ = [
     "Arm",
     "CollisionChecker",
     "HandoverCandidate",
     "IkError",
+    "IkSettings",
     "ReachSettings",
     "ReachabilityMap",
     "Robot",
     "RobotConfigError",
     "Scene",
     "SceneError",
-    "TaskEvaluation",
+    "TaskDecision",
     "TwohandsError",
     "UrdfError",
     "__version__",

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _arrays, _core
-from .reach import cache_dir
+from .cache import cache_dir
 from .robot import Arm, Robot
 
 if TYPE_CHECKING:

@@ -18,6 +18,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _arrays, _core
+from .cache import cache_dir
+from .collision import CollisionChecker
 from .robot import Robot
 
 # 2: samples where an arm hits itself or the torso are left out (self_collision).
@@ -50,16 +52,6 @@ class ReachSettings:
             raise ValueError(f"seed: must be non-negative, got {self.seed}")
 
 
-def cache_dir() -> Path:
-    """Where maps are cached: $TWOHANDS_CACHE_DIR, else the user cache directory."""
-    override = os.environ.get("TWOHANDS_CACHE_DIR")
-    if override:
-        return Path(override)
-    from platformdirs import user_cache_dir
-
-    return Path(user_cache_dir("twohands"))
-
-
 ProgressCallback = Callable[[str, int, int], None]
 
 
@@ -87,8 +79,6 @@ class ReachabilityMap:
         start = time.perf_counter()
         checker = None
         if settings.self_collision:
-            from .collision import CollisionChecker
-
             checker = CollisionChecker(robot)._core
         builder = _core.ReachBuilder(robot._core, settings.resolution, settings.samples, settings.seed, checker)
         total = builder.total_chunks

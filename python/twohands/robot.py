@@ -15,6 +15,25 @@ from numpy.typing import ArrayLike, NDArray
 from . import _arrays, _core
 
 DEFAULT_ROBOT = "dual_lwa4d"
+
+#: The settings of both IK solvers, the core's own type (defaults and fields: docs/ik.md).
+IkSettings = _core.IkSettings
+IK_SETTINGS_FIELDS = ("position_tolerance", "orientation_tolerance", "max_iterations", "max_restarts", "redundancy_steps", "random_seed", "damping_floor")
+
+
+def ik_settings(settings: IkSettings | None = None, **overrides: Any) -> IkSettings | None:
+    """``settings`` with the fields given in ``overrides`` replaced (None keeps a field); None stands
+    for the defaults, which the core fills in."""
+    changed = {field: value for field, value in overrides.items() if value is not None}
+    if not changed:
+        return settings
+    unknown = sorted(set(changed) - set(IK_SETTINGS_FIELDS))
+    if unknown:
+        raise TypeError(f"unknown IK settings {unknown}; IkSettings has {list(IK_SETTINGS_FIELDS)}")
+    kept = {} if settings is None else {field: getattr(settings, field) for field in IK_SETTINGS_FIELDS}
+    return IkSettings(**{**kept, **changed})
+
+
 #: IK seeds this far outside a joint limit (rad or m) are clamped without a warning (rounding).
 SEED_SLACK = 1e-9
 
@@ -130,33 +149,21 @@ class Arm:
         return self._ik_core().analytic_unavailable_reason
 
     def ik(
-        self,
-        target: ArrayLike,
-        seed: ArrayLike | None = None,
-        solver: str = "auto",
-        *,
-        position_tolerance: float | None = None,
-        orientation_tolerance: float | None = None,
-        max_iterations: int | None = None,
-        max_restarts: int | None = None,
-        redundancy_steps: int | None = None,
-        random_seed: int = 0,
-        damping_floor: float | None = None,
+        self, target: ArrayLike, seed: ArrayLike | None = None, solver: str = "auto", *, settings: IkSettings | None = None, **overrides: Any
     ) -> NDArray[np.float64]:
         """Joint values (dof,) that put the TCP at ``target`` (4x4, world frame), within the joint limits.
 
         ``seed`` (default: ``home``) is where the search starts; the solution closest to it is preferred.
         ``solver``: ``"auto"`` (analytic when the arm is SRS, else numeric), ``"analytic"`` or ``"numeric"``.
         A seed outside the joint limits is clamped into them, with a warning.
-        The keyword settings override the defaults of docs/ik.md (tolerances 1e-9 m / 1e-9 rad).
+        ``settings`` (:class:`IkSettings`, default: the defaults of docs/ik.md, tolerances 1e-9 m / 1e-9 rad);
+        single fields may be overridden by keyword (``max_restarts=0``).
         Raises ``IkError`` when there is no solution (saying whether the target is beyond reach) and
-        ``TwohandsError`` for a malformed target or seed, or a solver the arm does not have.
+        ``TwohandsError`` for a malformed target, seed or setting, or a solver the arm does not have.
         """
         target = _arrays.transform(target, "target")
         seed_array = None if seed is None else self._ik_seed(seed, "seed")
-        q, _ = self._ik_core().solve(
-            target, seed_array, solver, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed, damping_floor
-        )
+        q, _ = self._ik_core().solve(target, seed_array, solver, ik_settings(settings, **overrides))
         return q
 
     def ik_all(
@@ -175,19 +182,15 @@ class Arm:
         solver: str = "auto",
         *,
         threads: int = 0,
-        position_tolerance: float | None = None,
-        orientation_tolerance: float | None = None,
-        max_iterations: int | None = None,
-        max_restarts: int | None = None,
-        redundancy_steps: int | None = None,
-        random_seed: int = 0,
-        damping_floor: float | None = None,
+        settings: IkSettings | None = None,
+        **overrides: Any,
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """IK of N targets (N, 4, 4): returns ``(solutions (N, dof), success (N,) bool)``.
 
         Rows of failed targets are NaN; unreachable targets raise nothing. ``seeds``: None (``home``),
         one joint vector (dof,) for all, or one per target (N, dof). ``threads=0`` uses all cores; the
         results do not depend on it (target i draws its restarts from the stream (random_seed, i)).
+        ``settings`` and keyword overrides as in :meth:`ik`.
         """
         array = _arrays._as_float64(targets, "targets")
         if array.ndim != 3 or array.shape[1:] != (4, 4):
@@ -197,9 +200,7 @@ class Arm:
         if seeds is not None:
             seed_array = _arrays._as_float64(seeds, "seeds")
             seed_rows = self._ik_seed(seed_array[None, :] if seed_array.ndim == 1 else seed_array, "seeds", batch=True)
-        return self._ik_core().solve_batch(
-            flat, seed_rows, solver, threads, position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed, damping_floor
-        )
+        return self._ik_core().solve_batch(flat, seed_rows, solver, threads, ik_settings(settings, **overrides))
 
     def random_configurations(self, count: int, seed: int) -> NDArray[np.float64]:
         """Uniform samples within the joint limits (continuous joints in [-π, π])."""
@@ -296,12 +297,6 @@ class Robot:
         """World pose of every link for a full configuration (default: both arms at home)."""
         full = self.full_configuration() if q is None else _arrays.vector(q, "q", len(self.joint_names))
         return dict(zip(self.link_names, self._core.link_poses(full)))
-
-    def collision_checker(self, scene: Any = None, **settings: Any) -> Any:
-        """A :class:`twohands.collision.CollisionChecker` for this robot (and the scene's obstacles)."""
-        from .collision import CollisionChecker
-
-        return CollisionChecker(self, scene, **settings)
 
     def link_geometry(self, link: str, kind: str = "collision") -> list[dict[str, Any]]:
         """Shapes of one link (``kind`` 'collision' or 'visual'), each with its origin in the link frame."""

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _arrays, _core
-from .poses import matrix_to_quaternion
+from .poses import matrix_to_quaternion, pose_matrix
 from .reach import ARMS, ReachabilityMap
 
 Strategy = Literal["single_left", "single_right", "handover_left_to_right", "handover_right_to_left", "infeasible"]
@@ -43,13 +43,13 @@ class HandoverCandidate:
 
     @property
     def pose(self) -> NDArray[np.float64]:
-        from .poses import pose_matrix
-
         return pose_matrix(self.position, self.orientation)
 
 
 @dataclass(frozen=True)
-class TaskEvaluation:
+class TaskDecision:
+    """What the reachability map decides for a task: the strategy, why, and the handover poses."""
+
     strategy: Strategy
     reason: str
     start: dict[str, ArmAtPose]
@@ -85,7 +85,7 @@ def evaluate_task(
     max_candidates: int = 100,
     start_usable: Optional[int] = None,
     goal_usable: Optional[int] = None,
-) -> TaskEvaluation:
+) -> TaskDecision:
     """Decides one arm, a handover either way, or infeasible; for a handover, ranks handover poses.
 
     ``start`` and ``goal`` are 4x4 object poses. ``criterion`` ranks the handover candidates: the
@@ -94,7 +94,7 @@ def evaluate_task(
     """
     _check_options(criterion, vicinity_voxels, max_candidates)
     default = default_usable_mask(reach_map)
-    result = _core.plan_task(
+    result = _core.evaluate_task(
         reach_map._core,
         _arrays.transform(start, "start"),
         _arrays.transform(goal, "goal"),
@@ -106,7 +106,7 @@ def evaluate_task(
     )
     states = {label: {arm: ArmAtPose(**result[label][arm]) for arm in ARMS} for label in ("start", "goal")}
     candidates, extra = ([], {}) if result["handover"] is None else _selection(result["handover"])
-    return TaskEvaluation(result["strategy"], result["reason"], states["start"], states["goal"], candidates, **extra)
+    return TaskDecision(result["strategy"], result["reason"], states["start"], states["goal"], candidates, **extra)
 
 
 def _selection(handover: dict) -> tuple[list[HandoverCandidate], dict]:

@@ -31,12 +31,12 @@ fn inputs(
     Ok((pose(start, "start")?, pose(goal, "goal")?, settings))
 }
 
-fn arm_dict<'py>(py: Python<'py>, state: &ArmAtPose) -> PyResult<Bound<'py, PyDict>> {
+fn arm_dict<'py>(py: Python<'py>, arm_at_pose: &ArmAtPose) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("samples", state.samples)?;
-    d.set_item("manipulability", state.manipulability)?;
-    d.set_item("usable_directions", state.usable_directions)?;
-    d.set_item("reachable", state.reachable())?;
+    d.set_item("samples", arm_at_pose.samples)?;
+    d.set_item("manipulability", arm_at_pose.manipulability)?;
+    d.set_item("usable_directions", arm_at_pose.usable_directions)?;
+    d.set_item("reachable", arm_at_pose.reachable())?;
     Ok(d)
 }
 
@@ -45,7 +45,7 @@ fn arm_dict<'py>(py: Python<'py>, state: &ArmAtPose) -> PyResult<Bound<'py, PyDi
 #[pyfunction]
 #[pyo3(signature = (map, start, goal, start_usable, goal_usable, criterion = "average", vicinity_voxels = 3.0, max_candidates = 100))]
 #[allow(clippy::too_many_arguments)]
-pub fn plan_task<'py>(
+pub fn evaluate_task<'py>(
     py: Python<'py>,
     map: &PyReachMap,
     start: PyReadonlyArray2<'py, f64>,
@@ -57,19 +57,19 @@ pub fn plan_task<'py>(
     max_candidates: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (start, goal, settings) = inputs(&start, &goal, criterion, vicinity_voxels, max_candidates)?;
-    let plan = guarded(|| handover::plan_task(&map.inner, &start, &goal, start_usable, goal_usable, &settings))?;
+    let decision = guarded(|| handover::evaluate_task(&map.inner, &start, &goal, start_usable, goal_usable, &settings))?;
     let names = &map.inner.arm_names;
     let out = PyDict::new(py);
-    out.set_item("strategy", plan.evaluation.strategy.name())?;
-    out.set_item("reason", &plan.evaluation.reason)?;
-    for (label, states) in [("start", &plan.evaluation.start), ("goal", &plan.evaluation.goal)] {
+    out.set_item("strategy", decision.choice.strategy.name())?;
+    out.set_item("reason", &decision.choice.reason)?;
+    for (label, arms_at_pose) in [("start", &decision.choice.start), ("goal", &decision.choice.goal)] {
         let d = PyDict::new(py);
-        for (name, state) in names.iter().zip(states.iter()) {
-            d.set_item(name, arm_dict(py, state)?)?;
+        for (name, arm_at_pose) in names.iter().zip(arms_at_pose.iter()) {
+            d.set_item(name, arm_dict(py, arm_at_pose)?)?;
         }
         out.set_item(label, d)?;
     }
-    match plan.handover {
+    match decision.handover {
         Some(selection) => out.set_item("handover", selection_dict(py, &selection)?)?,
         None => out.set_item("handover", py.None())?,
     }
@@ -121,7 +121,7 @@ pub fn handover_candidates<'py>(
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(plan_task, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_task, m)?)?;
     m.add_function(wrap_pyfunction!(handover_candidates, m)?)?;
     Ok(())
 }

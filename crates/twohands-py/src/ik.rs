@@ -108,28 +108,97 @@ pub(crate) fn count(field: &str, value: i128, minimum: usize) -> PyResult<usize>
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn settings(
-    position_tolerance: Option<f64>,
-    orientation_tolerance: Option<f64>,
-    max_iterations: Option<i128>,
-    max_restarts: Option<i128>,
-    redundancy_steps: Option<i128>,
-    random_seed: i128,
-    damping_floor: Option<f64>,
-) -> PyResult<IkSettings> {
-    let d = IkSettings::default();
-    let or_default = |field: &str, value: Option<i128>, default: usize, minimum: usize| value.map_or(Ok(default), |v| count(field, v, minimum));
-    let seed = u64::try_from(random_seed).map_err(|_| to_py(Error::invalid("random_seed", format!("must be an integer in 0..2^64, got {random_seed}"))))?;
-    Ok(IkSettings {
-        position_tolerance: position_tolerance.unwrap_or(d.position_tolerance),
-        orientation_tolerance: orientation_tolerance.unwrap_or(d.orientation_tolerance),
-        max_iterations: or_default("max_iterations", max_iterations, d.max_iterations, 1)?,
-        max_restarts: or_default("max_restarts", max_restarts, d.max_restarts, 0)?,
-        redundancy_steps: or_default("redundancy_steps", redundancy_steps, d.redundancy_steps, 1)?,
-        seed,
-        damping_floor: damping_floor.unwrap_or(d.damping_floor),
-    })
+/// `IkSettings` of the core, one object in Python: validated when it is made, so a solve
+/// never meets a bad field.
+#[pyclass(name = "IkSettings", module = "twohands._core", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub struct PyIkSettings {
+    pub(crate) inner: IkSettings,
+}
+
+#[boundary]
+#[pymethods]
+impl PyIkSettings {
+    /// Every field left out (or None) takes the core's default (docs/ik.md).
+    #[new]
+    #[pyo3(signature = (*, position_tolerance = None, orientation_tolerance = None, max_iterations = None, max_restarts = None,
+                        redundancy_steps = None, random_seed = None, damping_floor = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        position_tolerance: Option<f64>,
+        orientation_tolerance: Option<f64>,
+        max_iterations: Option<i128>,
+        max_restarts: Option<i128>,
+        redundancy_steps: Option<i128>,
+        random_seed: Option<i128>,
+        damping_floor: Option<f64>,
+    ) -> PyResult<Self> {
+        let d = IkSettings::default();
+        let or_default = |field: &str, value: Option<i128>, default: usize, minimum: usize| value.map_or(Ok(default), |v| count(field, v, minimum));
+        let random_seed = match random_seed {
+            None => d.random_seed,
+            Some(v) => u64::try_from(v).map_err(|_| to_py(Error::invalid("random_seed", format!("must be an integer in 0..2^64, got {v}"))))?,
+        };
+        let inner = IkSettings {
+            position_tolerance: position_tolerance.unwrap_or(d.position_tolerance),
+            orientation_tolerance: orientation_tolerance.unwrap_or(d.orientation_tolerance),
+            max_iterations: or_default("max_iterations", max_iterations, d.max_iterations, 1)?,
+            max_restarts: or_default("max_restarts", max_restarts, d.max_restarts, 0)?,
+            redundancy_steps: or_default("redundancy_steps", redundancy_steps, d.redundancy_steps, 1)?,
+            random_seed,
+            damping_floor: damping_floor.unwrap_or(d.damping_floor),
+        };
+        guarded(|| inner.validate())?;
+        Ok(Self { inner })
+    }
+
+    #[getter]
+    fn position_tolerance(&self) -> f64 {
+        self.inner.position_tolerance
+    }
+
+    #[getter]
+    fn orientation_tolerance(&self) -> f64 {
+        self.inner.orientation_tolerance
+    }
+
+    #[getter]
+    fn max_iterations(&self) -> usize {
+        self.inner.max_iterations
+    }
+
+    #[getter]
+    fn max_restarts(&self) -> usize {
+        self.inner.max_restarts
+    }
+
+    #[getter]
+    fn redundancy_steps(&self) -> usize {
+        self.inner.redundancy_steps
+    }
+
+    #[getter]
+    fn random_seed(&self) -> u64 {
+        self.inner.random_seed
+    }
+
+    #[getter]
+    fn damping_floor(&self) -> f64 {
+        self.inner.damping_floor
+    }
+
+    fn __repr__(&self) -> String {
+        let s = &self.inner;
+        format!(
+            "IkSettings(position_tolerance={:e}, orientation_tolerance={:e}, max_iterations={}, max_restarts={}, redundancy_steps={}, random_seed={}, damping_floor={:e})",
+            s.position_tolerance, s.orientation_tolerance, s.max_iterations, s.max_restarts, s.redundancy_steps, s.random_seed, s.damping_floor
+        )
+    }
+}
+
+/// The given settings, or the defaults.
+fn settings_or_default(settings: Option<&PyIkSettings>) -> IkSettings {
+    settings.map_or_else(IkSettings::default, |s| s.inner.clone())
 }
 
 #[boundary]
@@ -207,26 +276,17 @@ impl PyArmIk {
     }
 
     /// One solve; raises IkError when there is no solution. Returns (q, stats dict).
-    #[pyo3(signature = (target, seed = None, solver = "auto", position_tolerance = None, orientation_tolerance = None,
-                        max_iterations = None, max_restarts = None, redundancy_steps = None, random_seed = 0, damping_floor = None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (target, seed = None, solver = "auto", settings = None))]
     fn solve<'py>(
         &self,
         py: Python<'py>,
         target: PyReadonlyArray2<'py, f64>,
         seed: Option<PyReadonlyArray1<'py, f64>>,
         solver: &str,
-        position_tolerance: Option<f64>,
-        orientation_tolerance: Option<f64>,
-        max_iterations: Option<i128>,
-        max_restarts: Option<i128>,
-        redundancy_steps: Option<i128>,
-        random_seed: i128,
-        damping_floor: Option<f64>,
+        settings: Option<&PyIkSettings>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, (f64, f64, usize))> {
         let (t, seed) = self.target_and_seed(&target, seed.as_ref())?;
-        let settings = settings(position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed, damping_floor)?;
-        let solver = self.solver(solver, settings)?;
+        let solver = self.solver(solver, settings_or_default(settings))?;
         let (frame, result) = guarded(|| {
             let frame = Frame::from_matrix_row_major("target", t)?;
             Ok((frame, solver.solve(&frame, &seed, &mut |_| true)?))
@@ -241,9 +301,7 @@ impl PyArmIk {
 
     /// Solves N targets (N, 16) (row-major 4x4 matrices); seeds (N, dof), (1, dof) or None (home).
     /// Returns (solutions (N, dof), NaN rows where it failed; success (N,) bool).
-    #[pyo3(signature = (targets, seeds = None, solver = "auto", threads = 0, position_tolerance = None, orientation_tolerance = None,
-                        max_iterations = None, max_restarts = None, redundancy_steps = None, random_seed = 0, damping_floor = None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (targets, seeds = None, solver = "auto", threads = 0, settings = None))]
     fn solve_batch<'py>(
         &self,
         py: Python<'py>,
@@ -251,13 +309,7 @@ impl PyArmIk {
         seeds: Option<PyReadonlyArray2<'py, f64>>,
         solver: &str,
         threads: i128,
-        position_tolerance: Option<f64>,
-        orientation_tolerance: Option<f64>,
-        max_iterations: Option<i128>,
-        max_restarts: Option<i128>,
-        redundancy_steps: Option<i128>,
-        random_seed: i128,
-        damping_floor: Option<f64>,
+        settings: Option<&PyIkSettings>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
         let dof = self.chain().dof();
         let threads = count("threads", threads, 0)?;
@@ -272,8 +324,7 @@ impl PyArmIk {
             Some((s, n)) if n == rows => Seeds::PerTarget(s),
             Some((_, n)) => return Err(to_py(Error::shape("seeds", format!("({rows}, {dof}) or (1, {dof})"), format!("({n}, {dof})")))),
         };
-        let settings = settings(position_tolerance, orientation_tolerance, max_iterations, max_restarts, redundancy_steps, random_seed, damping_floor)?;
-        let solver = self.solver(solver, settings)?;
+        let solver = self.solver(solver, settings_or_default(settings))?;
         let solutions = PyArray2::<f64>::zeros(py, [rows, dof], false);
         let success = PyArray1::<bool>::zeros(py, [rows], false);
         {
@@ -290,6 +341,7 @@ impl PyArmIk {
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("IkError", m.py().get_type::<IkError>())?;
+    m.add_class::<PyIkSettings>()?;
     m.add_class::<PyArmIk>()?;
     Ok(())
 }

@@ -5,4 +5,4 @@ mod candidates;
 mod task;
 
 pub use candidates::{handover_candidates, slerp, HandoverCandidate, HandoverCriterion, HandoverSelection, HandoverSettings};
-pub use task::{evaluate_task, plan_task, ArmAtPose, Strategy, TaskEvaluation, TaskPlan};
+pub use task::{choose_strategy, evaluate_task, ArmAtPose, Strategy, StrategyChoice, TaskDecision};

@@ -49,8 +49,9 @@ impl ArmAtPose {
     }
 }
 
+/// The strategy the map alone decides, and why.
 #[derive(Clone, Debug)]
-pub struct TaskEvaluation {
+pub struct StrategyChoice {
     pub strategy: Strategy,
     pub reason: String,
     /// [left, right] at the start and at the goal.
@@ -58,9 +59,10 @@ pub struct TaskEvaluation {
     pub goal: [ArmAtPose; 2],
 }
 
+/// The task's evaluation: the strategy and, for a handover, the ranked handover poses.
 #[derive(Clone, Debug)]
-pub struct TaskPlan {
-    pub evaluation: TaskEvaluation,
+pub struct TaskDecision {
+    pub choice: StrategyChoice,
     pub handover: Option<HandoverSelection>,
 }
 
@@ -88,10 +90,10 @@ fn describe_pose(map: &ReachMap, label: &str, point: &Vector3<f64>, arms: &[ArmA
         return format!("the {label} {} is unreachable for both arms", describe_point(point));
     }
     let mut parts = Vec::new();
-    for (arm, state) in arms.iter().enumerate() {
-        let text = if state.reachable() {
-            format!("reachable by the {} arm (manipulability {:.4})", names[arm], state.manipulability)
-        } else if state.samples > 0 {
+    for (arm, arm_at_pose) in arms.iter().enumerate() {
+        let text = if arm_at_pose.reachable() {
+            format!("reachable by the {} arm (manipulability {:.4})", names[arm], arm_at_pose.manipulability)
+        } else if arm_at_pose.samples > 0 {
             format!(
                 "reached by the {} arm only with approach directions that no grasp can use there ({} of {} direction bins usable, none reached)",
                 names[arm],
@@ -111,7 +113,7 @@ fn describe_pose(map: &ReachMap, label: &str, point: &Vector3<f64>, arms: &[ArmA
 /// manipulability if both qualify); start and goal reachable only by different
 /// arms → a handover; otherwise infeasible. `*_usable` masks the approach
 /// directions a grasp may use at each pose.
-pub fn evaluate_task(map: &ReachMap, start: &Frame, goal: &Frame, start_usable: u64, goal_usable: u64) -> TaskEvaluation {
+pub fn choose_strategy(map: &ReachMap, start: &Frame, goal: &Frame, start_usable: u64, goal_usable: u64) -> StrategyChoice {
     let (ps, pg) = (start.translation, goal.translation);
     let s = [at_pose(map, 0, &ps, start_usable), at_pose(map, 1, &ps, start_usable)];
     let g = [at_pose(map, 0, &pg, goal_usable), at_pose(map, 1, &pg, goal_usable)];
@@ -144,20 +146,20 @@ pub fn evaluate_task(map: &ReachMap, start: &Frame, goal: &Frame, start_usable: 
             }
         }
     };
-    TaskEvaluation { strategy, reason: format!("{summary}: {details}"), start: s, goal: g }
+    StrategyChoice { strategy, reason: format!("{summary}: {details}"), start: s, goal: g }
 }
 
 /// Evaluates the task and, when it needs a handover, ranks the handover poses.
 /// A handover with no voxel that both arms reach becomes infeasible.
-pub fn plan_task(map: &ReachMap, start: &Frame, goal: &Frame, start_usable: u64, goal_usable: u64, settings: &HandoverSettings) -> Result<TaskPlan> {
-    let mut evaluation = evaluate_task(map, start, goal, start_usable, goal_usable);
-    if !evaluation.strategy.is_handover() {
-        return Ok(TaskPlan { evaluation, handover: None });
+pub fn evaluate_task(map: &ReachMap, start: &Frame, goal: &Frame, start_usable: u64, goal_usable: u64, settings: &HandoverSettings) -> Result<TaskDecision> {
+    let mut choice = choose_strategy(map, start, goal, start_usable, goal_usable);
+    if !choice.strategy.is_handover() {
+        return Ok(TaskDecision { choice, handover: None });
     }
     let selection = handover_candidates(map, start, goal, settings)?;
     if selection.candidates.is_empty() {
-        evaluation.strategy = Strategy::Infeasible;
-        evaluation.reason = format!("a handover is needed but no voxel is reachable by both arms: {}", evaluation.reason);
+        choice.strategy = Strategy::Infeasible;
+        choice.reason = format!("a handover is needed but no voxel is reachable by both arms: {}", choice.reason);
     }
-    Ok(TaskPlan { evaluation, handover: Some(selection) })
+    Ok(TaskDecision { choice, handover: Some(selection) })
 }

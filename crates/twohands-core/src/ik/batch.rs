@@ -22,7 +22,7 @@ pub enum Seeds<'a> {
 /// Solves every target of `targets` (row-major N × 16: 4×4 homogeneous matrices, world frame).
 ///
 /// Writes N × dof joint values into `solutions` and N flags into `success`; the rows of failed
-/// targets are NaN. Target i draws its random restarts from the stream (settings.seed, i), so the
+/// targets are NaN. Target i draws its random restarts from the stream (settings.random_seed, i), so the
 /// results are the same for any `threads`. `accept(i, q)` may reject a solution of target i.
 /// Malformed targets or seeds are an error naming the first offending row; unreachable targets are not.
 pub fn ik_batch<A>(

@@ -44,8 +44,9 @@ pub struct IkSettings {
     pub max_restarts: usize,
     /// Analytic: swivel-angle samples over the full turn (2π / steps apart). Default 256.
     pub redundancy_steps: usize,
-    /// Numeric: seed of the random restarts; batch target i uses the stream (seed, i). Default 0.
-    pub seed: u64,
+    /// Numeric: seed of the random restarts (not the seed configuration a solve starts from);
+    /// batch target i uses the stream (random_seed, i). Default 0.
+    pub random_seed: u64,
     /// Numeric: damping floor μ₀ of the LM step (m²), added to ½‖e‖². Default 1e-12: it must stay
     /// below σ_min² of the Jacobian near singular solutions, or the last steps converge linearly
     /// and stall (docs/ik.md).
@@ -60,7 +61,7 @@ impl Default for IkSettings {
             max_iterations: 100,
             max_restarts: 50,
             redundancy_steps: 256,
-            seed: 0,
+            random_seed: 0,
             damping_floor: 1e-12,
         }
     }

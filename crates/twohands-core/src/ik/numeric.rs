@@ -128,7 +128,7 @@ impl IkSolver for NumericIk {
                 self.clamp(&mut q);
                 workspace.q = q;
             } else {
-                let rng = rng.get_or_insert_with(|| ChaCha8Rng::seed_from_u64(stream_seed(self.settings.seed, stream)));
+                let rng = rng.get_or_insert_with(|| ChaCha8Rng::seed_from_u64(stream_seed(self.settings.random_seed, stream)));
                 for (j, v) in workspace.q.iter_mut().enumerate() {
                     let (lo, hi) = (chain.sample_lower[j], chain.sample_upper[j]);
                     *v = lo + (hi - lo) * rng.random::<f64>();

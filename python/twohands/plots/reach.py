@@ -8,9 +8,9 @@ from typing import Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from .reach import ReachabilityMap
-from .robot import Robot
-from .scene import Scene
+from ..reach import ReachabilityMap
+from ..robot import Robot
+from ..scene import Scene
 
 LAYERS = ("left", "right", "both")
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from numpy.typing import ArrayLike
 
-from .collision import CollisionChecker
+from ..collision import CollisionChecker
 
 
 def write_sphere_model_plot(checker: CollisionChecker, q: ArrayLike, path: str | Path) -> Path:

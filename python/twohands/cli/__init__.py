@@ -1,0 +1,28 @@
+"""The ``twohands`` command line (typer + rich): one module per command, registered here."""
+
+from __future__ import annotations
+
+import typer
+
+from .._core import TwohandsError
+from . import collision, demo, reach, robot, task
+from .common import console
+
+app = typer.Typer(help="Bimanual handover planning for fixed dual-arm robots.", no_args_is_help=True, add_completion=False)
+reach_app = typer.Typer(help="The reachability map R: build it, or draw it.", no_args_is_help=True)
+app.add_typer(reach_app, name="reach")
+app.command("robot")(robot.show_robot)
+reach_app.command("build")(reach.build_map)
+reach_app.command("show")(reach.show_map)
+app.command("collision")(collision.report_collision_model)
+app.command("task")(task.evaluate)
+app.command("demo")(demo.run_demo)
+
+
+def main() -> None:
+    """The console script: input errors are printed in one line, with exit status 2."""
+    try:
+        app()
+    except (TwohandsError, FileNotFoundError, ValueError) as error:
+        console.print(f"[red]error:[/] {error}")
+        raise SystemExit(2) from None
