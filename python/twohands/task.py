@@ -92,7 +92,7 @@ def evaluate_task(
     paper's ``average`` manipulability of the two arms, ``max_min``, ``product`` or ``midpoint``.
     ``*_usable`` are masks of the approach-direction bins a grasp may use at each pose.
     """
-    _check_options(criterion, vicinity_voxels, max_candidates)
+    _check_handover_options(criterion, vicinity_voxels, max_candidates)
     default = default_usable_mask(reach_map)
     result = _core.evaluate_task(
         reach_map._core,
@@ -133,7 +133,7 @@ def _selection(handover: dict) -> tuple[list[HandoverCandidate], dict]:
     return candidates, extra
 
 
-def _check_options(criterion: str, vicinity_voxels: float, max_candidates: int) -> None:
+def _check_handover_options(criterion: str, vicinity_voxels: float, max_candidates: int) -> None:
     if criterion not in CRITERIA:
         raise ValueError(f"criterion: expected one of {', '.join(CRITERIA)}, got {criterion!r}")
     if not (math.isfinite(vicinity_voxels) and vicinity_voxels > 0):
@@ -165,7 +165,7 @@ def handover_candidates(
     Position: the voxel centre. Rotation: slerp(R_start, R_goal, t), t the projection onto the segment.
     When no voxel lies within the vicinity, it doubles until one does (``vicinity_widened``).
     """
-    _check_options(criterion, vicinity_voxels, max_candidates)
+    _check_handover_options(criterion, vicinity_voxels, max_candidates)
     result = _core.handover_candidates(
         reach_map._core, _arrays.transform(start, "start"), _arrays.transform(goal, "goal"), criterion, float(vicinity_voxels), int(max_candidates)
     )

@@ -20,7 +20,7 @@ fn pose(array: &PyReadonlyArray2<'_, f64>, field: &str) -> PyResult<Frame> {
     guarded(|| Frame::from_matrix_row_major(field, slice))
 }
 
-fn inputs(
+fn poses_and_settings(
     start: &PyReadonlyArray2<'_, f64>,
     goal: &PyReadonlyArray2<'_, f64>,
     criterion: &str,
@@ -56,7 +56,7 @@ pub fn evaluate_task<'py>(
     vicinity_voxels: f64,
     max_candidates: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (start, goal, settings) = inputs(&start, &goal, criterion, vicinity_voxels, max_candidates)?;
+    let (start, goal, settings) = poses_and_settings(&start, &goal, criterion, vicinity_voxels, max_candidates)?;
     let decision = guarded(|| handover::evaluate_task(&map.inner, &start, &goal, start_usable, goal_usable, &settings))?;
     let names = &map.inner.arm_names;
     let out = PyDict::new(py);
@@ -115,7 +115,7 @@ pub fn handover_candidates<'py>(
     vicinity_voxels: f64,
     max_candidates: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (start, goal, settings) = inputs(&start, &goal, criterion, vicinity_voxels, max_candidates)?;
+    let (start, goal, settings) = poses_and_settings(&start, &goal, criterion, vicinity_voxels, max_candidates)?;
     let selection = guarded(|| handover::handover_candidates(&map.inner, &start, &goal, &settings))?;
     selection_dict(py, &selection)
 }
