@@ -146,8 +146,13 @@ def pinocchio_row(name: str, peer: PinocchioArm, arm: twohands.Arm, targets: np.
     return name, len(targets) / seconds, len(solved) / len(targets), error
 
 
-def twohands_row(name: str, arm: twohands.Arm, targets: np.ndarray, repeats: int, **settings) -> tuple:
-    seconds, (solutions, success) = best_of(repeats, lambda: arm.ik_batch(targets, **settings))
+#: The numeric solver's damping floor before issue 12, and tolerances a planner could live with.
+FORMER_FLOOR = twohands.IkSettings(damping_floor=1e-6)
+LOOSE = twohands.IkSettings(position_tolerance=1e-6, orientation_tolerance=1e-6)
+
+
+def twohands_row(name: str, arm: twohands.Arm, targets: np.ndarray, repeats: int, **options) -> tuple:
+    seconds, (solutions, success) = best_of(repeats, lambda: arm.ik_batch(targets, **options))
     error = np.abs(arm.fk_batch(solutions[success]) - targets[success]).max() if success.any() else float("nan")
     return name, len(targets) / seconds, success.mean(), error
 
@@ -183,8 +188,8 @@ def main() -> None:
         for threads in (1, 0):
             label = f"twohands {solver}, {'1 thread' if threads == 1 else f'all threads ({os.cpu_count()})'}"
             rows.append(twohands_row(label, arm, targets[:count], args.repeats, solver=solver, threads=threads))
-    rows.append(twohands_row("twohands numeric, 1 thread, μ₀ 1e-6 (before issue 12)", arm, targets[:numeric_count], args.repeats, solver="numeric", threads=1, damping_floor=1e-6))
-    rows.append(twohands_row("twohands numeric, 1 thread, tolerance 1e-6", arm, targets[:numeric_count], args.repeats, solver="numeric", threads=1, position_tolerance=1e-6, orientation_tolerance=1e-6))
+    rows.append(twohands_row("twohands numeric, 1 thread, μ₀ 1e-6 (before issue 12)", arm, targets[:numeric_count], args.repeats, solver="numeric", threads=1, settings=FORMER_FLOOR))
+    rows.append(twohands_row("twohands numeric, 1 thread, tolerance 1e-6", arm, targets[:numeric_count], args.repeats, solver="numeric", threads=1, settings=LOOSE))
     uniform_peer = pinocchio_row("Pinocchio DLS loop (μ₀ 1e-12), 1 thread", PinocchioDls(robot, arm, 1e-12), arm, targets[: args.pinocchio_targets])
     rows.append(uniform_peer)
     print(f"uniform targets: {args.targets} analytic, {numeric_count} numeric, {args.pinocchio_targets} Pinocchio")
@@ -202,7 +207,7 @@ def main() -> None:
             singular = side_arm.fk_batch(singular_configurations(side_arm, args.singular_targets, seed=31))[rows_of_kind]
             for solver in ("analytic", "numeric"):
                 rows.append(twohands_row(f"twohands {solver}, {side}, 1 thread", side_arm, singular, args.repeats, solver=solver, threads=1))
-            rows.append(twohands_row(f"twohands numeric, {side}, 1 thread, μ₀ 1e-6 (before)", side_arm, singular, 1, solver="numeric", threads=1, damping_floor=1e-6))
+            rows.append(twohands_row(f"twohands numeric, {side}, 1 thread, μ₀ 1e-6 (before)", side_arm, singular, 1, solver="numeric", threads=1, settings=FORMER_FLOOR))
         left = robot.arms["left"]
         singular = left.fk_batch(singular_configurations(left, args.singular_targets, seed=31))[rows_of_kind][: args.pinocchio_singular_targets]
         peer_rows = [pinocchio_row(f"Pinocchio {name}, left, 1 thread", make(), left, singular) for name, make in peers.items()]
