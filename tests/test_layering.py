@@ -18,7 +18,7 @@ PYTHON_LAYERS = [
     {"scene"},
     {"collision"},
     {"reach"},
-    {"task", "grasp"},
+    {"task", "grasp", "plan"},
     {"plots"},
     {"cli"},
 ]
@@ -29,7 +29,8 @@ CORE_LAYERS = [
     {"kinematics"},
     {"collision"},
     {"ik", "reach"},
-    {"handover"},
+    {"handover", "grasp", "planning", "trajectory"},
+    {"plan"},
 ]
 
 
