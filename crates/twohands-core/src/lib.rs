@@ -12,6 +12,7 @@ pub mod math;
 pub mod model;
 pub mod parallel;
 pub mod reach;
+pub mod trajectory;
 pub mod vector;
 
 pub use error::{Error, Result};
