@@ -49,6 +49,7 @@ def instances(default_robot: twohands.Robot) -> dict:
         "ArmIk": arm_ik,
         "ReachBuilder": _core.ReachBuilder(default_robot._core, 0.1, 10, 0),
         "ReachMap": reach_map,
+        "Trajectory": _core.time_parameterize(np.zeros((2, 1)), np.ones(1), np.ones(1)),
     }
 
 
@@ -66,6 +67,7 @@ def arguments(instances: dict) -> tuple[dict, dict]:
         "mode_name": "fast", "link": "x", "text": "", "site": None,
         "arm_ik": instances["ArmIk"], "robot": instances["Robot"], "map": instances["ReachMap"], "other": instances["ReachMap"],
         "start_usable": 0, "goal_usable": 0,
+        "waypoints": f64_2, "velocity_limits": f64_1, "acceleration_limits": f64_1, "times": f64_1, "dt": 0.1, "s": f64_1,
         # Constructors and static methods.
         "max_error": 0.005, "gripper_max_error": 0.005, "acm_samples": 1, "acm_seed": 0, "meshes": {},
         "resolution": 0.1, "samples_per_arm": 1, "urdf_path": "x", "config_yaml": "", "config_origin": "",

@@ -7,6 +7,7 @@ from .reach import ReachabilityMap, ReachSettings
 from .robot import Arm, Robot
 from .scene import Scene, SceneError
 from .task import HandoverCandidate, TaskEvaluation, evaluate_task, handover_candidates
+from .trajectory import Trajectory, TrajectorySamples, time_parameterize
 
 __all__ = [
     "Arm",
@@ -20,9 +21,12 @@ __all__ = [
     "Scene",
     "SceneError",
     "TaskEvaluation",
+    "Trajectory",
+    "TrajectorySamples",
     "TwohandsError",
     "UrdfError",
     "__version__",
     "evaluate_task",
     "handover_candidates",
+    "time_parameterize",
 ]

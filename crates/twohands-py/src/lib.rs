@@ -10,6 +10,7 @@ mod locks;
 mod reach;
 mod robot;
 mod testing;
+mod trajectory;
 
 use pyo3::prelude::*;
 use twohands_py_boundary::boundary;
@@ -25,6 +26,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     collision::register(m)?;
     handover::register(m)?;
     ik::register(m)?;
+    trajectory::register(m)?;
     testing::register(m)?;
     Ok(())
 }
