@@ -6,8 +6,8 @@ Random 14-DOF paths (both arms and fingers) of M waypoints uniform in [-1.5, 1.5
 limits uniform in [0.8, 2.5] rad/s and [1.5, 8] rad/s², all in one process:
 
 - twohands: `time_parameterize` (Kunz & Stilman 2012, circular blends within 0.05 rad);
-- toppra, as it is usually called: TOPPRA on a cubic spline through the waypoints (its own path,
-  so its duration differs: the spline is a different, smooth path), 1,000 gridpoints;
+- toppra, as it is usually called: TOPPRA on a cubic spline through the waypoints, gridpoints of
+  its own choosing (a different, smooth path, so only its time compares);
 - toppra on twohands' own blended path (evaluated through `Trajectory.path_sample`, so it runs
   Python callbacks), 3,000 gridpoints: the same geometric path, so the durations compare.
 """
@@ -17,12 +17,14 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import time
 
 import numpy as np
 import toppra
 
-from timing import best_of
 import twohands
+
+from timing import best_of
 
 toppra.setup_logging("WARNING")
 
@@ -71,32 +73,29 @@ def main() -> None:
     print(f"Time parameterisation, {args.joints} DOF, {args.waypoints} waypoints, {args.paths} paths; {platform.processor() or platform.machine()}, {os.cpu_count()} cores")
 
     rng = np.random.default_rng(0)
-    ours, spline, same, ratio_spline, ratio_same, durations = [], [], [], [], [], []
+    ours, spline, same, durations = [], [], [], []
     for _ in range(args.paths):
         waypoints = rng.uniform(-1.5, 1.5, (args.waypoints, args.joints))
         velocity, acceleration = rng.uniform(0.8, 2.5, args.joints), rng.uniform(1.5, 8.0, args.joints)
         trajectory = twohands.time_parameterize(waypoints, velocity, acceleration)
-        t_ours = best_of(args.repeats, lambda: twohands.time_parameterize(waypoints, velocity, acceleration))
+        ours.append(best_of(args.repeats, lambda: twohands.time_parameterize(waypoints, velocity, acceleration)))
         spline_path = toppra.SplineInterpolator(np.linspace(0.0, 1.0, args.waypoints), waypoints)
-        t_spline = best_of(args.repeats, lambda: toppra_solve(spline_path, velocity, acceleration, np.linspace(0.0, 1.0, 1001)))
-        blended = BlendedPath(trajectory)
-        grid = np.linspace(0.0, trajectory.path_length, 3001)
-        t_same = best_of(1, lambda: durations.append(toppra_solve(blended, velocity, acceleration, grid)))
-        ours.append(t_ours)
-        spline.append(t_spline)
-        same.append(t_same)
-        ratio_spline.append(t_spline / t_ours)
-        ratio_same.append(t_same / t_ours)
-        durations[-1] = (trajectory.duration, durations[-1])
+        spline.append(best_of(args.repeats, lambda: toppra_solve(spline_path, velocity, acceleration, None)))
+        blended, grid = BlendedPath(trajectory), np.linspace(0.0, trajectory.path_length, 3001)
+        start = time.perf_counter()
+        durations.append((trajectory.duration, toppra_solve(blended, velocity, acceleration, grid)))
+        same.append(time.perf_counter() - start)
+    ratio_spline = np.asarray(spline) / np.asarray(ours)
+    ratio_same = np.asarray(same) / np.asarray(ours)
 
-    def row(name: str, seconds: list[float], ratios: list[float] | None) -> None:
+    def row(name: str, seconds: list[float], ratios: np.ndarray | None) -> None:
         s = np.asarray(seconds) * 1e3
         ratio = "" if ratios is None else f"{np.median(ratios):>10.1f}x"
         print(f"{name:<58} {np.median(s):>9.2f} {s.min():>9.2f} {s.max():>9.2f} {ratio}")
 
     print(f"\n{'implementation':<58} {'median ms':>9} {'min ms':>9} {'max ms':>9} {'vs twohands':>11}")
     row("twohands time_parameterize (1 thread)", ours, None)
-    row("toppra, cubic spline through the waypoints, 1,000 gridpoints", spline, ratio_spline)
+    row("toppra, cubic spline through the waypoints, its own gridpoints", spline, ratio_spline)
     row("toppra, twohands' blended path, 3,000 gridpoints", same, ratio_same)
     d = np.asarray(durations)
     relative = (d[:, 0] - d[:, 1]) / d[:, 1]

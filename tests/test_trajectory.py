@@ -108,10 +108,11 @@ def test_fifty_waypoints_in_fourteen_joints_keep_every_limit() -> None:
     assert_within_limits(trajectory, velocity, acceleration, dt=1e-3)
     samples = trajectory.sampled(1e-3)
     np.testing.assert_allclose(samples.positions[[0, -1]], waypoints[[0, -1]], atol=1e-12)
-    # Every interior waypoint is passed within max_deviation.
-    dense = trajectory.path_sample(np.linspace(0.0, trajectory.path_length, 200_000))[0]
-    for point in waypoints[1:-1]:
-        assert np.linalg.norm(dense - point, axis=1).min() <= 0.05 + 1e-6
+    # Every interior waypoint is passed within max_deviation (1e-5: the sampling grid's own error).
+    dense = trajectory.path_sample(np.linspace(0.0, trajectory.path_length, 400_000))[0]
+    closest = np.array([np.linalg.norm(dense - point, axis=1).min() for point in waypoints[1:-1]])
+    assert closest.max() <= 0.05 + 1e-5
+    assert closest.min() > 0.04, "the blends use the deviation they are allowed"
 
 
 def test_degenerate_paths() -> None:

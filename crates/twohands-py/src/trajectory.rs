@@ -15,6 +15,10 @@ pub struct PyTrajectory {
     inner: TimedTrajectory,
 }
 
+/// Path samples: positions, dq/ds and d²q/ds², one row per arc length.
+type PathSamples<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// Times, positions, velocities and accelerations.
 type Sampled<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
 
 fn rows<'py>(py: Python<'py>, values: Vec<f64>, columns: usize) -> Bound<'py, PyArray2<f64>> {
@@ -78,7 +82,7 @@ impl PyTrajectory {
     }
 
     /// (positions, dq/ds, d²q/ds²) of the blended path at arc lengths `s` (clamped to the path).
-    fn path_sample<'py>(&self, py: Python<'py>, s: PyReadonlyArray1<'py, f64>) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn path_sample<'py>(&self, py: Python<'py>, s: PyReadonlyArray1<'py, f64>) -> PyResult<PathSamples<'py>> {
         let count = s.len();
         let s = vector(&s, "s", count)?;
         let path = self.inner.path();
