@@ -15,6 +15,7 @@ pub mod parallel;
 pub mod plan;
 pub mod planning;
 pub mod reach;
+pub mod trajectory;
 pub mod vector;
 
 pub use error::{Error, Result};
