@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use twohands_core::collision::{self, AcmSettings, CheckMode, CollisionChecker, MotionCheck, Obstacle, Primitive, SphereModelSettings, TriangleMesh};
 use twohands_core::math::Frame;
-use twohands_core::model::Robot;
+use twohands_core::model::{ArmId, Robot};
 use twohands_core::parallel::Threads;
 
 fn no_meshes(path: &std::path::Path, _: [f64; 3]) -> twohands_core::Result<TriangleMesh> {
@@ -23,7 +23,9 @@ fn main() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../python/twohands/robots/dual_lwa4d");
     let robot = Arc::new(Robot::from_files(None, &dir.join("robot.yaml"), &[]).unwrap());
     let (bodies, acm, _) = collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings::default(), &no_meshes, None, &[]).unwrap();
-    let mut checker = CollisionChecker::new(robot.clone(), bodies, acm).unwrap();
+    let build_start = Instant::now();
+    let mut checker = CollisionChecker::build(robot.clone(), bodies.clone(), acm.clone()).unwrap();
+    let first_build = build_start.elapsed().as_secs_f64();
     checker.set_obstacles(vec![
         Obstacle::new("table", Primitive::Box { half: [0.35, 0.5, 0.36] }, Frame::from_translation([0.75, 0.45, 0.36])).unwrap(),
         Obstacle::new("cart", Primitive::Box { half: [0.25, 0.2, 0.3] }, Frame::from_translation([0.15, -0.8, 0.3])).unwrap(),
@@ -199,7 +201,7 @@ fn main() {
     println!("single fast free: {:.0} ns", best / count as f64 * 1e9);
     // Collision-free IK of the left arm (analytic), the right arm held at one configuration.
     {
-        use twohands_core::ik::{collision_free_solutions, AnalyticSrsIk, IkSettings, IkSolver, Ranking};
+        use twohands_core::ik::{collision_free_solutions, AnalyticSrsIk, ArmTarget, CollisionFreeSettings, IkSettings, IkSolver, Ranking};
         use twohands_core::kinematics::{forward_kinematics, ChainData};
         let split = robot.arms[0].chain.dof();
         let chain = &robot.arms[0].chain;
@@ -215,27 +217,15 @@ fn main() {
             })
             .collect();
         let (other, seed) = (&starts[split..n], &starts[..split]);
+        let settings = CollisionFreeSettings { ranking: Ranking::Manipulability, max_solutions: 4, mode: CheckMode::Exact };
         let mut best = f64::INFINITY;
         let mut solved = 0;
         for _ in 0..single_reps.min(3) {
             solved = 0;
             let t = Instant::now();
             for target in &targets {
-                solved += collision_free_solutions(
-                    &solver,
-                    &checker,
-                    &mut data,
-                    &mut workspace,
-                    0,
-                    target,
-                    other,
-                    seed,
-                    Ranking::Manipulability,
-                    4,
-                    CheckMode::Exact,
-                    0,
-                )
-                .is_ok() as usize;
+                let problem = ArmTarget { arm: ArmId::Left, target, other_q: other, seed, stream: 0 };
+                solved += collision_free_solutions(&solver, &checker, &mut data, &mut workspace, &problem, &settings).is_ok() as usize;
             }
             best = best.min(t.elapsed().as_secs_f64());
         }
@@ -282,7 +272,7 @@ fn main() {
             let t = Instant::now();
             for b in &scattered {
                 lanes.q.copy_from_slice(b);
-                std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false));
+                std::hint::black_box(model.check(&mut lanes, checker.held().lanes(), CheckMode::Fast, false));
             }
             unrelated = unrelated.min(t.elapsed().as_secs_f64());
         }
@@ -305,13 +295,13 @@ fn main() {
             let t = Instant::now();
             for b in &blocks {
                 lanes.q.copy_from_slice(b);
-                std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false));
+                std::hint::black_box(model.check(&mut lanes, checker.held().lanes(), CheckMode::Fast, false));
             }
             varying = varying.min(t.elapsed().as_secs_f64());
             let t = Instant::now();
             for _ in &blocks {
                 lanes.q.copy_from_slice(&blocks[7]);
-                std::hint::black_box(model.check(&mut lanes, CheckMode::Fast, false));
+                std::hint::black_box(model.check(&mut lanes, checker.held().lanes(), CheckMode::Fast, false));
             }
             same = same.min(t.elapsed().as_secs_f64());
         }
@@ -324,8 +314,8 @@ fn main() {
                 for (j, lane) in lanes.q.iter_mut().enumerate() {
                     *lane = Lanes::splat(model.lane_value(j, q[j]));
                 }
-                let v = model.check(&mut lanes, CheckMode::Fast, true);
-                open += (v.pairs_open | v.suspect != 0) as usize;
+                let v = model.check(&mut lanes, checker.held().lanes(), CheckMode::Fast, true);
+                open += (v.open | v.suspect != 0) as usize;
             }
             kernel_only = kernel_only.min(t.elapsed().as_secs_f64());
         }
@@ -345,4 +335,35 @@ fn main() {
         best = best.min(t.elapsed().as_secs_f64());
     }
     println!("batch fast free: {:.0} ns/config", best / count as f64 * 1e9);
+    // What a planner's layers cost next to the checker: the scene and its kernel model built
+    // again (clearance tables and grids come from the process's caches, so this is the cheapest
+    // build), against a layer holding a prepared object in one hand, and the object's preparation
+    // (its sphere cover).
+    let mut rebuild = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        std::hint::black_box(CollisionChecker::build(robot.clone(), bodies.clone(), acm.clone()).unwrap());
+        rebuild = rebuild.min(t.elapsed().as_secs_f64());
+    }
+    let shape = Primitive::Cylinder { radius: 0.035, half_length: 0.14 };
+    let object = Arc::new(collision::AttachedObject::new("bottle", shape.clone(), Frame::from_translation([0.0, 0.0, 0.05]), 0.005).unwrap());
+    let (mut layer, mut prepare) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..reps {
+        let t = Instant::now();
+        for _ in 0..100 {
+            std::hint::black_box(checker.holding(ArmId::Left, object.clone()));
+        }
+        layer = layer.min(t.elapsed().as_secs_f64() / 100.0);
+        let t = Instant::now();
+        std::hint::black_box(collision::AttachedObject::new("bottle", shape.clone(), Frame::from_translation([0.0, 0.0, 0.05]), 0.005).unwrap());
+        prepare = prepare.min(t.elapsed().as_secs_f64());
+    }
+    println!(
+        "checker: first build {:.0} ms, again {:.2} ms; layer holding an object in one hand {:.2} us ({:.3}% of the cheaper build), the object's sphere cover {:.0} us",
+        first_build * 1e3,
+        rebuild * 1e3,
+        layer * 1e6,
+        layer / rebuild * 100.0,
+        prepare * 1e6
+    );
 }

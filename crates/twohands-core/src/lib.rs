@@ -11,6 +11,7 @@ pub mod kinematics;
 pub mod math;
 pub mod model;
 pub mod parallel;
+pub mod planning;
 pub mod reach;
 pub mod vector;
 

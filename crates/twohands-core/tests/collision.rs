@@ -4,10 +4,10 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use twohands_core::collision::{
-    self, AcmSettings, CheckMode, CollisionChecker, DisableReason, MotionCheck, Obstacle, Primitive, SphereModelSettings, TriangleMesh,
+    self, AcmSettings, AttachedObject, CheckMode, CollisionChecker, DisableReason, MotionCheck, Obstacle, Primitive, SphereModelSettings, TriangleMesh,
 };
 use twohands_core::math::Frame;
-use twohands_core::model::Robot;
+use twohands_core::model::{ArmId, Robot};
 use twohands_core::parallel::Threads;
 
 fn shipped() -> Arc<Robot> {
@@ -23,7 +23,7 @@ fn checker() -> CollisionChecker {
     let robot = shipped();
     let (bodies, acm, _) =
         collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
-    let mut checker = CollisionChecker::new(robot, bodies, acm).unwrap();
+    let mut checker = CollisionChecker::build(robot, bodies, acm).unwrap();
     checker.set_obstacles(vec![Obstacle::new("table", Primitive::Box { half: [0.35, 0.5, 0.36] }, Frame::from_translation([0.75, 0.45, 0.36])).unwrap()]);
     checker
 }
@@ -31,10 +31,10 @@ fn checker() -> CollisionChecker {
 #[test]
 fn acm_disables_adjacent_and_closed_fingers() {
     let checker = checker();
-    assert!(checker.acm().count(DisableReason::Adjacent) >= 16);
-    assert!(checker.acm().is_disabled("left_finger_1_link", "left_finger_2_link"));
-    assert!(!checker.acm().is_disabled("left_gripper_palm", "right_gripper_palm"));
-    assert!(checker.sphere_count() > 20);
+    assert!(checker.scene().acm().count(DisableReason::Adjacent) >= 16);
+    assert!(checker.scene().acm().is_disabled("left_finger_1_link", "left_finger_2_link"));
+    assert!(!checker.scene().acm().is_disabled("left_gripper_palm", "right_gripper_palm"));
+    assert!(checker.scene().sphere_count() > 20);
 }
 
 #[test]
@@ -104,13 +104,92 @@ fn probe_check_cost() {
 /// the left hand, so that held objects take part in the motion checks.
 fn scene_checker(holding: bool) -> CollisionChecker {
     let mut checker = checker();
-    let mut obstacles = checker.obstacles().to_vec();
+    let mut obstacles = checker.scene().obstacles().to_vec();
     obstacles.push(Obstacle::new("cart", Primitive::Box { half: [0.3, 0.3, 0.3] }, Frame::from_translation([0.2, -0.8, 0.3])).unwrap());
     checker.set_obstacles(obstacles);
     if holding {
-        checker.attach(0, "bottle", Primitive::Cylinder { radius: 0.035, half_length: 0.1 }, Frame::from_translation([0.0, 0.0, 0.05]), 0.005).unwrap();
+        checker
+            .attach(ArmId::Left, "bottle", Primitive::Cylinder { radius: 0.035, half_length: 0.1 }, Frame::from_translation([0.0, 0.0, 0.05]), 0.005)
+            .unwrap();
     }
     checker
+}
+
+/// A planner's three layers over one scene: the object in the left hand, in both (the exchange),
+/// in the right hand. Each is made from the shared scene in microseconds: under 1% of building
+/// the checker even when the build finds its clearance tables and grids in the process's caches.
+#[test]
+fn layers_of_held_objects_cost_under_a_percent_of_a_build() {
+    let robot = shipped();
+    let (bodies, acm, _) =
+        collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
+    let checker = CollisionChecker::build(robot.clone(), bodies.clone(), acm.clone()).unwrap();
+    let mut build = f64::INFINITY;
+    for _ in 0..3 {
+        let start = std::time::Instant::now();
+        std::hint::black_box(CollisionChecker::build(robot.clone(), bodies.clone(), acm.clone()).unwrap());
+        build = build.min(start.elapsed().as_secs_f64());
+    }
+    let bottle = Arc::new(
+        AttachedObject::new("bottle", Primitive::Cylinder { radius: 0.035, half_length: 0.1 }, Frame::from_translation([0.0, 0.0, 0.05]), 0.005).unwrap(),
+    );
+    let mut layer = f64::INFINITY;
+    for _ in 0..20 {
+        let start = std::time::Instant::now();
+        for _ in 0..50 {
+            std::hint::black_box(checker.holding(ArmId::Left, bottle.clone()));
+        }
+        layer = layer.min(start.elapsed().as_secs_f64() / 50.0);
+    }
+    println!("build {:.2} ms, layer {:.2} us", build * 1e3, layer * 1e6);
+    assert!(layer < 0.01 * build, "a layer took {:.1} us, a build {:.2} ms", layer * 1e6, build * 1e3);
+    let left = checker.holding(ArmId::Left, bottle.clone());
+    assert!(Arc::ptr_eq(left.scene(), checker.scene()), "layers share the scene");
+}
+
+/// Layers side by side, checked in one workspace in turn, give what checkers that attach the
+/// same objects give, and leave the checker they were made from with empty hands.
+#[test]
+fn layers_side_by_side_agree_with_attached_objects() {
+    let base = scene_checker(false);
+    let robot = base.robot().clone();
+    let cylinder = Primitive::Cylinder { radius: 0.035, half_length: 0.12 };
+    let (in_left, in_right) = (Frame::from_translation([0.0, 0.0, 0.08]), Frame::from_translation([0.0, 0.0, 0.1]));
+    let object = |pose: Frame| Arc::new(AttachedObject::new("bottle", cylinder.clone(), pose, 0.005).unwrap());
+    let layers = [
+        base.holding(ArmId::Left, object(in_left)),
+        base.holding(ArmId::Left, object(in_left)).holding(ArmId::Right, object(in_right)),
+        base.holding(ArmId::Left, object(in_left)).holding(ArmId::Right, object(in_right)).without(ArmId::Left),
+    ];
+    let attached: Vec<CollisionChecker> = [(true, false), (true, true), (false, true)]
+        .iter()
+        .map(|&(left, right)| {
+            let mut checker = scene_checker(false);
+            if left {
+                checker.attach(ArmId::Left, "bottle", cylinder.clone(), in_left, 0.005).unwrap();
+            }
+            if right {
+                checker.attach(ArmId::Right, "bottle", cylinder.clone(), in_right, 0.005).unwrap();
+            }
+            checker
+        })
+        .collect();
+    let mut shared = base.data();
+    let mut own = base.data();
+    let mut differs = [0usize; 3];
+    for q in mixed_configurations(&robot, 1500, 21) {
+        for (k, (layer, reference)) in layers.iter().zip(&attached).enumerate() {
+            for mode in [CheckMode::Fast, CheckMode::Exact] {
+                let verdict = layer.in_collision(&mut shared, &q, mode);
+                assert_eq!(verdict, reference.in_collision(&mut own, &q, mode), "layer {k}, {mode:?} at {q:?}");
+                assert_eq!(verdict, reference.first_collision(&mut own, &q, mode).is_some(), "layer {k}, {mode:?} against the f64 checker");
+                differs[k] += (verdict != base.in_collision(&mut shared, &q, mode)) as usize;
+            }
+        }
+    }
+    // The objects change verdicts (else the comparison above proves nothing).
+    assert!(differs.iter().all(|&n| n > 20), "configurations whose verdicts the objects change: {differs:?}");
+    assert!(base.attached(ArmId::Left).is_none() && base.attached(ArmId::Right).is_none());
 }
 
 /// Both arms at home: the left arm's joints, then the right arm's.
@@ -246,7 +325,7 @@ fn one_arm_motions_equal_checking_every_state() {
             .find(|(name, _, _)| name.starts_with("right_gripper_palm"))
             .expect("the right palm has spheres")
             .1;
-        let mut obstacles = checker.obstacles().to_vec();
+        let mut obstacles = checker.scene().obstacles().to_vec();
         obstacles.push(Obstacle::new("post", Primitive::Box { half: [0.05; 3] }, Frame::from_translation([hand.x, hand.y, hand.z])).unwrap());
         checker.set_obstacles(obstacles);
         let (_, after) = collision::check_motion(&checker, &mut data, &start, &end, &MotionCheck::discrete(0.01, CheckMode::Fast), &mut scratch);
@@ -337,7 +416,7 @@ fn single_checks_holding_one_arm_agree_with_the_f64_checker() {
             .find(|(name, _, _)| name.starts_with("left_gripper_palm"))
             .expect("the left palm has spheres")
             .1;
-        let mut obstacles = checker.obstacles().to_vec();
+        let mut obstacles = checker.scene().obstacles().to_vec();
         obstacles.push(Obstacle::new("post", Primitive::Box { half: [0.05; 3] }, Frame::from_translation([hand.x, hand.y, hand.z])).unwrap());
         checker.set_obstacles(obstacles);
         assert!(checker.in_collision(&mut data, &home, CheckMode::Fast), "holding {holding}: a box on the held hand went unseen");
@@ -397,15 +476,14 @@ fn check_swept_lanes(checker: &CollisionChecker) -> (usize, f64) {
 /// fraction of the segment), of half-width `halves[l]` (a fraction of each joint's motion);
 /// returns the mask of lanes the kernel leaves open (a lane outside it is certified free).
 fn sweep_lanes(checker: &CollisionChecker, data: &mut collision::CheckerData, start: &[f64], end: &[f64], middles: &[f64], halves: &[f64]) -> u64 {
-    let model = checker.lane_model();
-    model.begin_sweep(&mut data.lanes, start, end);
-    data.lanes.half_width = twohands_core::vector::Lanes(std::array::from_fn(|l| halves[l] as f32));
+    let mut sweep = checker.lane_model().sweep(checker.held().lanes(), data, start, end, CheckMode::Fast);
+    let lanes = &mut sweep.data().lanes;
+    lanes.half_width = twohands_core::vector::Lanes(std::array::from_fn(|l| halves[l] as f32));
     for j in 0..checker.dof() {
-        data.lanes.q[j] = twohands_core::vector::Lanes(std::array::from_fn(|l| (start[j] + (end[j] - start[j]) * middles[l]) as f32));
+        lanes.q[j] = twohands_core::vector::Lanes(std::array::from_fn(|l| (start[j] + (end[j] - start[j]) * middles[l]) as f32));
     }
-    let verdict = model.check(&mut data.lanes, CheckMode::Fast, false);
-    model.end_sweep(&mut data.lanes);
-    (verdict.definite | verdict.suspect | verdict.pairs_open).into()
+    let verdict = sweep.check(false);
+    (verdict.definite | verdict.suspect | verdict.open).into()
 }
 
 /// Sweeps whose joint box holds a configuration where only a held ball collides (with the
@@ -416,7 +494,7 @@ fn sweep_lanes(checker: &CollisionChecker, data: &mut collision::CheckerData, st
 #[test]
 fn swept_lanes_keep_open_boxes_where_only_the_held_object_collides() {
     let mut checker = scene_checker(false);
-    checker.attach(0, "ball", Primitive::Sphere { radius: 0.04 }, Frame::from_translation([0.0, 0.0, 0.25]), 0.005).unwrap();
+    checker.attach(ArmId::Left, "ball", Primitive::Sphere { radius: 0.04 }, Frame::from_translation([0.0, 0.0, 0.25]), 0.005).unwrap();
     let robot = checker.robot().clone();
     let mut data = checker.data();
     let mut next = lcg(17);
@@ -527,12 +605,12 @@ fn kernel_never_clears_what_the_f64_checker_flags() {
 fn clearance_tables_only_certify_pairs_apart() {
     let checker = checker();
     let robot = checker.robot().clone();
-    assert!(checker.pair_tables().len() >= 6, "tables for the links across elbow and wrist joints");
+    assert!(checker.scene().pair_tables().len() >= 6, "tables for the links across elbow and wrist joints");
     let mut data = checker.data();
     let (mut certified, mut checked) = (0, 0);
     for q in mixed_configurations(&robot, 20_000, 9) {
         let split = robot.arms[0].chain.dof();
-        for table in checker.pair_tables() {
+        for table in checker.scene().pair_tables() {
             let q_arm = if table.arm == 0 { &q[..split] } else { &q[split..] };
             if table.certifies(q_arm) {
                 certified += 1;
@@ -560,7 +638,7 @@ fn swept_clearance_tables_only_certify_pairs_apart_over_the_box() {
     for block in configurations.chunks(LANES) {
         let rates: Vec<f32> = (0..checker.dof()).map(|_| (0.5 * next()) as f32).collect();
         let half_width = Lanes(std::array::from_fn(|_| (0.4 * next() * next()) as f32));
-        for table in checker.pair_tables() {
+        for table in checker.scene().pair_tables() {
             let range = if table.arm == 0 { 0..split } else { split..checker.dof() };
             let q_arm: Vec<Lanes> = range.clone().map(|j| Lanes(std::array::from_fn(|l| block[l % block.len()][j] as f32))).collect();
             let single = table.certifies_lanes(&q_arm, None).bits();
@@ -598,7 +676,7 @@ fn continuous_joints_far_from_zero_are_checked_modulo_a_turn() {
     let robot = Arc::new(robot);
     let (bodies, acm, _) =
         collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
-    let mut checker = CollisionChecker::new(robot.clone(), bodies, acm).unwrap();
+    let mut checker = CollisionChecker::build(robot.clone(), bodies, acm).unwrap();
     checker.set_obstacles(vec![Obstacle::new("table", Primitive::Box { half: [0.35, 0.5, 0.36] }, Frame::from_translation([0.75, 0.45, 0.36])).unwrap()]);
     let turns = std::f64::consts::TAU * 10_000_000.0;
     assert_checked_modulo_a_turn(&checker, &[(4, turns), (6, -turns)]);
@@ -616,10 +694,10 @@ fn limited_joints_a_turn_outside_their_limits_are_checked_where_their_links_are(
     q[2] = 1e7 * turn;
     let error = collision::check_batch(&checker, &q, CheckMode::Fast, Threads::Count(1), &mut [false]).unwrap_err().to_string();
     assert!(error.contains("configurations[0, 2]") && error.contains("more than a turn outside") && error.contains("left_arm_3_joint"), "{error}");
-    let error = checker.check_configuration(&q).unwrap_err().to_string();
+    let error = checker.scene().check_configuration(&q).unwrap_err().to_string();
     assert!(error.contains("q[2]"), "{error}");
     q[2] = checker.robot().arms[0].chain.upper[2] + 6.0;
-    checker.check_configuration(&q).unwrap();
+    checker.scene().check_configuration(&q).unwrap();
 }
 
 /// Obstacles kilometres across (a floor as a box, its top among the arms): the kernel's f32
@@ -658,7 +736,7 @@ fn robots_far_from_the_origin_are_checked_as_exactly_as_near_ones() {
         let robot = Arc::new(robot);
         let (bodies, acm, _) =
             collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 2000, seed: 0 }, &no_meshes, None, &[]).unwrap();
-        let checker = CollisionChecker::new(robot.clone(), bodies, acm).unwrap();
+        let checker = CollisionChecker::build(robot.clone(), bodies, acm).unwrap();
         let mut data = checker.data();
         let (mut touching, mut cleared) = (0, 0);
         for q in mixed_configurations(&robot, 4000, 23) {
@@ -728,7 +806,7 @@ fn world_mesh_with_grid_agrees_with_its_boxes() {
     }
     let mut with_mesh = checker();
     with_mesh.set_obstacles(vec![Obstacle::new("shelf", Primitive::Mesh(Arc::new(mesh)), Frame::from_translation([0.0, 0.0, 0.0])).unwrap()]);
-    assert!(with_mesh.obstacles()[0].grid.is_some(), "a world mesh gets a distance grid");
+    assert!(with_mesh.scene().obstacles()[0].grid.is_some(), "a world mesh gets a distance grid");
     let mut with_boxes = checker();
     with_boxes.set_obstacles(
         boards

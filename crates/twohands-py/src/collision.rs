@@ -20,7 +20,8 @@ use crate::errors::{detached, guarded, to_py};
 use crate::ik::{IkError, PyArmIk};
 use crate::locks;
 use crate::robot::PyRobot;
-use twohands_core::ik::{self, IkSettings, Ranking};
+use twohands_core::ik::{self, ArmTarget, CollisionFreeSettings, IkSettings, Ranking};
+use twohands_core::model::ArmId;
 use twohands_py_boundary::boundary;
 
 type MeshArrays<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>);
@@ -222,7 +223,7 @@ impl PyCollisionChecker {
             let spheres = SphereModelSettings { max_error, gripper_max_error };
             let acm = AcmSettings { samples: acm_samples, seed: acm_seed };
             let (bodies, acm, cache) = collision::build_collision_model(&robot, &spheres, &acm, &loader, cache.as_ref(), &disabled_pairs)?;
-            Ok((CollisionChecker::new(robot, bodies, acm)?, cache))
+            Ok((CollisionChecker::build(robot, bodies, acm)?, cache))
         })?;
         let cache_json = serde_json::to_string(&cache).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         let dof = checker.dof();
@@ -247,13 +248,14 @@ impl PyCollisionChecker {
 
     #[getter]
     fn sphere_count(&self) -> PyResult<usize> {
-        Ok(self.read()?.sphere_count())
+        Ok(self.read()?.scene().sphere_count())
     }
 
     /// Per body: name, link, whether it moves, whether it is the gripper, sphere count, measured error (m).
     fn bodies<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let checker = self.read()?;
         checker
+            .scene()
             .bodies()
             .iter()
             .map(|b| {
@@ -271,7 +273,7 @@ impl PyCollisionChecker {
     /// Disabled pairs: {(a, b): reason}.
     fn allowed_pairs(&self) -> PyResult<HashMap<(String, String), String>> {
         let checker = self.read()?;
-        Ok(checker.acm().pairs.iter().map(|(k, v)| (k.clone(), format!("{v:?}").to_lowercase())).collect())
+        Ok(checker.scene().acm().pairs.iter().map(|(k, v)| (k.clone(), format!("{v:?}").to_lowercase())).collect())
     }
 
     /// Replaces the obstacles: (name, type, params, pose 4x4 flat, optional (vertices, faces)).
@@ -288,7 +290,7 @@ impl PyCollisionChecker {
     }
 
     fn obstacle_names(&self) -> PyResult<Vec<String>> {
-        Ok(self.read()?.obstacles().iter().map(|o| o.name.clone()).collect())
+        Ok(self.read()?.scene().obstacles().iter().map(|o| o.name.clone()).collect())
     }
 
     #[pyo3(signature = (arm, name, kind, params, object_in_tcp, max_error = 0.005, mesh = None))]
@@ -303,6 +305,7 @@ impl PyCollisionChecker {
         max_error: f64,
         mesh: Option<MeshArrays<'_>>,
     ) -> PyResult<()> {
+        let arm = guarded(|| ArmId::from_index(arm))?;
         let shape = primitive(&kind, &params, mesh, "object")?;
         let pose = pose16(&object_in_tcp, "object_in_tcp")?;
         let mut checker = self.write()?;
@@ -310,6 +313,7 @@ impl PyCollisionChecker {
     }
 
     fn detach(&self, arm: usize) -> PyResult<()> {
+        let arm = guarded(|| ArmId::from_index(arm))?;
         self.write()?.detach(arm);
         Ok(())
     }
@@ -341,7 +345,7 @@ impl PyCollisionChecker {
         self.with_workspace(|checker, workspace| {
             with_vector(&array, "q", self.dof, |q| {
                 guarded(|| {
-                    checker.check_configuration(q)?;
+                    checker.scene().check_configuration(q)?;
                     Ok(checker.in_collision(&mut workspace.data, q, mode))
                 })
             })
@@ -370,8 +374,8 @@ impl PyCollisionChecker {
             with_vector(&start, "start", self.dof, |start| {
                 with_vector(&end, "end", self.dof, |end| {
                     guarded(|| {
-                        checker.check_joint_values("start", start, 0)?;
-                        checker.check_joint_values("end", end, 0)?;
+                        checker.scene().check_joint_values("start", start, 0)?;
+                        checker.scene().check_joint_values("end", end, 0)?;
                         Ok(collision::check_motion(checker, &mut workspace.data, start, end, &motion, &mut workspace.state).1)
                     })
                 })
@@ -381,18 +385,16 @@ impl PyCollisionChecker {
 
     /// Whether arm `arm` (0 or 1) at `q_arm` hits itself or the torso, the other arm at home.
     fn arm_self_collision(&self, arm: usize, q_arm: PyReadonlyArray1<'_, f64>, mode_name: &str) -> PyResult<bool> {
+        let arm = guarded(|| ArmId::from_index(arm))?;
         let checker = self.read()?;
-        let (own, _) = arm_dofs(&checker, arm)?;
-        let q_arm = vector(&q_arm, "q", own)?;
+        let layout = checker.scene().layout();
+        let q_arm = vector(&q_arm, "q", layout.arm_dof(arm))?;
         let mode = mode(mode_name)?;
         guarded(|| {
-            checker.check_joint_values("q", q_arm, if arm == 0 { 0 } else { checker.robot().arms[0].chain.dof() })?;
+            checker.scene().check_joint_values("q", q_arm, layout.range(arm).start)?;
             let robot = checker.robot();
-            let mut full = robot.arms[0].home.clone();
-            full.extend_from_slice(&robot.arms[1].home);
-            let split = robot.arms[0].chain.dof();
-            let range = if arm == 0 { 0..split } else { split..full.len() };
-            full[range].copy_from_slice(q_arm);
+            let mut full = layout.join(&robot.arms[0].home, &robot.arms[1].home);
+            layout.set_arm(&mut full, arm, q_arm);
             let mut data = checker.data();
             Ok(checker.collision_in_scope(&mut data, &full, mode, collision::Scope::arm_self(arm)).is_some())
         })
@@ -404,7 +406,7 @@ impl PyCollisionChecker {
         let q = vector(&q, "q", checker.dof())?;
         let mode = mode(mode_name)?;
         guarded(|| {
-            checker.check_configuration(q)?;
+            checker.scene().check_configuration(q)?;
             let mut data = checker.data();
             Ok(checker.all_collisions(&mut data, q, mode).into_iter().map(|(a, b)| (checker.part_name(a), checker.part_name(b))).collect())
         })
@@ -491,7 +493,7 @@ impl PyCollisionChecker {
         let checker = self.read()?;
         let q = vector(&q, "q", checker.dof())?;
         let spheres = guarded(|| {
-            checker.check_configuration(q)?;
+            checker.scene().check_configuration(q)?;
             let mut data = checker.data();
             Ok(checker.world_spheres(&mut data, q))
         })?;
@@ -507,7 +509,7 @@ impl PyCollisionChecker {
         let checker = self.read()?;
         let q = vector(&q, "q", checker.dof())?;
         guarded(|| {
-            checker.check_configuration(q)?;
+            checker.scene().check_configuration(q)?;
             let mut data = checker.data();
             let (d, parts) = checker.min_distance(&mut data, q);
             Ok((d, parts.map(|(a, b)| (checker.part_name(a), checker.part_name(b)))))
@@ -530,25 +532,25 @@ impl PyCollisionChecker {
         max_solutions: usize,
         mode_name: &str,
     ) -> PyResult<IkSolutions<'py>> {
+        let arm = guarded(|| ArmId::from_index(arm))?;
         let checker = self.read()?;
-        let (own, other) = arm_dofs(&checker, arm)?;
+        let layout = checker.scene().layout();
         let (t, rows) = matrix(&target, "target", 4)?;
         if rows != 4 {
             return Err(PyValueError::new_err(format!("target: expected a 4x4 transform, got ({rows}, 4)")));
         }
-        let other_q = vector(&other_q, "other_q", other)?;
-        let seed = vector(&seed, "seed", own)?;
+        let other_q = vector(&other_q, "other_q", layout.arm_dof(arm.other()))?;
+        let seed = vector(&seed, "seed", layout.arm_dof(arm))?;
         let solver = arm_ik.solver(solver, IkSettings::default())?;
-        let ranking = guarded(|| Ranking::parse(ranking))?;
-        let mode = mode(mode_name)?;
+        let settings = CollisionFreeSettings { ranking: guarded(|| Ranking::parse(ranking))?, max_solutions, mode: mode(mode_name)? };
         let result = detached(py, || {
             let target = Frame::from_matrix_row_major("target", t)?;
-            checker.check_joint_values("other_q", other_q, if arm == 0 { checker.robot().arms[0].chain.dof() } else { 0 })?;
+            checker.scene().check_joint_values("other_q", other_q, layout.range(arm.other()).start)?;
             twohands_core::error::check_finite("seed", seed)?;
             let mut data = checker.data();
             let mut workspace = solver.workspace();
-            Ok(ik::collision_free_solutions(&*solver, &checker, &mut data, &mut workspace, arm, &target, other_q, seed, ranking, max_solutions, mode, 0)
-                .map_err(|failure| failure.message(&target)))
+            let problem = ArmTarget { arm, target: &target, other_q, seed, stream: 0 };
+            Ok(ik::collision_free_solutions(&*solver, &checker, &mut data, &mut workspace, &problem, &settings).map_err(|failure| failure.message(&target)))
         })?;
         match result {
             Ok(solutions) => Ok(solutions.into_iter().map(|s| (s.q.into_pyarray(py), s.manipulability, s.seed_distance)).collect()),
@@ -572,65 +574,34 @@ impl PyCollisionChecker {
         max_solutions: usize,
         mode_name: &str,
     ) -> PyResult<IkBatch<'py>> {
-        use rayon::prelude::*;
+        let arm = guarded(|| ArmId::from_index(arm))?;
         let checker = self.read()?;
-        let (own, other) = arm_dofs(&checker, arm)?;
+        let layout = checker.scene().layout();
+        let own = layout.arm_dof(arm);
         let (t, rows) = matrix(&targets, "targets", 16)?;
         let (s, seed_rows) = matrix(&seeds, "seeds", own)?;
         if seed_rows != rows {
             return Err(PyValueError::new_err(format!("seeds: expected {rows} rows like targets, got {seed_rows}")));
         }
-        let other_q = vector(&other_q, "other_q", other)?;
+        let other_q = vector(&other_q, "other_q", layout.arm_dof(arm.other()))?;
         let solver = arm_ik.solver(solver, IkSettings::default())?;
-        let ranking = guarded(|| Ranking::parse(ranking))?;
-        let mode = mode(mode_name)?;
+        let settings = CollisionFreeSettings { ranking: guarded(|| Ranking::parse(ranking))?, max_solutions, mode: mode(mode_name)? };
         let mut solutions = vec![f64::NAN; rows * own];
         let mut success = vec![false; rows];
         detached(py, || {
             let frames = (0..rows)
                 .map(|i| Frame::from_matrix_row_major(&format!("targets[{i}]"), &t[i * 16..(i + 1) * 16]))
                 .collect::<twohands_core::Result<Vec<_>>>()?;
-            checker.check_joint_values("other_q", other_q, if arm == 0 { checker.robot().arms[0].chain.dof() } else { 0 })?;
-            solutions.par_chunks_mut(own).zip(success.par_iter_mut()).enumerate().for_each_init(
-                || (checker.data(), solver.workspace()),
-                |(data, workspace), (i, (out, ok))| {
-                    let seed = &s[i * own..(i + 1) * own];
-                    if let Ok(found) = ik::collision_free_solutions(
-                        &*solver,
-                        &checker,
-                        data,
-                        workspace,
-                        arm,
-                        &frames[i],
-                        other_q,
-                        seed,
-                        ranking,
-                        max_solutions,
-                        mode,
-                        i as u64,
-                    ) {
-                        out.copy_from_slice(&found[0].q);
-                        *ok = true;
-                    }
-                },
-            );
-            Ok(())
+            ik::collision_free_batch(&*solver, &checker, arm, &frames, other_q, s, &settings, Threads::All, &mut solutions, &mut success)
         })?;
         let solutions = numpy::ndarray::Array2::from_shape_vec((rows, own), solutions).expect("rows of dof");
         Ok((solutions.into_pyarray(py), success.into_pyarray(py)))
     }
 }
 
-fn arm_dofs(checker: &CollisionChecker, arm: usize) -> PyResult<(usize, usize)> {
-    if arm > 1 {
-        return Err(PyValueError::new_err(format!("arm: expected 0 (left) or 1 (right), got {arm}")));
-    }
-    let dofs = [checker.robot().arms[0].chain.dof(), checker.robot().arms[1].chain.dof()];
-    Ok((dofs[arm], dofs[1 - arm]))
-}
-
 impl PyCollisionChecker {
-    /// A snapshot of the checker, for the reachability map's sample filter.
+    /// A snapshot of the checker, for the reachability map's sample filter: its scene and kernel
+    /// are shared, not copied.
     pub fn snapshot(&self) -> PyResult<Arc<CollisionChecker>> {
         Ok(Arc::new(self.read()?.clone()))
     }

@@ -13,7 +13,21 @@ use std::sync::Arc;
 
 use nalgebra::Vector3;
 
-use super::environment::Obstacle;
+use parry3d_f64::math::Pose;
+use parry3d_f64::shape::SharedShape;
+
+use super::shapes::{inside_solid_mesh, Primitive};
+use crate::math::Frame;
+
+/// A mesh placed in the world, as a grid is built from it: its primitive, its pose, and its parry
+/// shape with that shape's pose.
+#[derive(Clone, Copy)]
+pub struct PlacedMesh<'a> {
+    pub shape: &'a Primitive,
+    pub pose: &'a Frame,
+    pub parry: &'a SharedShape,
+    pub parry_pose: &'a Pose,
+}
 
 /// How grids are sized.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,8 +74,8 @@ pub struct DistanceGrid {
 
 impl DistanceGrid {
     /// The grid of a mesh obstacle (`None` for other shapes).
-    pub fn build(obstacle: &Obstacle, settings: &DistanceGridSettings) -> Option<DistanceGrid> {
-        if !matches!(obstacle.shape, super::shapes::Primitive::Mesh(_)) {
+    pub fn build(obstacle: PlacedMesh<'_>, settings: &DistanceGridSettings) -> Option<DistanceGrid> {
+        if !matches!(obstacle.shape, Primitive::Mesh(_)) {
             return None;
         }
         let (lower, upper) = obstacle.shape.local_bounds();
@@ -83,10 +97,10 @@ impl DistanceGrid {
                 let world = obstacle.pose.transform_point(&local);
                 let point = parry3d_f64::math::Vector::new(world.x, world.y, world.z);
                 // A solid (closed) mesh is at distance 0 from the points inside it.
-                let distance = if super::shapes::inside_solid_mesh(&obstacle.parry_pose, &obstacle.parry, point) {
+                let distance = if inside_solid_mesh(obstacle.parry_pose, obstacle.parry, point) {
                     0.0
                 } else {
-                    (obstacle.parry.project_point(&obstacle.parry_pose, point, false).point - point).length()
+                    (obstacle.parry.project_point(obstacle.parry_pose, point, false).point - point).length()
                 };
                 // Rounded down, less a hair for the round-off of the query and of f32 lookups.
                 ((distance - 1e-6) / unit).floor().clamp(0.0, 255.0) as u8
@@ -129,8 +143,8 @@ static CACHE: std::sync::Mutex<Vec<(CacheKey, Arc<DistanceGrid>)>> = std::sync::
 
 /// As [`DistanceGrid::build`], reusing the grid of an identical mesh built earlier in this process
 /// with the same settings: the grid lies in the mesh's frame, so it holds at any pose.
-pub(super) fn cached_grid(obstacle: &Obstacle, settings: &DistanceGridSettings) -> Option<Arc<DistanceGrid>> {
-    let super::shapes::Primitive::Mesh(mesh) = &obstacle.shape else {
+pub(super) fn cached_grid(obstacle: PlacedMesh<'_>, settings: &DistanceGridSettings) -> Option<Arc<DistanceGrid>> {
+    let Primitive::Mesh(mesh) = obstacle.shape else {
         return None;
     };
     use std::hash::{Hash, Hasher};
@@ -158,8 +172,7 @@ pub(super) fn cached_grid(obstacle: &Obstacle, settings: &DistanceGridSettings) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::shapes::{Primitive, TriangleMesh};
-    use crate::math::Frame;
+    use crate::collision::shapes::{parry_pose, TriangleMesh};
     use rand::{RngExt, SeedableRng};
 
     /// A closed box of 12 triangles with half extents `half`.
@@ -175,8 +188,11 @@ mod tests {
     #[test]
     fn grid_bounds_the_distance_to_the_triangles_from_below() {
         let pose = Frame::from_xyz_rpy([0.3, -0.2, 0.5], [0.3, -0.4, 1.1]);
-        let obstacle = Obstacle::new("crate", Primitive::Mesh(Arc::new(box_mesh([0.2, 0.1, 0.3]))), pose).unwrap();
-        let grid = DistanceGrid::build(&obstacle, &DistanceGridSettings::default()).unwrap();
+        let shape = Primitive::Mesh(Arc::new(box_mesh([0.2, 0.1, 0.3])));
+        let (parry, convention) = shape.to_parry().unwrap();
+        let placed = parry_pose(&pose.compose(&convention));
+        let obstacle = PlacedMesh { shape: &shape, pose: &pose, parry: &parry, parry_pose: &placed };
+        let grid = DistanceGrid::build(obstacle, &DistanceGridSettings::default()).unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
         let (mut cleared, mut far) = (0, 0);
         for _ in 0..20_000 {
@@ -184,8 +200,8 @@ mod tests {
             let world = pose.transform_point(&local);
             let point = parry3d_f64::math::Vector::new(world.x, world.y, world.z);
             // The box is closed, so a solid: at distance 0 from the points inside it.
-            let surface = (obstacle.parry.project_point(&obstacle.parry_pose, point, false).point - point).length();
-            let distance = if crate::collision::shapes::inside_solid_mesh(&obstacle.parry_pose, &obstacle.parry, point) { 0.0 } else { surface };
+            let surface = (obstacle.parry.project_point(obstacle.parry_pose, point, false).point - point).length();
+            let distance = if inside_solid_mesh(obstacle.parry_pose, obstacle.parry, point) { 0.0 } else { surface };
             let Some(bound) = grid.clearance(&local) else { continue };
             assert!(bound <= distance, "bound {bound} above the distance {distance} at {local:?}");
             if distance > 0.03 {
@@ -200,6 +216,7 @@ mod tests {
         assert!(far > 5000 && cleared == far, "{cleared} of {far} bounds within the slack");
         // Points off the grid have no bound; the box test decides there.
         assert!(grid.clearance(&Vector3::new(2.0, 0.0, 0.0)).is_none());
-        assert!(DistanceGrid::build(&Obstacle::new("ball", Primitive::Sphere { radius: 0.1 }, pose).unwrap(), &DistanceGridSettings::default()).is_none());
+        let ball = Primitive::Sphere { radius: 0.1 };
+        assert!(DistanceGrid::build(PlacedMesh { shape: &ball, ..obstacle }, &DistanceGridSettings::default()).is_none());
     }
 }

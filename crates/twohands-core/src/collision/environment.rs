@@ -3,6 +3,7 @@
 use nalgebra::Vector3;
 use parry3d_f64::shape::SharedShape;
 
+use super::distance_grid::{cached_grid, DistanceGrid, DistanceGridSettings, PlacedMesh};
 use super::shapes::{parry_pose, Primitive};
 use crate::math::Frame;
 use crate::Result;
@@ -22,7 +23,7 @@ pub struct Obstacle {
     pub lower: Vector3<f64>,
     pub upper: Vector3<f64>,
     /// For a mesh: a distance grid that proves most spheres clear without a mesh query.
-    pub grid: Option<std::sync::Arc<super::distance_grid::DistanceGrid>>,
+    pub grid: Option<std::sync::Arc<DistanceGrid>>,
 }
 
 impl std::fmt::Debug for Obstacle {
@@ -67,6 +68,14 @@ impl Obstacle {
             pose,
             grid: None,
         })
+    }
+
+    /// The obstacle with a distance grid where it is a mesh (built once per mesh and settings in
+    /// a process: a grid lies in the mesh's frame, so it holds at any pose).
+    pub fn with_grid(mut self, settings: &DistanceGridSettings) -> Obstacle {
+        let placed = PlacedMesh { shape: &self.shape, pose: &self.pose, parry: &self.parry, parry_pose: &self.parry_pose };
+        self.grid = cached_grid(placed, settings);
+        self
     }
 
     /// Whether the world box [lower, upper] overlaps this obstacle's bounds.

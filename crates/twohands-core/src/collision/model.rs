@@ -9,8 +9,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::acm::{structural, AllowedCollisions, DisableReason};
-use super::checker::{CheckMode, CollisionChecker, Part};
+use super::checker::{CollisionChecker, Part};
+use super::contact::CheckMode;
 use super::robot_model::{collision_bodies, Anchor, CollisionBody, MeshLoader, SphereModelSettings};
+use super::scene::CollisionScene;
 use super::spheres::Sphere;
 use crate::model::Robot;
 use crate::Result;
@@ -60,7 +62,7 @@ fn uniform_configuration(robot: &Robot, rng: &mut ChaCha8Rng, q: &mut Vec<f64>) 
 /// come near (their sphere models never overlap).
 pub fn sample_allowed_collisions(robot: &Arc<Robot>, bodies: &[CollisionBody], settings: &AcmSettings) -> Result<AllowedCollisions> {
     let mut acm = structural(robot, bodies);
-    let checker = CollisionChecker::with_pair_tables(robot.clone(), bodies.to_vec(), acm.clone(), None)?;
+    let checker = CollisionChecker::new(Arc::new(CollisionScene::with_pair_tables(robot.clone(), bodies.to_vec(), acm.clone(), None)?));
     let chunks = settings.samples.div_ceil(256);
     let counts = (0..chunks)
         .into_par_iter()
@@ -109,7 +111,7 @@ pub fn sample_allowed_collisions(robot: &Arc<Robot>, bodies: &[CollisionBody], s
             // uniform samples rarely visit (next to the head, the torso, its own folded arm), so
             // its pairs stay checked too.
             let hand = |body: &CollisionBody| match body.anchor {
-                Anchor::Arm { arm, joint } => body.is_gripper || joint + 1 == robot.arms[arm].chain.dof(),
+                Anchor::Arm { arm, joint } => body.is_gripper || joint + 1 == robot.arm_by_id(arm).chain.dof(),
                 Anchor::Static => false,
             };
             // The torso, head and base are where arms fold and reach over; a rare contact there

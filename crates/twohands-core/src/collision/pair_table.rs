@@ -20,10 +20,10 @@
 use parry3d_f64::shape::SharedShape;
 use rayon::prelude::*;
 
-use super::checker::MovingBody;
+use super::bodies::{lever, Extent, MovingBody};
+use super::contact::bounded_distance;
 use super::shapes::parry_pose;
 use crate::kinematics::{forward_kinematics, ChainData};
-use crate::model::ArmChain;
 use crate::model::Robot;
 use crate::vector::{lane_indices, LaneMask, Lanes, LANES};
 
@@ -210,34 +210,11 @@ fn parts_distance(
     for (sa, la) in a {
         let pose_a = parry_pose(&frame_a.compose(la));
         for (sb, lb) in b {
-            let d = super::checker::bounded_distance(&pose_a, sa, &parry_pose(&frame_b.compose(lb)), sb, f64::INFINITY);
+            let d = bounded_distance(&pose_a, sa, &parry_pose(&frame_b.compose(lb)), sb, f64::INFINITY);
             best = best.min(d);
         }
     }
     best
-}
-
-/// How far a body reaches from its anchor frame: from the z axis (`radial`) and from the origin
-/// (`full`), measured on its sphere cover, which holds the geometry.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Extent {
-    pub radial: f64,
-    pub full: f64,
-}
-
-/// Lever arm of joint `k` over the body on joint `jb`: a bound on how far any of its points
-/// moves per radian of joint k. The body's own joint turns it about its z axis, so only the
-/// radial extent counts; an earlier joint's axis passes through that joint's origin, which is at
-/// most the links in between away.
-pub(super) fn lever(chain: &ArmChain, k: usize, jb: usize, extent: Extent) -> f64 {
-    if chain.joints[k].prismatic {
-        return 1.0;
-    }
-    if k == jb {
-        return extent.radial;
-    }
-    let links: f64 = chain.joints[k + 1..=jb].iter().map(|j| j.pre.translation.norm()).sum();
-    links + extent.full
 }
 
 type CacheKey = (String, Vec<(usize, usize)>, Vec<u64>, u64, usize);

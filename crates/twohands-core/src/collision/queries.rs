@@ -1,9 +1,12 @@
-//! Batched queries: many configurations, and motion segments checked at a bounded joint step.
+//! Queries through the kernel: single configurations, batches, and motion segments checked at a
+//! bounded joint step (or continuously), settled in f64 where the kernel is unsure.
 
 use rayon::prelude::*;
 
-use super::checker::{CheckMode, CheckerData, CollisionChecker};
+use super::checker::{CheckerData, CollisionChecker};
 use super::clearance::Stretch;
+use super::contact::CheckMode;
+use super::lanes::StillArms;
 use crate::parallel::{pool, Threads};
 use crate::vector::{Lanes, LANES};
 use crate::{Error, Result};
@@ -13,7 +16,7 @@ fn rows(checker: &CollisionChecker, values: &[f64], field: &str) -> Result<usize
     if !values.len().is_multiple_of(n) {
         return Err(Error::shape(field, format!("(N, {n}) values"), format!("{} values", values.len())));
     }
-    if let Some((i, problem)) = checker.bad_joint_value(values, 0) {
+    if let Some((i, problem)) = checker.scene().bad_joint_value(values, 0) {
         return Err(Error::invalid(format!("{field}[{}, {}]", i / n, i % n), problem));
     }
     Ok(values.len() / n)
@@ -42,6 +45,27 @@ where
     }
 }
 
+impl CollisionChecker {
+    /// Whether `q` collides (the caller checks `q`): the batch kernel with every lane holding
+    /// `q`, and the f64 checker only where the kernel's hit needs settling. An arm at the
+    /// configuration of this workspace's last free check of it (collision-free IK holds the other
+    /// arm still over many checks) is neither placed nor tested against the world, the torso and
+    /// itself again (see [`StillArms`]).
+    pub fn in_collision(&self, data: &mut CheckerData, q: &[f64], mode: CheckMode) -> bool {
+        let model = self.lane_model();
+        for (j, (lanes, &value)) in data.lanes.q.iter_mut().zip(q).enumerate() {
+            *lanes = Lanes::splat(model.lane_value(j, value));
+        }
+        let mut still = model.hold_still(self.held().lanes(), data, q, mode);
+        let verdict = still.check(true);
+        let collides = verdict.definite != 0 || (verdict.suspect | verdict.open != 0 && self.settle(still.data(), q, &verdict, 0, mode));
+        if !collides {
+            still.found_free();
+        }
+        collides
+    }
+}
+
 /// `out[i]` = configuration row i is in collision.
 pub fn check_batch(checker: &CollisionChecker, configurations: &[f64], mode: CheckMode, threads: Threads, out: &mut [bool]) -> Result<()> {
     let count = rows(checker, configurations, "configurations")?;
@@ -57,7 +81,7 @@ pub fn check_batch(checker: &CollisionChecker, configurations: &[f64], mode: Che
             for (j, lanes) in data.lanes.q.iter_mut().enumerate() {
                 *lanes = Lanes(std::array::from_fn(|l| model.lane_value(j, configurations[row(l) * n + j])));
             }
-            let verdict = model.check(&mut data.lanes, mode, false);
+            let verdict = model.check(&mut data.lanes, checker.held().lanes(), mode, false);
             for (l, slot) in block.iter_mut().enumerate() {
                 let q = &configurations[row(l) * n..(row(l) + 1) * n];
                 *slot = verdict.definite >> l & 1 == 1 || checker.settle(data, q, &verdict, l, mode);
@@ -160,33 +184,26 @@ pub fn check_motion(
         }
         return check_motion(checker, data, start, end, &MotionCheck { mode: CheckMode::Exact, ..*motion }, scratch);
     }
-    let model = checker.lane_model();
-    model.begin_sweep(&mut data.lanes, start, end);
     // An arm that does not move is placed once, and checked against all but the other arm once
     // for as long as consecutive segments leave it at the same configuration (the paper's
     // transit and transfer paths move one arm at a time).
-    let split = checker.robot.arms[0].chain.dof();
-    let ((start_left, start_right), (end_left, end_right)) = (start.split_at(split), end.split_at(split));
-    let still = [start_left == end_left, start_right == end_right];
-    let q_arms = [start_left, start_right];
-    model.recall_clear_arms(&mut data.lanes, still, q_arms, motion.mode);
-    let result = sweep_motion(checker, data, start, end, motion, scratch, still);
+    let mut sweep = checker.lane_model().sweep(checker.held().lanes(), data, start, end, motion.mode);
+    let result = sweep_motion(checker, &mut sweep, start, end, motion, scratch);
     if !result.1 {
-        model.remember_clear_arms(&mut data.lanes, still, q_arms, motion.mode);
+        sweep.found_free();
     }
-    model.end_sweep(&mut data.lanes);
     result
 }
 
 fn sweep_motion(
     checker: &CollisionChecker,
-    data: &mut CheckerData,
+    sweep: &mut StillArms<'_, CheckerData>,
     start: &[f64],
     end: &[f64],
     motion: &MotionCheck,
     scratch: &mut Vec<f64>,
-    still: [bool; 2],
 ) -> (usize, bool) {
+    let data = sweep.data();
     let mode = motion.mode;
     // A plain comparison, not `f64::max`: the values are finite, and the NaN handling of `max`
     // made a serial chain that cost a sixth of this function.
@@ -229,20 +246,21 @@ fn sweep_motion(
         let middles: [f64; LANES] = std::array::from_fn(|l| (stretch(l).0 + stretch(l).1) as f64 / (2 * steps) as f64);
         let middle = |l: usize| middles[l];
         let per_state = 1.0 / (2 * steps) as f64;
+        let data = sweep.data();
         data.lanes.half_width = Lanes(std::array::from_fn(|l| ((stretch(l).1 - stretch(l).0 + cover) as f64 * per_state * (1.0 + 1e-6)) as f32));
         for (j, lanes) in data.lanes.q.iter_mut().enumerate() {
             let (a, d) = (start[j], end[j] - start[j]);
             *lanes = model.lane_values(j, &middles.map(|t| a + d * t));
         }
-        let verdict = model.check(&mut data.lanes, mode, singles);
-        model.keep_arms_placed(&mut data.lanes, still);
+        let verdict = sweep.check(singles);
+        let data = sweep.data();
         let lanes = block.len();
         let single = (0..lanes).filter(|&l| stretch(l).0 == stretch(l).1).fold(0u32, |mask, l| mask | 1 << l);
         if verdict.definite & single != 0 {
             checked += (verdict.definite & single).trailing_zeros() as usize + 1;
             break true;
         }
-        let mut open = verdict.definite | verdict.suspect | verdict.pairs_open;
+        let mut open = verdict.definite | verdict.suspect | verdict.open;
         let mut settle = open & single;
         while settle != 0 {
             let l = settle.trailing_zeros() as usize;
@@ -315,7 +333,7 @@ fn sweep_motion(
         queue.splice(head..head, first_pieces.drain(..));
         data.stretch_pieces = first_pieces;
     };
-    data.stretches = queue;
+    sweep.data().stretches = queue;
     (checked.min(states), collides)
 }
 

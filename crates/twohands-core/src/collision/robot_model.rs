@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 use super::shapes::{Primitive, TriangleMesh};
 use super::spheres::{fit_spheres, Sphere, SphereFitSettings};
 use crate::math::Frame;
-use crate::model::{Robot, Shape};
+use crate::model::{ArmId, Robot, Shape};
 use crate::{Error, Result};
 
 #[derive(Clone, Copy, Debug)]
@@ -30,7 +30,7 @@ impl Default for SphereModelSettings {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Anchor {
     Static,
-    Arm { arm: usize, joint: usize },
+    Arm { arm: ArmId, joint: usize },
 }
 
 #[derive(Clone, Debug)]
@@ -95,12 +95,13 @@ pub fn collision_bodies(robot: &Robot, settings: &SphereModelSettings, load_mesh
         // The deepest chain link above this link decides what moves it.
         let mut anchor = Anchor::Static;
         let mut anchor_pose = Frame::IDENTITY;
-        'search: for (arm_index, arm) in robot.arms.iter().enumerate() {
+        'search: for arm_id in ArmId::BOTH {
+            let arm = robot.arm_by_id(arm_id);
             let mut current = link_id;
             loop {
                 if let Some(chain_link) = arm.chain.links.iter().find(|l| l.link == current) {
                     if let Some(joint) = chain_link.joint {
-                        anchor = Anchor::Arm { arm: arm_index, joint };
+                        anchor = Anchor::Arm { arm: arm_id, joint };
                         // Pose of the moved joint frame at the reference configuration.
                         let link_pose = reference[current];
                         anchor_pose = link_pose.compose(&chain_link.offset.inverse());

@@ -21,7 +21,7 @@ mod srs;
 mod step;
 
 pub use batch::{ik_batch, Seeds};
-pub use collision_free::{collision_free_solutions, RankedSolution, Ranking};
+pub use collision_free::{collision_free_batch, collision_free_solutions, ArmTarget, CollisionFreeSettings, RankedSolution, Ranking};
 pub use numeric::NumericIk;
 pub use srs::AnalyticSrsIk;
 

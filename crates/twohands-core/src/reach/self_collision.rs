@@ -7,6 +7,7 @@ use std::sync::Arc;
 use super::builder::SampleFilter;
 use crate::collision::{CheckMode, CheckerData, CollisionChecker, Scope};
 use crate::kinematics::ChainData;
+use crate::model::ArmId;
 
 pub struct SelfCollisionFilter {
     checker: Arc<CollisionChecker>,
@@ -36,7 +37,7 @@ impl SampleFilter for SelfCollisionFilter {
         let split = self.checker.robot().arms[0].chain.dof();
         let own = if arm == 0 { 0..split } else { split..scratch.full.len() };
         scratch.full[own].copy_from_slice(q);
-        self.checker.collision_in_scope(&mut scratch.data, &scratch.full, CheckMode::Exact, Scope::arm_self(arm)).is_none()
+        self.checker.collision_in_scope(&mut scratch.data, &scratch.full, CheckMode::Exact, Scope::arm_self(ArmId::BOTH[arm])).is_none()
     }
 
     fn describe(&self) -> String {

@@ -1,0 +1,173 @@
+//! What moves, as the checks hold it: each moving robot body's spheres (in clusters), its true
+//! shapes for parry, and the objects held in the grippers; with the lever arms that bound how far
+//! a body moves per unit of each joint.
+
+use std::ops::Range;
+
+use parry3d_f64::shape::SharedShape;
+
+use super::robot_model::{bound_of, object_spheres, CollisionBody};
+use super::shapes::Primitive;
+use super::spheres::{cluster_spheres, Sphere};
+use crate::math::Frame;
+use crate::model::ArmChain;
+use crate::Result;
+
+/// Most spheres per cluster of a link's cover.
+const SPHERE_CLUSTER: usize = 16;
+
+/// Sphere centres in their anchor joint frame, and radii, of every moving body (structure of
+/// arrays, body after body, each body's cluster after cluster).
+#[derive(Clone, Debug, Default)]
+pub struct SphereArrays {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    pub radius: Vec<f64>,
+}
+
+impl SphereArrays {
+    pub fn len(&self) -> usize {
+        self.radius.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.radius.is_empty()
+    }
+
+    fn push(&mut self, s: &Sphere) {
+        self.x.push(s.centre.x);
+        self.y.push(s.centre.y);
+        self.z.push(s.centre.z);
+        self.radius.push(s.radius);
+    }
+
+    /// How far body `spheres` reaches from its anchor frame, measured on its cover.
+    pub fn extent(&self, spheres: Range<usize>) -> Extent {
+        let reach = |f: &dyn Fn(usize) -> f64| spheres.clone().map(|i| f(i) + self.radius[i]).fold(0.0, f64::max);
+        Extent {
+            radial: reach(&|i| self.x[i].hypot(self.y[i])),
+            full: reach(&|i| (self.x[i] * self.x[i] + self.y[i] * self.y[i] + self.z[i] * self.z[i]).sqrt()),
+        }
+    }
+}
+
+/// A robot body that an arm joint moves.
+#[derive(Clone)]
+pub struct MovingBody {
+    /// Index among the robot's collision bodies.
+    pub body: usize,
+    /// 0 for the left arm, 1 for the right (an index, since the checks index arrays by it).
+    pub arm: usize,
+    pub joint: usize,
+    /// Its spheres in the scene's [`SphereArrays`].
+    pub spheres: Range<usize>,
+    /// The spheres in clusters (see [`cluster_spheres`]): ranges of `spheres`, with bounds in the
+    /// anchor frame.
+    pub clusters: Vec<(Range<usize>, Sphere)>,
+    pub parry_parts: Vec<(SharedShape, Frame)>,
+    /// The same parts with each mesh replaced by its convex hull: a hull holds its mesh, so its
+    /// distance bounds the true one from below, and GJK on it costs microseconds where a mesh
+    /// pair costs tens. The clearance tables are built on them.
+    pub hull_parts: Vec<(SharedShape, Frame)>,
+    /// True geometry, placed in the anchor frame, for sphere-against-shape tests.
+    pub parts: Vec<(Frame, Primitive)>,
+}
+
+impl MovingBody {
+    /// Body `index` (`body`, carried by `joint` of arm `arm`), its spheres appended to `spheres`
+    /// cluster by cluster, so that each cluster is a range of the arrays.
+    pub fn new(index: usize, body: &CollisionBody, arm: usize, joint: usize, spheres: &mut SphereArrays) -> Result<MovingBody> {
+        let start = spheres.len();
+        let mut clusters = Vec::new();
+        for members in cluster_spheres(&body.spheres, SPHERE_CLUSTER) {
+            let first = spheres.len();
+            for &i in &members {
+                spheres.push(&body.spheres[i]);
+            }
+            let members: Vec<Sphere> = members.iter().map(|&i| body.spheres[i]).collect();
+            clusters.push((first..spheres.len(), bound_of(&members)));
+        }
+        let mut parry_parts = Vec::new();
+        for (origin, shape) in &body.parts {
+            let (parry, convention) = shape.to_parry()?;
+            parry_parts.push((parry, body.offset.compose(origin).compose(&convention)));
+        }
+        let parts = body.parts.iter().map(|(origin, shape)| (body.offset.compose(origin), shape.clone())).collect();
+        let hull_parts = parry_parts
+            .iter()
+            .zip(&body.parts)
+            .map(|((shape, local), (_, primitive))| match primitive {
+                Primitive::Mesh(mesh) => {
+                    let points: Vec<_> = mesh.vertices.iter().map(|v| parry3d_f64::math::Vector::new(v[0], v[1], v[2])).collect();
+                    (SharedShape::convex_hull(&points).unwrap_or_else(|| shape.clone()), *local)
+                }
+                _ => (shape.clone(), *local),
+            })
+            .collect();
+        Ok(MovingBody { body: index, arm, joint, spheres: start..spheres.len(), clusters, parry_parts, hull_parts, parts })
+    }
+}
+
+/// An object held by a gripper: it moves with the TCP, may touch its own gripper, and
+/// collides with everything else, the other arm included.
+#[derive(Clone)]
+pub struct AttachedObject {
+    pub name: String,
+    pub shape: Primitive,
+    pub object_in_tcp: Frame,
+    /// Spheres in the TCP frame.
+    pub spheres: Vec<Sphere>,
+    pub bound: Sphere,
+    pub sphere_error: f64,
+    /// The parry shape, and its pose in the TCP frame.
+    pub parry: (SharedShape, Frame),
+}
+
+impl AttachedObject {
+    /// `shape` held at `object_in_tcp` in the TCP frame, covered by spheres within `max_error`.
+    pub fn new(name: &str, shape: Primitive, object_in_tcp: Frame, max_error: f64) -> Result<AttachedObject> {
+        shape.validate(&format!("object '{name}'"))?;
+        let (spheres, sphere_error) = object_spheres(&shape, &object_in_tcp, max_error);
+        let (parry, convention) = shape.to_parry()?;
+        Ok(AttachedObject {
+            name: name.to_string(),
+            bound: bound_of(&spheres),
+            spheres,
+            sphere_error,
+            parry: (parry, object_in_tcp.compose(&convention)),
+            shape,
+            object_in_tcp,
+        })
+    }
+
+    /// How far the object reaches from the origin of `chain`'s last joint frame, where its
+    /// levers are measured.
+    pub fn extent(&self, chain: &ArmChain) -> Extent {
+        let centre = chain.tcp_offset.transform_point(&self.bound.centre);
+        Extent { radial: centre.x.hypot(centre.y) + self.bound.radius, full: centre.norm() + self.bound.radius }
+    }
+}
+
+/// How far a body reaches from its anchor frame: from the z axis (`radial`) and from the origin
+/// (`full`), measured on its sphere cover, which holds the geometry.
+#[derive(Clone, Copy, Debug)]
+pub struct Extent {
+    pub radial: f64,
+    pub full: f64,
+}
+
+/// Lever arm of joint `k` over the body on joint `jb`: a bound on how far any of its points
+/// moves per radian of joint k. The body's own joint turns it about its z axis, so only the
+/// radial extent counts; an earlier joint's axis passes through that joint's origin, which is at
+/// most the links in between away.
+pub fn lever(chain: &ArmChain, k: usize, jb: usize, extent: Extent) -> f64 {
+    if chain.joints[k].prismatic {
+        return 1.0;
+    }
+    if k == jb {
+        return extent.radial;
+    }
+    let links: f64 = chain.joints[k + 1..=jb].iter().map(|j| j.pre.translation.norm()).sum();
+    links + extent.full
+}
