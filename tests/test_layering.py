@@ -18,7 +18,7 @@ PYTHON_LAYERS = [
     {"scene"},
     {"collision"},
     {"reach"},
-    {"task", "grasp", "plan"},
+    {"task", "grasp", "plan", "trajectory"},
     {"plots"},
     {"cli"},
 ]

@@ -140,8 +140,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
     }
 
     fn space(&self, arm: ArmId) -> JointSpace {
-        let chain = &self.robot.arm_by_id(arm).chain;
-        JointSpace { lower: chain.sample_lower.clone(), upper: chain.sample_upper.clone() }
+        JointSpace::of_arm(self.robot, arm)
     }
 
     /// SampleGrasps(A, T) with the object in `state` and the other arm at `other_q`.

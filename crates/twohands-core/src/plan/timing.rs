@@ -102,7 +102,13 @@ fn limits(robot: &Robot, settings: &TimingSettings) -> Result<JointLimits> {
 }
 
 /// Checks the timed samples `rows` (full timeline vectors) of an arm motion in its surroundings.
-fn timed_motion_is_valid<W: PlanningWorld>(world: &W, arm: ArmId, arm_range: &std::ops::Range<usize>, rows: &[Vec<f64>], around: &Surroundings) -> Result<bool> {
+fn timed_motion_is_valid<W: PlanningWorld>(
+    world: &W,
+    arm: ArmId,
+    arm_range: &std::ops::Range<usize>,
+    rows: &[Vec<f64>],
+    around: &Surroundings,
+) -> Result<bool> {
     let validity = world.validity(arm, &around.other_q, &around.object)?;
     let mut workspace = validity.workspace();
     let arm_q = |row: &Vec<f64>| row[arm_range.clone()].to_vec();
@@ -163,7 +169,11 @@ pub fn time_motion_plan<W: PlanningWorld>(robot: &Robot, world: &W, plan: &Motio
                 Some(*arm)
             }
             Motion::Fingers { arm, to, .. } => {
-                let gripper = robot.arm_by_id(*arm).gripper.as_ref().ok_or_else(|| Error::invalid(format!("arms.{arm}.gripper"), "a finger motion needs the arm's gripper"))?;
+                let gripper = robot
+                    .arm_by_id(*arm)
+                    .gripper
+                    .as_ref()
+                    .ok_or_else(|| Error::invalid(format!("arms.{arm}.gripper"), "a finger motion needs the arm's gripper"))?;
                 let mut row = current.clone();
                 row[layout.fingers[arm.index()].clone()].copy_from_slice(&gripper.finger_values(*to));
                 waypoints.push(row);
@@ -207,7 +217,12 @@ pub fn time_motion_plan<W: PlanningWorld>(robot: &Robot, world: &W, plan: &Motio
     let holds = plan
         .holds
         .iter()
-        .map(|hold| HoldInterval { arm: hold.arm, t_start: segment_times[hold.from_segment].1, t_end: segment_times[hold.until_segment].0, object_in_tcp: hold.object_in_tcp })
+        .map(|hold| HoldInterval {
+            arm: hold.arm,
+            t_start: segment_times[hold.from_segment].1,
+            t_end: segment_times[hold.until_segment].0,
+            object_in_tcp: hold.object_in_tcp,
+        })
         .collect();
     Ok(PlanTrajectory { joint_names, times, positions, holds, segment_times })
 }

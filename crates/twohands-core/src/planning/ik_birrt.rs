@@ -301,7 +301,7 @@ mod tests {
     }
 
     fn space() -> JointSpace {
-        JointSpace { lower: vec![0.0, 0.0], upper: vec![1.0, 1.0] }
+        JointSpace::from_bounds(vec![0.0, 0.0], vec![1.0, 1.0])
     }
 
     #[test]

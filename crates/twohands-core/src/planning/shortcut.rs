@@ -71,7 +71,7 @@ mod tests {
 
     #[test]
     fn shortcuts_keep_the_ends_and_the_validity_and_never_lengthen() {
-        let space = JointSpace { lower: vec![0.0; 2], upper: vec![1.0; 2] };
+        let space = JointSpace::from_bounds(vec![0.0; 2], vec![1.0; 2]);
         // A zigzag around the disc, from (0.1, 0.5) to (0.9, 0.5) over the top.
         let mut path: Vec<Vec<f64>> =
             (0..=20).map(|i| i as f64 / 20.0).map(|t| vec![0.1 + 0.8 * t, 0.5 + 0.4 * (std::f64::consts::PI * t).sin() + 0.02 * (i_sign(t))]).collect();
