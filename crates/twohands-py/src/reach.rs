@@ -47,7 +47,7 @@ impl PyReachBuilder {
     fn new(py: Python<'_>, robot: &PyRobot, resolution: f64, samples_per_arm: usize, seed: u64, checker: Option<&PyCollisionChecker>) -> PyResult<Self> {
         let robot = robot.inner.clone();
         let filter: Arc<dyn reach::SampleFilter> = match checker {
-            Some(checker) => Arc::new(reach::SelfCollisionFilter::new(checker.snapshot()?)),
+            Some(checker) => Arc::new(reach::SelfCollisionFilter::new(&*checker.snapshot()?)),
             None => Arc::new(KeepAll),
         };
         let builder = detached(py, move || ReachBuilder::new(robot, ReachSettings { resolution, samples_per_arm, seed }, filter))?;

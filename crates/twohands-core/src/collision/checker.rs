@@ -303,7 +303,7 @@ impl CollisionChecker {
         Ok(checker)
     }
 
-    fn compile(&mut self) {
+    pub(super) fn compile(&mut self) {
         self.lanes = Some(Box::new(LaneModel::new(self, 2 * GROUPS_PER_ARM)));
     }
 

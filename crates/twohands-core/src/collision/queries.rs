@@ -4,6 +4,7 @@ use rayon::prelude::*;
 
 use super::checker::{CheckMode, CheckerData, CollisionChecker};
 use super::clearance::Stretch;
+use super::scoped::check_block;
 use crate::parallel::{pool, Threads};
 use crate::vector::{Lanes, LANES};
 use crate::{Error, Result};
@@ -49,18 +50,12 @@ pub fn check_batch(checker: &CollisionChecker, configurations: &[f64], mode: Che
         return Err(Error::shape("out", format!("{count} flags"), out.len().to_string()));
     }
     let n = checker.dof();
-    let model = checker.lane_model();
     run(threads, out, checker, |data, _, first, slots| {
         for (b, block) in slots.chunks_mut(LANES).enumerate() {
-            let last = block.len() - 1;
-            let row = |l: usize| first + b * LANES + l.min(last);
-            for (j, lanes) in data.lanes.q.iter_mut().enumerate() {
-                *lanes = Lanes(std::array::from_fn(|l| model.lane_value(j, configurations[row(l) * n + j])));
-            }
-            let verdict = model.check(&mut data.lanes, mode, false);
+            let start = first + b * LANES;
+            let hits = check_block(checker, data, &configurations[start * n..(start + block.len()) * n], mode);
             for (l, slot) in block.iter_mut().enumerate() {
-                let q = &configurations[row(l) * n..(row(l) + 1) * n];
-                *slot = verdict.definite >> l & 1 == 1 || checker.settle(data, q, &verdict, l, mode);
+                *slot = hits >> l & 1 == 1;
             }
         }
     });

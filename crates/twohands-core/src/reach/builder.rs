@@ -39,14 +39,16 @@ impl Default for ReachSettings {
     }
 }
 
-/// Decides whether a sampled configuration counts, e.g. leaving out self-collisions.
+/// Decides which sampled configurations count, e.g. leaving out self-collisions.
 pub trait SampleFilter: Send + Sync {
     /// Per-thread scratch space, handed back to every `keep` call of that thread.
     fn workspace(&self) -> Box<dyn std::any::Any + Send> {
         Box::new(())
     }
-    /// `data` holds the FK of `q` (frames and TCP) for arm `arm`.
-    fn keep(&self, workspace: &mut dyn std::any::Any, arm: usize, q: &[f64], data: &ChainData) -> bool;
+    /// `keep[i]` = row i of `configurations` (`keep.len()` rows of arm `arm`'s joint values,
+    /// within its sampling limits) counts. Called with whole chunks, so that a filter can check
+    /// them in batches.
+    fn keep(&self, workspace: &mut dyn std::any::Any, arm: usize, configurations: &[f64], keep: &mut [bool]);
     /// Short description for reports and the map's metadata.
     fn describe(&self) -> String;
 }
@@ -55,8 +57,8 @@ pub trait SampleFilter: Send + Sync {
 pub struct KeepAll;
 
 impl SampleFilter for KeepAll {
-    fn keep(&self, _: &mut dyn std::any::Any, _: usize, _: &[f64], _: &ChainData) -> bool {
-        true
+    fn keep(&self, _: &mut dyn std::any::Any, _: usize, _: &[f64], keep: &mut [bool]) {
+        keep.fill(true);
     }
     fn describe(&self) -> String {
         "none".into()
@@ -96,11 +98,15 @@ impl ChunkSampler {
         }
     }
 
-    #[inline(always)]
-    fn next(&mut self, chain: &ArmChain, q: &mut [f64]) {
-        for (j, value) in q.iter_mut().enumerate() {
-            *value = chain.sample_lower[j] + (chain.sample_upper[j] - chain.sample_lower[j]) * self.rng.random::<f64>();
+    /// The chunk's samples, row-major (`dof` values per row), into `out[..samples × dof]`.
+    fn fill<'a>(&mut self, chain: &ArmChain, out: &'a mut [f64]) -> &'a [f64] {
+        let rows = &mut out[..self.samples * chain.dof()];
+        for row in rows.chunks_exact_mut(chain.dof()) {
+            for (j, value) in row.iter_mut().enumerate() {
+                *value = chain.sample_lower[j] + (chain.sample_upper[j] - chain.sample_lower[j]) * self.rng.random::<f64>();
+            }
         }
+        rows
     }
 }
 
@@ -178,9 +184,7 @@ impl ReachBuilder {
         let chain = &self.robot.arms[arm].chain;
         let mut sampler = ChunkSampler::new(&self.settings, arm, chunk);
         let mut out = vec![0.0; sampler.samples * chain.dof()];
-        for row in out.chunks_exact_mut(chain.dof()) {
-            sampler.next(chain, row);
-        }
+        sampler.fill(chain, &mut out);
         out
     }
 
@@ -197,16 +201,19 @@ impl ReachBuilder {
         self.accumulators[arm].par_iter_mut().enumerate().for_each(|(worker, acc)| {
             let mut data = ChainData::new(chain);
             let mut scratch = filter.workspace();
-            let mut q = vec![0.0; chain.dof()];
+            let mut configurations = vec![0.0; CHUNK_SAMPLES * chain.dof()];
+            let mut keep = vec![false; CHUNK_SAMPLES];
             for chunk in (start + worker..end).step_by(workers) {
                 let mut sampler = ChunkSampler::new(&settings, arm, chunk);
-                for _ in 0..sampler.samples {
-                    sampler.next(chain, &mut q);
-                    let m = manipulability(chain, &mut data, &q);
-                    if !filter.keep(&mut *scratch, arm, &q, &data) {
+                let keep = &mut keep[..sampler.samples];
+                let rows = sampler.fill(chain, &mut configurations);
+                filter.keep(&mut *scratch, arm, rows, keep);
+                for (q, &kept) in rows.chunks_exact(chain.dof()).zip(keep.iter()) {
+                    if !kept {
                         acc.rejected += 1;
                         continue;
                     }
+                    let m = manipulability(chain, &mut data, q);
                     let Some(index) = grid.index_of(&data.tcp.translation) else {
                         continue;
                     };
