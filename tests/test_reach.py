@@ -115,6 +115,15 @@ def test_progress_is_reported(default_robot: twohands.Robot) -> None:
     assert all(done == total for arm, done, total in seen if (arm, done) == max((a, d) for a, d, _ in seen if a == arm))
 
 
+def test_progress_bar_builds_the_same_filtered_map(default_robot: twohands.Robot) -> None:
+    settings = ReachSettings(0.06, 3 * _core.CHUNK_SAMPLES, 5)
+    shown = ReachabilityMap.build(default_robot, settings, progress=True)
+    quiet = ReachabilityMap.build(default_robot, settings, progress=False)
+    for arm in ARMS:
+        assert shown.rejected_samples(arm) == quiet.rejected_samples(arm) > 0
+        np.testing.assert_array_equal(shown.counts(arm), quiet.counts(arm))
+
+
 def test_save_load_identical(tmp_path: Path, default_robot: twohands.Robot) -> None:
     settings = ReachSettings(resolution=0.05, samples=40_000, seed=1)
     built = ReachabilityMap.build(default_robot, settings, progress=False)
@@ -224,7 +233,8 @@ def test_bad_settings_and_queries(default_map: ReachabilityMap) -> None:
 
 
 def test_self_colliding_samples_are_left_out(default_robot: twohands.Robot) -> None:
-    """With the filter, the map bins exactly the samples whose arm clears itself and the torso."""
+    """With the filter (the batch kernel, settled exactly), the map bins exactly the samples that the
+    per-sample exact check finds clear of the arm itself and the torso."""
     from twohands.collision import CollisionChecker
 
     checker = CollisionChecker(default_robot)
@@ -242,3 +252,8 @@ def test_self_colliding_samples_are_left_out(default_robot: twohands.Robot) -> N
         counts = np.zeros(reach_map.dims, dtype=np.int64)
         np.add.at(counts, tuple(cells.T), 1)
         np.testing.assert_array_equal(reach_map.counts(arm_name), counts)
+        # The same samples, not just as many per voxel: their mean manipulability agrees too.
+        sums = np.zeros(reach_map.dims)
+        np.add.at(sums, tuple(cells.T), arm.manipulability_batch(configurations[arm_name][~colliding]))
+        means = np.divide(sums, counts, out=np.zeros_like(sums), where=counts > 0)
+        np.testing.assert_allclose(reach_map.manipulability(arm_name), means, atol=1e-9, rtol=0)

@@ -85,16 +85,18 @@ class ReachabilityMap:
     ) -> "ReachabilityMap":
         """Samples ``settings.samples`` configurations per arm; shows a progress bar unless ``progress=False``."""
         start = time.perf_counter()
-        checker = None
-        if settings.self_collision:
-            from .collision import CollisionChecker
 
-            checker = CollisionChecker(robot)._core
-        builder = _core.ReachBuilder(robot._core, settings.resolution, settings.samples, settings.seed, checker)
-        total = builder.total_chunks
-        step = max(1, total // 25)
+        def make_builder() -> _core.ReachBuilder:
+            checker = None
+            if settings.self_collision:
+                from .collision import CollisionChecker
 
-        def run(report: ProgressCallback) -> None:
+                checker = CollisionChecker(robot)._core
+            return _core.ReachBuilder(robot._core, settings.resolution, settings.samples, settings.seed, checker)
+
+        def run(builder: _core.ReachBuilder, report: ProgressCallback) -> None:
+            total = builder.total_chunks
+            step = max(1, total // 25)
             for index, arm in enumerate(ARMS):
                 done = 0
                 while done < total:
@@ -104,11 +106,18 @@ class ReachabilityMap:
         if progress is True:
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-            with Progress(TextColumn("reachability map: {task.description} arm"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), transient=True) as bar:
-                tasks = {arm: bar.add_task(arm, total=total) for arm in ARMS}
-                run(lambda arm, done, _total: bar.update(tasks[arm], completed=done))
-        elif callable(progress):
-            run(progress)
+            with Progress(TextColumn("reachability map: {task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), transient=True) as bar:
+                # The collision model is built (or read from its cache) before the first sample.
+                model = bar.add_task("collision model", total=None) if settings.self_collision else None
+                builder = make_builder()
+                if model is not None:
+                    bar.remove_task(model)
+                tasks = {arm: bar.add_task(f"{arm} arm", total=builder.total_chunks) for arm in ARMS}
+                run(builder, lambda arm, done, _total: bar.update(tasks[arm], completed=done))
+        else:
+            builder = make_builder()
+            if callable(progress):
+                run(builder, progress)
         core_map = builder.finish()
         metadata = cls._metadata_for(robot, settings, core_map.filter)
         metadata["build_seconds"] = time.perf_counter() - start

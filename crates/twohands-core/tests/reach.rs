@@ -9,14 +9,15 @@ use std::time::Instant;
 use twohands_core::collision::{self, AcmSettings, CheckMode, CheckerData, CollisionChecker, Scope, SphereModelSettings, TriangleMesh};
 use twohands_core::model::Robot;
 use twohands_core::parallel::pool;
-use twohands_core::vector::{Lanes, LANES};
 use twohands_core::reach::{self, ReachBuilder, ReachMap, ReachSettings, SampleFilter, SelfCollisionFilter, CHUNK_SAMPLES};
+use twohands_core::vector::{Lanes, LANES};
 
 fn shipped_checker() -> CollisionChecker {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../python/twohands/robots/dual_lwa4d");
     let robot = Arc::new(Robot::from_files(None, &dir.join("robot.yaml"), &[]).unwrap());
     let no_meshes = |path: &std::path::Path, _: [f64; 3]| -> twohands_core::Result<TriangleMesh> { panic!("no meshes expected, asked for {}", path.display()) };
-    let (bodies, acm, _) = collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
+    let (bodies, acm, _) =
+        collision::build_collision_model(&robot, &SphereModelSettings::default(), &AcmSettings { samples: 5000, seed: 0 }, &no_meshes, None, &[]).unwrap();
     CollisionChecker::new(robot, bodies, acm).unwrap()
 }
 
@@ -68,7 +69,9 @@ fn kernel_filter_keeps_exactly_the_samples_the_exact_check_keeps() {
     let checker = shipped_checker();
     let kernel = SelfCollisionFilter::new(&checker);
     let exact = PerSampleExact { checker: checker.clone() };
-    let builder = ReachBuilder::new(checker.robot().clone(), ReachSettings { resolution: 0.05, samples_per_arm: 12 * CHUNK_SAMPLES, seed: 3 }, Arc::new(reach::KeepAll)).unwrap();
+    let builder =
+        ReachBuilder::new(checker.robot().clone(), ReachSettings { resolution: 0.05, samples_per_arm: 12 * CHUNK_SAMPLES, seed: 3 }, Arc::new(reach::KeepAll))
+            .unwrap();
     let (mut kernel_data, mut exact_data) = (kernel.workspace(), exact.workspace());
     for arm in 0..2 {
         let (mut samples, mut dropped) = (0, 0);
@@ -149,7 +152,11 @@ fn breakdown_of_the_filtered_build() {
         let own = layout.arm_dof(arm);
         let blocks: Vec<Vec<f64>> = chunks[arm.index()]
             .iter()
-            .flat_map(|rows| rows.chunks(LANES * own).map(|samples| samples.chunks(own).flat_map(|q| layout.with_arm(&home, arm, q)).collect::<Vec<f64>>()).collect::<Vec<_>>())
+            .flat_map(|rows| {
+                rows.chunks(LANES * own)
+                    .map(|samples| samples.chunks(own).flat_map(|q| layout.with_arm(&home, arm, q)).collect::<Vec<f64>>())
+                    .collect::<Vec<_>>()
+            })
             .collect();
         let (mut open, mut definite, start) = (0u32, 0u32, cpu_seconds());
         let mut verdicts = Vec::with_capacity(blocks.len());
@@ -184,7 +191,8 @@ fn breakdown_of_the_filtered_build() {
             settle / samples * 1e9
         );
     }
-    for (name, filter) in [("plain build", Arc::new(reach::KeepAll) as Arc<dyn SampleFilter>), ("filtered build", Arc::new(SelfCollisionFilter::new(&checker)))] {
+    for (name, filter) in [("plain build", Arc::new(reach::KeepAll) as Arc<dyn SampleFilter>), ("filtered build", Arc::new(SelfCollisionFilter::new(&checker)))]
+    {
         let (start, wall) = (cpu_seconds(), Instant::now());
         build_on(1, &checker, settings, filter);
         println!("{name}, 1 thread: {:.0} ns per sample (CPU), {:.2} s wall", per_sample(cpu_seconds() - start), wall.elapsed().as_secs_f64());
@@ -197,7 +205,12 @@ fn breakdown_of_the_filtered_build() {
 #[ignore]
 fn profile_kernel_filter() {
     let checker = shipped_checker();
-    let builder = ReachBuilder::new(checker.robot().clone(), ReachSettings { samples_per_arm: 400 * CHUNK_SAMPLES, ..ReachSettings::default() }, Arc::new(reach::KeepAll)).unwrap();
+    let builder = ReachBuilder::new(
+        checker.robot().clone(),
+        ReachSettings { samples_per_arm: 400 * CHUNK_SAMPLES, ..ReachSettings::default() },
+        Arc::new(reach::KeepAll),
+    )
+    .unwrap();
     let filter = SelfCollisionFilter::new(&checker);
     let mut workspace = filter.workspace();
     let mut keep = vec![false; CHUNK_SAMPLES];

@@ -27,7 +27,7 @@ pub use lanes::{LaneData, LaneModel, LaneVerdict, LANE_MARGIN};
 pub use model::{build_collision_model, sample_allowed_collisions, AcmSettings, CollisionModelCache, ALWAYS_FRACTION, CACHE_FORMAT_VERSION};
 pub use pair_table::{PairTable, PairTableSettings};
 pub use queries::{check_batch, check_motion, check_motions, check_motions_in, MotionCheck};
-pub use scoped::check_block;
 pub use robot_model::{collision_bodies, object_spheres, Anchor, CollisionBody, MeshLoader, SphereModelSettings};
+pub use scoped::check_block;
 pub use shapes::{parry_pose, Primitive, TriangleMesh};
 pub use spheres::{fit_spheres, measure_error, Sphere, SphereFit, SphereFitSettings};
