@@ -62,9 +62,9 @@ def main() -> None:
     pin_rate = 2 * args.pinocchio_samples / pin_time
     change = convergence(robot, settings)
     default = ReachSettings() if args.default_samples is None else ReachSettings(samples=args.default_samples)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), sum(os.times()[:2])
     default_map = ReachabilityMap.build(robot, default, progress=False)
-    default_seconds = time.perf_counter() - start
+    default_seconds, default_cpu = time.perf_counter() - start, sum(os.times()[:2]) - cpu
     default_change = convergence(robot, default)
     print(f"plain map: {settings.samples:,} samples/arm, {settings.resolution} m voxels, {reach_map.dims} grid, {os.cpu_count()} cores")
     print(f"twohands build (both arms, best of {args.repeats}): {best:.3f} s  ->  {twohands_rate:,.0f} samples/s")
@@ -73,7 +73,7 @@ def main() -> None:
     print(f"reachable voxels: left {reach_map.reachable_voxels('left'):,}, right {reach_map.reachable_voxels('right'):,}, both {reach_map.both_reachable_voxels():,}")
     print("convergence (reachable voxels changed from N/2 to N): " + ", ".join(f"{arm} {100 * v:.2f}%" for arm, v in change.items()))
     print(
-        f"default map ({default.samples:,} samples/arm, self-collisions left out): {default_seconds:.2f} s, "
+        f"default map ({default.samples:,} samples/arm, self-collisions left out): {default_seconds:.2f} s ({default_cpu:.2f} s CPU, all threads), "
         f"left out {default_map.rejected_samples('left'):,} / {default_map.rejected_samples('right'):,} samples, "
         "convergence " + ", ".join(f"{arm} {100 * v:.2f}%" for arm, v in default_change.items())
     )
