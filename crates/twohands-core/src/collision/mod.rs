@@ -27,6 +27,7 @@ mod pair_table;
 mod queries;
 mod robot_model;
 mod scene;
+mod scoped;
 mod shapes;
 mod spheres;
 
@@ -43,5 +44,6 @@ pub use pair_table::{PairTable, PairTableSettings};
 pub use queries::{check_batch, check_motion, check_motions, check_motions_in, MotionCheck};
 pub use robot_model::{collision_bodies, object_spheres, Anchor, CollisionBody, MeshLoader, SphereModelSettings};
 pub use scene::{CollisionScene, GROUPS_PER_ARM};
+pub use scoped::check_block;
 pub use shapes::{parry_pose, Primitive, TriangleMesh};
 pub use spheres::{fit_spheres, measure_error, Sphere, SphereFit, SphereFitSettings};

@@ -12,7 +12,7 @@ use super::distance_grid::DistanceGridSettings;
 use super::environment::Obstacle;
 use super::pair_table::{cached_pair_tables, PairTable, PairTableSettings};
 use super::robot_model::{Anchor, CollisionBody};
-use crate::model::{ArmChain, DualLayout, Robot};
+use crate::model::{ArmChain, ArmId, DualLayout, Robot};
 use crate::{Error, Result};
 
 /// Body groups per arm (shoulder, elbow, wrist and hand): pairs across the arms are culled group
@@ -131,6 +131,22 @@ impl CollisionScene {
     pub fn with_obstacles(&self, obstacles: Vec<Obstacle>) -> CollisionScene {
         let obstacles = obstacles.into_iter().map(|o| if o.grid.is_none() { o.with_grid(&DistanceGridSettings::world()) } else { o }).collect();
         CollisionScene { obstacles, ..self.clone() }
+    }
+
+    /// The same robot narrowed to `arm` against itself and the torso (what
+    /// [`super::Scope::arm_self`] checks): no obstacles, and only that arm's pairs and torso parts.
+    pub fn narrowed_to_arm_self(&self, arm: ArmId) -> CollisionScene {
+        let in_scope = |m: &MovingBody| m.arm == arm.index();
+        let kept: Vec<bool> = self.self_pairs.iter().map(|&(a, b)| in_scope(&self.moving[a]) && in_scope(&self.moving[b])).collect();
+        let mut narrowed = CollisionScene { obstacles: Vec::new(), ..self.clone() };
+        narrowed.self_pairs = self.self_pairs.iter().zip(&kept).filter(|(_, &keep)| keep).map(|(&pair, _)| pair).collect();
+        narrowed.pair_table_of = self.pair_table_of.iter().zip(&kept).filter(|(_, &keep)| keep).map(|(&table, _)| table).collect();
+        for (checks, m) in narrowed.static_checks.iter_mut().zip(&self.moving) {
+            if !in_scope(m) {
+                checks.clear();
+            }
+        }
+        narrowed
     }
 
     pub fn robot(&self) -> &Arc<Robot> {
