@@ -227,7 +227,7 @@ fn shipped_robot_gripper_from_its_geometry() {
     for arm in &robot.arms {
         let gripper = arm.gripper.as_ref().expect("the shipped arms have grippers");
         // docs/default-robot.md: two fingers of 0-0.05 m stroke each, the TCP 0.05 m beyond the palm.
-        assert!((gripper.max_opening - 0.10).abs() < 1e-12, "{}", gripper.max_opening);
+        assert!((gripper.opening().unwrap() - 0.10).abs() < 1e-12, "{:?}", gripper.max_opening);
         assert!((gripper.palm_depth.unwrap() - 0.05).abs() < 1e-12, "{:?}", gripper.palm_depth);
         assert_eq!((gripper.closed.clone(), gripper.open.clone()), (vec![0.0, 0.0], vec![0.05, 0.05]));
         assert_eq!(gripper.finger_values(0.07), vec![0.035, 0.035]);

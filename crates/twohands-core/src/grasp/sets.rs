@@ -103,7 +103,7 @@ impl GraspSetSettings {
 
 /// Builds grasps one after another, numbering them.
 struct GraspSetBuilder<'a> {
-    gripper: &'a Gripper,
+    max_opening: f64,
     settings: &'a GraspSetSettings,
     /// How far the object may reach behind the contact line before it would touch the palm.
     depth: f64,
@@ -112,7 +112,7 @@ struct GraspSetBuilder<'a> {
 
 impl GraspSetBuilder<'_> {
     fn fits(&self, width: f64) -> bool {
-        width > 0.0 && width + self.settings.clearance <= self.gripper.max_opening
+        width > 0.0 && width + self.settings.clearance <= self.max_opening
     }
 
     /// A grasp with the TCP at `position`, approaching along `approach` and closing along
@@ -231,7 +231,7 @@ pub fn grasp_set(shape: &Primitive, gripper: &Gripper, settings: &GraspSetSettin
             "unknown: the palm's geometry is a mesh, so give palm_depth (TCP to palm along the approach axis, in metres) in the robot config",
         )
     })?;
-    let mut builder = GraspSetBuilder { gripper, settings, depth: palm_depth - settings.palm_clearance, grasps: Vec::new() };
+    let mut builder = GraspSetBuilder { max_opening: gripper.opening()?, settings, depth: palm_depth - settings.palm_clearance, grasps: Vec::new() };
     if builder.depth <= 0.0 {
         return Err(Error::invalid(
             "grasps.palm_clearance",
@@ -283,7 +283,7 @@ mod tests {
     use super::*;
 
     fn gripper() -> Gripper {
-        Gripper { finger_joints: vec![0, 1], closed: vec![0.0; 2], open: vec![0.05; 2], max_opening: 0.10, palm_depth: Some(0.05) }
+        Gripper { finger_joints: vec![0, 1], closed: vec![0.0; 2], open: vec![0.05; 2], max_opening: Some(0.10), palm_depth: Some(0.05) }
     }
 
     /// The two contact points of a grasp: along the closing axis, half the width from the TCP.
@@ -374,5 +374,8 @@ mod tests {
         let unknown_palm = Gripper { palm_depth: None, ..gripper() };
         let error = grasp_set(&Primitive::Sphere { radius: 0.04 }, &unknown_palm, &GraspSetSettings::default()).unwrap_err().to_string();
         assert!(error.contains("palm_depth"), "{error}");
+        let unknown_opening = Gripper { max_opening: None, ..gripper() };
+        let error = grasp_set(&Primitive::Sphere { radius: 0.04 }, &unknown_opening, &GraspSetSettings::default()).unwrap_err().to_string();
+        assert!(error.contains("gripper.max_opening"), "{error}");
     }
 }

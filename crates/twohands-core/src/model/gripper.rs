@@ -14,9 +14,9 @@ pub struct Gripper {
     /// Finger joint values with the jaws closed and fully open.
     pub closed: Vec<f64>,
     pub open: Vec<f64>,
-    /// The widest object the jaws take [m] (the opening at `open`, less nothing: clearance is the
-    /// grasp planner's setting).
-    pub max_opening: f64,
+    /// The widest object the jaws take [m] (clearance is the grasp planner's setting). `None`
+    /// for revolute fingers the config gives no value for; grasp planning then asks for it.
+    pub max_opening: Option<f64>,
     /// Distance from the TCP back to the palm along the approach axis (−z of the TCP) [m]:
     /// an object may fill the jaws this deep behind the TCP. `None` when the palm is a mesh and
     /// the config gives no value; grasp planning then asks for it.
@@ -24,10 +24,23 @@ pub struct Gripper {
 }
 
 impl Gripper {
+    /// The widest opening, or an error saying where to give it.
+    pub fn opening(&self) -> Result<f64> {
+        self.max_opening.ok_or_else(|| {
+            Error::invalid(
+                "gripper.max_opening",
+                "unknown: the finger joints are not prismatic, so give max_opening (metres) in the robot config's gripper section",
+            )
+        })
+    }
+
     /// Finger joint values that open the jaws to `width` (clamped to the stroke), by linear
     /// interpolation between `closed` and `open`.
     pub fn finger_values(&self, width: f64) -> Vec<f64> {
-        let t = if self.max_opening > 0.0 { (width / self.max_opening).clamp(0.0, 1.0) } else { 0.0 };
+        let t = match self.max_opening {
+            Some(max) if max > 0.0 => (width / max).clamp(0.0, 1.0),
+            _ => 0.0,
+        };
         self.closed.iter().zip(&self.open).map(|(c, o)| c + t * (o - c)).collect()
     }
 }
@@ -131,19 +144,10 @@ pub(super) fn build_gripper(
         Some(width) if !(width.is_finite() && width > 0.0) => {
             return Err(config_error(format!("{field}.max_opening"), format!("must be positive and finite, got {width}")))
         }
-        Some(width) => width,
-        None => {
-            if let Some(&joint) = finger_joints.iter().find(|&&j| model.joints[j].kind != JointKind::Prismatic) {
-                return Err(config_error(
-                    format!("{field}.max_opening"),
-                    format!(
-                        "missing: finger joint '{}' is not prismatic, so the opening cannot be derived from its limits; give it in metres",
-                        model.joints[joint].name
-                    ),
-                ));
-            }
-            closed.iter().zip(&open).map(|(c, o)| (o - c).abs()).sum()
-        }
+        Some(width) => Some(width),
+        // Prismatic fingers open by their strokes; revolute ones need the config's value.
+        None if finger_joints.iter().all(|&j| model.joints[j].kind == JointKind::Prismatic) => Some(closed.iter().zip(&open).map(|(c, o)| (o - c).abs()).sum()),
+        None => None,
     };
     let palm_depth = match config.palm_depth {
         Some(depth) if !(depth.is_finite() && depth >= 0.0) => {

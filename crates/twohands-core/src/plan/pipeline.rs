@@ -320,7 +320,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         else {
             return Ok(None);
         };
-        let open = gripper.max_opening;
+        let open = gripper.opening()?;
         let resting_start = ObjectState::Resting { pose: task.start, touchable_by: None };
         let touching_start = ObjectState::Resting { pose: task.start, touchable_by: Some(arm) };
         let resting_goal = ObjectState::Resting { pose: task.goal, touchable_by: None };
@@ -486,7 +486,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         else {
             return Ok(None);
         };
-        let (first_open, second_open) = (self.gripper(first)?.max_opening, self.gripper(second)?.max_opening);
+        let (first_open, second_open) = (self.gripper(first)?.opening()?, self.gripper(second)?.opening()?);
         let around =
             |other_q: &[f64], object: &ObjectState, support: Option<Support>| Some(Surroundings { other_q: other_q.to_vec(), object: object.clone(), support });
         let resting_start = ObjectState::Resting { pose: task.start, touchable_by: None };
