@@ -831,3 +831,12 @@ fn world_mesh_with_grid_agrees_with_its_boxes() {
     let hits = mesh_exact.iter().filter(|h| **h).count();
     assert!(hits > 300 && hits < count - 300, "{hits} of {count} in contact");
 }
+
+#[test]
+fn new_obstacles_keep_the_held_objects() {
+    let mut checker = checker();
+    checker.attach(ArmId::Right, "ball", Primitive::Sphere { radius: 0.01 }, Frame::from_translation([0.0, 0.0, 0.3]), 0.005).unwrap();
+    checker.set_obstacles(vec![]);
+    assert_eq!(checker.attached(ArmId::Right).map(|o| o.name.clone()), Some("ball".to_string()));
+    assert!(checker.attached(ArmId::Left).is_none());
+}

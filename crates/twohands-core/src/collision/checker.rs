@@ -148,8 +148,8 @@ impl CollisionChecker {
 
     /// Replaces the world's obstacles: a new scene, compiled anew, with the same held objects.
     pub fn set_obstacles(&mut self, obstacles: Vec<Obstacle>) {
-        *self = CollisionChecker::new(Arc::new(self.scene.with_obstacles(obstacles)));
         let held = std::mem::take(&mut self.held);
+        *self = CollisionChecker::new(Arc::new(self.scene.with_obstacles(obstacles)));
         self.held = held.recompiled(&self.kernel, self.scene.robot());
     }
 
