@@ -47,8 +47,9 @@ def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = Scen
     console.rule("pipeline")
     console.print(
         "[yellow]Built so far: robot model, kinematics, reachability map, task evaluation, handover pose selection, "
-        "collision checking, analytic and numeric IK, collision-free IK.[/] "
-        "Not yet built: grasp sampling (Algorithms 1 and 2), IK-BiRRT paths, time parameterisation, simulation."
+        "collision checking, analytic and numeric IK, collision-free IK, time parameterisation.[/] "
+        "In the core but not yet wired into a plan: grasp sets and Algorithm 2, IK-BiRRT, the dual-arm pipeline. "
+        "Not yet built: the plan output of this command, simulation."
     )
 
 
