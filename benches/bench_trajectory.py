@@ -17,7 +17,9 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import toppra
@@ -26,29 +28,10 @@ import twohands
 
 from timing import best_of
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from test_trajectory import BlendedPathForToppra  # noqa: E402
+
 toppra.setup_logging("WARNING")
-
-
-class BlendedPath(toppra.interpolator.AbstractGeometricPath):
-    def __init__(self, trajectory: twohands.Trajectory) -> None:
-        self.trajectory = trajectory
-
-    def __call__(self, path_positions, order: int = 0):
-        s = np.atleast_1d(np.asarray(path_positions, dtype=float))
-        values = self.trajectory.path_sample(s)[order]
-        return values[0] if np.ndim(path_positions) == 0 else values
-
-    @property
-    def dof(self) -> int:
-        return self.trajectory.joints
-
-    @property
-    def path_interval(self):
-        return np.array([0.0, self.trajectory.path_length])
-
-    @property
-    def waypoints(self):
-        return None
 
 
 def toppra_solve(path, velocity: np.ndarray, acceleration: np.ndarray, gridpoints: np.ndarray) -> float:
@@ -81,7 +64,7 @@ def main() -> None:
         ours.append(best_of(args.repeats, lambda: twohands.time_parameterize(waypoints, velocity, acceleration)))
         spline_path = toppra.SplineInterpolator(np.linspace(0.0, 1.0, args.waypoints), waypoints)
         spline.append(best_of(args.repeats, lambda: toppra_solve(spline_path, velocity, acceleration, None)))
-        blended, grid = BlendedPath(trajectory), np.linspace(0.0, trajectory.path_length, 3001)
+        blended, grid = BlendedPathForToppra(trajectory), np.linspace(0.0, trajectory.path_length, 3001)
         start = time.perf_counter()
         durations.append((trajectory.duration, toppra_solve(blended, velocity, acceleration, grid)))
         same.append(time.perf_counter() - start)

@@ -156,15 +156,23 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let mut rejections = GraspRejections::default();
         let world = self.world;
         let mut error = None;
-        let mut is_free = |grasp: &Grasp, q: &[f64]| match world.validity(arm, other_q, &state(grasp)) {
-            Ok(validity) => {
-                let mut workspace = validity.workspace();
-                validity.is_valid(&mut workspace, q)
+        // IK offers several solutions per grasp: one validity (and workspace) serves them all.
+        let mut current: Option<(usize, W::Validity, <W::Validity as MotionValidity>::Workspace)> = None;
+        let mut is_free = |grasp: &Grasp, q: &[f64]| {
+            if current.as_ref().map(|(id, ..)| *id) != Some(grasp.id) {
+                match world.validity(arm, other_q, &state(grasp)) {
+                    Ok(validity) => {
+                        let workspace = validity.workspace();
+                        current = Some((grasp.id, validity, workspace));
+                    }
+                    Err(e) => {
+                        error.get_or_insert(e);
+                        return false;
+                    }
+                }
             }
-            Err(e) => {
-                error.get_or_insert(e);
-                false
-            }
+            let (_, validity, workspace) = current.as_mut().expect("set just above");
+            validity.is_valid(workspace, q)
         };
         let found = sample_grasps(self.solvers[arm.index()], grasps, pose, &home(self.robot, arm), &self.settings.sampling, &mut is_free, &mut rejections);
         if let Some(error) = error {

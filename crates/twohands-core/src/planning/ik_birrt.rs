@@ -186,7 +186,7 @@ impl<V: MotionValidity> Search<'_, V> {
         if !self.validity.is_valid(&mut self.workspace, &self.scratch) || !self.validity.is_motion_valid(&mut self.workspace, tree.node(near), &self.scratch) {
             return Extension::Trapped;
         }
-        let added = tree.add(&self.scratch.clone(), Some(near));
+        let added = tree.add(&self.scratch, Some(near));
         if reached {
             Extension::Reached(added)
         } else {
@@ -256,8 +256,7 @@ pub fn ik_birrt<V: MotionValidity>(
             Extension::Reached(i) | Extension::Advanced(i) => Some(i),
         };
         if let Some(new) = new {
-            let target = a.node(new).to_vec();
-            if let Extension::Reached(joined) = search.connect(b, &target) {
+            if let Extension::Reached(joined) = search.connect(b, a.node(new)) {
                 stats.tree_nodes = start_tree.len() + goal_tree.len();
                 let (start_end, goal_end) = if start_first { (new, joined) } else { (joined, new) };
                 let mut path = start_tree.to_root(start_end);
