@@ -121,6 +121,13 @@ class Hold(_Strict):
     object_in_tcp: Pose
 
 
+class Segment(_Strict):
+    #: What the motion does, e.g. "left: approach".
+    name: str
+    t_start: float
+    t_end: float
+
+
 class Timing(_Strict):
     total_s: float
     stages: dict[str, float]
@@ -139,6 +146,8 @@ class Plan(_Strict):
     #: None for an infeasible task.
     trajectory: Optional[Trajectory] = None
     holds: list[Hold] = Field(default_factory=list)
+    #: The plan's motions in order, each arm's and gripper's, with their time spans.
+    segments: list[Segment] = Field(default_factory=list)
     timing: Timing
     #: Rejected options: stage → reason → count.
     report: dict[str, dict[str, int]] = Field(default_factory=dict)

@@ -24,7 +24,7 @@ use twohands_core::ik::{self, ArmTarget, CollisionFreeSettings, IkSettings, Rank
 use twohands_core::model::ArmId;
 use twohands_py_boundary::boundary;
 
-type MeshArrays<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>);
+pub(crate) type MeshArrays<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>);
 /// An obstacle as the Python wrapper passes it: name, shape kind, parameters, row-major pose, mesh.
 type ObstacleArguments<'py> = (String, String, Vec<f64>, Vec<f64>, Option<MeshArrays<'py>>);
 /// IK solutions: joint values, manipulability, distance to the seed.
@@ -49,7 +49,7 @@ fn triangle_mesh(vertices: &PyReadonlyArray2<'_, f64>, faces: &PyReadonlyArray2<
 
 /// A shape from the Python side: ("box", [sx, sy, sz]) full sizes, ("cylinder", [radius, length]),
 /// ("capsule", [radius, length]), ("sphere", [radius]) or ("mesh", [scale x, y, z] or [], mesh arrays).
-fn primitive(kind: &str, params: &[f64], mesh: Option<MeshArrays<'_>>, field: &str) -> PyResult<Primitive> {
+pub(crate) fn primitive(kind: &str, params: &[f64], mesh: Option<MeshArrays<'_>>, field: &str) -> PyResult<Primitive> {
     let need = |n: usize| {
         if params.len() == n {
             Ok(())
@@ -154,7 +154,7 @@ impl PyCollisionChecker {
         f(&checker, workspace)
     }
 
-    fn read(&self) -> PyResult<std::sync::RwLockReadGuard<'_, CollisionChecker>> {
+    pub(crate) fn read(&self) -> PyResult<std::sync::RwLockReadGuard<'_, CollisionChecker>> {
         locks::read(&self.inner, "collision checker")
     }
     fn write(&self) -> PyResult<std::sync::RwLockWriteGuard<'_, CollisionChecker>> {

@@ -7,6 +7,7 @@ mod errors;
 mod handover;
 mod ik;
 mod locks;
+mod planning;
 mod reach;
 mod robot;
 mod testing;
@@ -27,6 +28,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     handover::register(m)?;
     ik::register(m)?;
     trajectory::register(m)?;
+    planning::register(m)?;
     testing::register(m)?;
     Ok(())
 }

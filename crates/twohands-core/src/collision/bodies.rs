@@ -110,7 +110,8 @@ impl MovingBody {
 }
 
 /// An object held by a gripper: it moves with the TCP, may touch its own gripper, and
-/// collides with everything else, the other arm included.
+/// collides with everything else, the other arm included (but for the other gripper during the
+/// exchange, when `touchable_by_both_grippers`).
 #[derive(Clone)]
 pub struct AttachedObject {
     pub name: String,
@@ -122,6 +123,8 @@ pub struct AttachedObject {
     pub sphere_error: f64,
     /// The parry shape, and its pose in the TCP frame.
     pub parry: (SharedShape, Frame),
+    /// The other gripper may touch it too: it closes on the object or lets it go.
+    pub touchable_by_both_grippers: bool,
 }
 
 impl AttachedObject {
@@ -138,7 +141,20 @@ impl AttachedObject {
             parry: (parry, object_in_tcp.compose(&convention)),
             shape,
             object_in_tcp,
+            touchable_by_both_grippers: false,
         })
+    }
+
+    /// The object, touchable by both grippers (held in one hand while the other takes or
+    /// releases it).
+    pub fn shared_by_both_grippers(mut self) -> AttachedObject {
+        self.touchable_by_both_grippers = true;
+        self
+    }
+
+    /// Whether the object held by arm `holder` may touch a body of arm `arm`.
+    pub fn may_touch(&self, holder: usize, arm: usize, is_gripper: bool) -> bool {
+        is_gripper && (arm == holder || self.touchable_by_both_grippers)
     }
 
     /// How far the object reaches from the origin of `chain`'s last joint frame, where its

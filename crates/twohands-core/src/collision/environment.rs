@@ -6,6 +6,7 @@ use parry3d_f64::shape::SharedShape;
 use super::distance_grid::{cached_grid, DistanceGrid, DistanceGridSettings, PlacedMesh};
 use super::shapes::{parry_pose, Primitive};
 use crate::math::Frame;
+use crate::model::ArmId;
 use crate::Result;
 
 #[derive(Clone)]
@@ -24,11 +25,19 @@ pub struct Obstacle {
     pub upper: Vector3<f64>,
     /// For a mesh: a distance grid that proves most spheres clear without a mesh query.
     pub grid: Option<std::sync::Arc<DistanceGrid>>,
+    /// The arm whose gripper may touch this obstacle: the object resting while that gripper
+    /// closes on it or lets it go.
+    pub touchable_by: Option<ArmId>,
 }
 
 impl std::fmt::Debug for Obstacle {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Obstacle").field("name", &self.name).field("shape", &self.shape).field("pose", &self.pose).finish()
+        f.debug_struct("Obstacle")
+            .field("name", &self.name)
+            .field("shape", &self.shape)
+            .field("pose", &self.pose)
+            .field("touchable_by", &self.touchable_by)
+            .finish()
     }
 }
 
@@ -67,7 +76,14 @@ impl Obstacle {
             shape,
             pose,
             grid: None,
+            touchable_by: None,
         })
+    }
+
+    /// The obstacle, with `arm`'s gripper allowed to touch it.
+    pub fn touchable_by_gripper(mut self, arm: ArmId) -> Obstacle {
+        self.touchable_by = Some(arm);
+        self
     }
 
     /// The obstacle with a distance grid where it is a mesh (built once per mesh and settings in
@@ -76,6 +92,12 @@ impl Obstacle {
         let placed = PlacedMesh { shape: &self.shape, pose: &self.pose, parry: &self.parry, parry_pose: &self.parry_pose };
         self.grid = cached_grid(placed, settings);
         self
+    }
+
+    /// Whether this obstacle and `other` touch (exactly, a shape inside a solid mesh included).
+    pub fn touches(&self, other: &Obstacle) -> bool {
+        let apart = (0..3).any(|k| self.lower[k] > other.upper[k] || other.lower[k] > self.upper[k]);
+        !apart && super::contact::shapes_touch(&self.parry_pose, &self.parry, &other.parry_pose, &other.parry)
     }
 
     /// Whether the world box [lower, upper] overlaps this obstacle's bounds.

@@ -189,7 +189,8 @@ impl CollisionChecker {
             if !in_scope(m) {
                 continue;
             }
-            for (o, obstacle) in self.scene().obstacles().iter().enumerate() {
+            for &o in self.scene().obstacle_checks(index) {
+                let obstacle = &self.scene().obstacles()[o];
                 // Bit (count − 1 − o) of the arm's mask: the obstacle overlaps the arm's bounds.
                 if !scope.world || (count <= 64 && (near[m.arm] >> (count - 1 - o)) & 1 == 0) {
                     continue;
@@ -265,7 +266,7 @@ impl CollisionChecker {
         }
         for (index, m) in self.scene().moving().iter().enumerate() {
             let body = &self.scene().bodies()[m.body];
-            if m.arm == arm && body.is_gripper {
+            if object.may_touch(arm, m.arm, body.is_gripper) {
                 continue;
             }
             let (c, r) = data.bounds[index];
@@ -303,8 +304,8 @@ impl CollisionChecker {
         let exact = mode == CheckMode::Exact;
         let mut out = Vec::new();
         for (index, m) in self.scene().moving().iter().enumerate() {
-            for (o, obstacle) in self.scene().obstacles().iter().enumerate() {
-                if self.body_obstacle_collides(data, m, index, obstacle, exact) {
+            for &o in self.scene().obstacle_checks(index) {
+                if self.body_obstacle_collides(data, m, index, &self.scene().obstacles()[o], exact) {
                     out.push((Part::Body(m.body), Part::Obstacle(o)));
                 }
             }
@@ -374,7 +375,7 @@ impl CollisionChecker {
             }
         }
         for (index, m) in self.scene().moving().iter().enumerate() {
-            if m.arm == arm && self.scene().bodies()[m.body].is_gripper {
+            if self.held().by_index(arm).is_some_and(|object| object.may_touch(arm, m.arm, self.scene().bodies()[m.body].is_gripper)) {
                 continue;
             }
             let anchor = self.link_pose(data, m);
@@ -423,8 +424,8 @@ impl CollisionChecker {
                     })
                     .fold(f64::INFINITY, f64::min)
             };
-            for (o, obstacle) in self.scene().obstacles().iter().enumerate() {
-                pairs.push((lower(obstacle), Pair::Obstacle(index, o)));
+            for &o in self.scene().obstacle_checks(index) {
+                pairs.push((lower(&self.scene().obstacles()[o]), Pair::Obstacle(index, o)));
             }
             for &s in self.scene().static_checks(index) {
                 pairs.push((lower(&self.scene().static_parts()[s].1), Pair::Static(index, s)));

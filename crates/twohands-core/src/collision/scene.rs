@@ -37,6 +37,9 @@ pub struct CollisionScene {
     pair_table_of: Vec<Option<usize>>,
     /// Per moving body: the static parts it is checked against.
     static_checks: Vec<Vec<usize>>,
+    /// Per moving body: the world obstacles it is checked against (all but those its gripper may
+    /// touch).
+    obstacle_checks: Vec<Vec<usize>>,
     /// Per moving body: its group, arm × [`GROUPS_PER_ARM`] + stage.
     group_of: Vec<usize>,
     /// Per joint (left arm, then right): the values a check takes (see
@@ -117,6 +120,7 @@ impl CollisionScene {
             bodies,
             acm,
             obstacles: Vec::new(),
+            obstacle_checks: vec![Vec::new(); moving.len()],
             static_parts,
             moving,
             spheres,
@@ -129,8 +133,16 @@ impl CollisionScene {
     /// ([`DistanceGridSettings::world`], built once per mesh in a process), which clear most
     /// sphere tests against them without a mesh query.
     pub fn with_obstacles(&self, obstacles: Vec<Obstacle>) -> CollisionScene {
-        let obstacles = obstacles.into_iter().map(|o| if o.grid.is_none() { o.with_grid(&DistanceGridSettings::world()) } else { o }).collect();
-        CollisionScene { obstacles, ..self.clone() }
+        let obstacles: Vec<Obstacle> = obstacles.into_iter().map(|o| if o.grid.is_none() { o.with_grid(&DistanceGridSettings::world()) } else { o }).collect();
+        let obstacle_checks = self
+            .moving
+            .iter()
+            .map(|m| {
+                let gripper = self.bodies[m.body].is_gripper.then_some(ArmId::BOTH[m.arm]);
+                (0..obstacles.len()).filter(|&o| gripper.is_none() || obstacles[o].touchable_by != gripper).collect()
+            })
+            .collect();
+        CollisionScene { obstacles, obstacle_checks, ..self.clone() }
     }
 
     /// The same robot narrowed to `arm` against itself and the torso (what
@@ -138,7 +150,7 @@ impl CollisionScene {
     pub fn narrowed_to_arm_self(&self, arm: ArmId) -> CollisionScene {
         let in_scope = |m: &MovingBody| m.arm == arm.index();
         let kept: Vec<bool> = self.self_pairs.iter().map(|&(a, b)| in_scope(&self.moving[a]) && in_scope(&self.moving[b])).collect();
-        let mut narrowed = CollisionScene { obstacles: Vec::new(), ..self.clone() };
+        let mut narrowed = CollisionScene { obstacles: Vec::new(), obstacle_checks: vec![Vec::new(); self.moving.len()], ..self.clone() };
         narrowed.self_pairs = self.self_pairs.iter().zip(&kept).filter(|(_, &keep)| keep).map(|(&pair, _)| pair).collect();
         narrowed.pair_table_of = self.pair_table_of.iter().zip(&kept).filter(|(_, &keep)| keep).map(|(&table, _)| table).collect();
         for (checks, m) in narrowed.static_checks.iter_mut().zip(&self.moving) {
@@ -216,6 +228,12 @@ impl CollisionScene {
     /// The clearance table of checked pair `pair`, if it has one.
     pub fn pair_table_of(&self, pair: usize) -> Option<usize> {
         self.pair_table_of[pair]
+    }
+
+    /// The world obstacles that moving body `index` is checked against (indices into
+    /// [`CollisionScene::obstacles`]): all but those its gripper may touch.
+    pub fn obstacle_checks(&self, index: usize) -> &[usize] {
+        &self.obstacle_checks[index]
     }
 
     /// The static parts moving body `index` is checked against (indices into

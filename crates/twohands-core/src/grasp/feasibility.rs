@@ -39,11 +39,15 @@ impl GraspRejections {
 pub struct GraspSampling {
     /// Distinct collision-free IK solutions gathered per grasp before the best is kept.
     pub solutions_per_grasp: usize,
+    /// IK solutions checked per grasp before it counts as colliding: a redundant arm offers
+    /// hundreds along its self-motion, nearest the seed first, and a grasp whose first few dozen
+    /// all collide is rarely worth the rest.
+    pub max_checked_solutions: usize,
 }
 
 impl Default for GraspSampling {
     fn default() -> Self {
-        Self { solutions_per_grasp: 3 }
+        Self { solutions_per_grasp: 3, max_checked_solutions: 48 }
     }
 }
 
@@ -77,7 +81,8 @@ pub fn sample_grasps(
             if is_free(grasp, q) {
                 found.push(q.to_vec());
             }
-            found.len() >= wanted
+            // Accepting ends the search; what was found is in `found`.
+            found.len() >= wanted || offered >= sampling.max_checked_solutions.max(1)
         };
         // The outcome itself does not matter: `found` holds what was accepted, and `offered`
         // tells an unreachable grasp from a colliding one.

@@ -4,12 +4,18 @@
 
 mod motion_plan;
 mod pipeline;
+mod planner;
 mod report;
+mod scene_world;
+mod task_prior;
 mod timing;
 mod world;
 
 pub use motion_plan::{HoldSpan, Motion, MotionPlan, Segment, Support, Surroundings, UsedGrasp};
 pub use pipeline::{plan_motion, PipelineOutcome, PipelineSettings, TaskInput};
+pub use planner::{plan_task, PlannedTask, PlannerSettings};
 pub use report::Report;
+pub use scene_world::{SceneWorld, SceneWorldSettings};
+pub use task_prior::{task_prior, Task, TaskPrior};
 pub use timing::{time_motion_plan, HoldInterval, PlanTrajectory, TimingSettings};
 pub use world::{ObjectState, PlanningWorld};

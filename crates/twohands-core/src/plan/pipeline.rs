@@ -18,7 +18,9 @@ use super::motion_plan::{HoldSpan, Motion, MotionPlan, Segment, Support, Surroun
 use super::report::Report;
 use super::world::{ObjectState, PlanningWorld};
 use crate::collision::Primitive;
-use crate::grasp::{grasp_set, intersect_by_goal_manipulability, sample_grasps, Grasp, GraspPair, GraspRejections, GraspSampling, GraspSetSettings};
+use crate::grasp::{
+    grasp_set, intersect_by_goal_manipulability, sample_grasps, Grasp, GraspPair, GraspRejections, GraspSampling, GraspSetSettings, GraspSolution,
+};
 use crate::ik::IkSolver;
 use crate::math::Frame;
 use crate::model::{ArmId, Gripper, Robot};
@@ -36,10 +38,17 @@ pub struct PipelineSettings {
     pub cartesian: CartesianSettings,
     /// How far the object is lifted off its support, and lowered onto it [m].
     pub lift_distance: f64,
-    /// Handover candidates tried, best first.
+    /// Handover poses tried, best first.
     pub max_handover_candidates: usize,
+    /// Turns of the object about the vertical tried at each handover position, as offsets from the
+    /// rotation interpolated between start and goal [rad], in order (the first is usually 0). The
+    /// paper fixes the rotation; a turn there changes where each hand's grasp sits around the
+    /// object, and is often what lets both hands in.
+    pub handover_turns: Vec<f64>,
     /// Grasps tried per stage before giving up on a candidate.
     pub max_grasp_attempts: usize,
+    /// Wall-clock limit of the whole plan [s]: each path search gets what is left.
+    pub time_limit: f64,
 }
 
 impl Default for PipelineSettings {
@@ -52,7 +61,9 @@ impl Default for PipelineSettings {
             cartesian: CartesianSettings::default(),
             lift_distance: 0.05,
             max_handover_candidates: 5,
+            handover_turns: [0.0, -90.0, 90.0, 180.0, -45.0, 45.0, -135.0, 135.0].iter().map(|d: &f64| d.to_radians()).collect(),
             max_grasp_attempts: 6,
+            time_limit: 10.0,
         }
     }
 }
@@ -94,6 +105,9 @@ struct Pipeline<'a, W: PlanningWorld> {
     stage_seconds: Vec<(String, f64)>,
     /// Seeds each planner call differently but reproducibly.
     calls: u64,
+    deadline: Instant,
+    /// SampleGrasps at the start and the goal, per arm: the same for every option tried.
+    ends_cache: std::collections::HashMap<(ArmId, FixedEnd), Vec<GraspSolution>>,
 }
 
 fn home(robot: &Robot, arm: ArmId) -> Vec<f64> {
@@ -118,6 +132,22 @@ struct PoseOfTask<'s> {
     object: &'s dyn Fn(&Grasp) -> ObjectState,
 }
 
+/// The ends of the task, where the object rests and the other arm stands at home.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum FixedEnd {
+    Start,
+    Goal,
+}
+
+impl FixedEnd {
+    fn name(self) -> &'static str {
+        match self {
+            FixedEnd::Start => "start",
+            FixedEnd::Goal => "goal",
+        }
+    }
+}
+
 /// A grasp taken by an arm at an object pose.
 struct GraspAt<'g> {
     grasp: &'g Grasp,
@@ -131,6 +161,14 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let out = f(self);
         self.stage_seconds.push((stage.to_string(), began.elapsed().as_secs_f64()));
         out
+    }
+
+    fn seconds_left(&self) -> f64 {
+        self.deadline.saturating_duration_since(Instant::now()).as_secs_f64()
+    }
+
+    fn out_of_time(&self) -> bool {
+        self.seconds_left() <= 0.0
     }
 
     fn gripper(&self, arm: ArmId) -> Result<&'a Gripper> {
@@ -152,18 +190,20 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         pose: &Frame,
         other_q: &[f64],
         state: &dyn Fn(&Grasp) -> ObjectState,
-    ) -> Result<Vec<crate::grasp::GraspSolution>> {
+    ) -> Result<Vec<GraspSolution>> {
         let mut rejections = GraspRejections::default();
         let world = self.world;
         let mut error = None;
-        // IK offers several solutions per grasp: one validity (and workspace) serves them all.
-        let mut current: Option<(usize, W::Validity, <W::Validity as MotionValidity>::Workspace)> = None;
+        // One validity (and workspace) serves every IK solution of a grasp, and every grasp that
+        // leaves the object in the same state.
+        let mut current: Option<(ObjectState, W::Validity, <W::Validity as MotionValidity>::Workspace)> = None;
         let mut is_free = |grasp: &Grasp, q: &[f64]| {
-            if current.as_ref().map(|(id, ..)| *id) != Some(grasp.id) {
-                match world.validity(arm, other_q, &state(grasp)) {
+            let wanted = state(grasp);
+            if current.as_ref().map(|(s, ..)| s) != Some(&wanted) {
+                match world.validity(arm, other_q, &wanted) {
                     Ok(validity) => {
                         let workspace = validity.workspace();
-                        current = Some((grasp.id, validity, workspace));
+                        current = Some((wanted, validity, workspace));
                     }
                     Err(e) => {
                         error.get_or_insert(e);
@@ -182,24 +222,49 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         Ok(found)
     }
 
-    /// Algorithm 2 for `arm` between two object poses, each with its own state.
-    fn generate(&mut self, stage: &str, arm: ArmId, grasps: &[Grasp], first: PoseOfTask, second: PoseOfTask) -> Result<Vec<GraspPair>> {
-        let at_first = self.sample(&format!("{stage} (first pose)"), arm, grasps, first.pose, first.other_q, first.object)?;
-        if at_first.is_empty() {
+    /// SampleGrasps at the start or the goal, which stay the same across the options tried (the
+    /// other arm stands at home there): sampled once per arm and end.
+    fn sampled_at_end(&mut self, arm: ArmId, end: FixedEnd, grasps: &[Grasp], at: PoseOfTask) -> Result<Vec<GraspSolution>> {
+        if let Some(found) = self.ends_cache.get(&(arm, end)) {
+            return Ok(found.clone());
+        }
+        let found = self.sample(&format!("{arm} grasps at the {}", end.name()), arm, grasps, at.pose, at.other_q, at.object)?;
+        self.ends_cache.insert((arm, end), found.clone());
+        Ok(found)
+    }
+
+    /// Algorithm 2 for `arm` between the start or the goal (`fixed`, sampled once) and another pose
+    /// (`other`, named), sorted by the manipulability at the later of the two poses.
+    fn generate(&mut self, arm: ArmId, grasps: &[Grasp], fixed: (FixedEnd, PoseOfTask), other: (&str, PoseOfTask)) -> Result<Vec<GraspPair>> {
+        let at_fixed = self.sampled_at_end(arm, fixed.0, grasps, fixed.1)?;
+        if at_fixed.is_empty() {
             return Ok(Vec::new());
         }
-        // Only grasps valid at the first pose matter at the second.
-        let kept: Vec<Grasp> = at_first.iter().map(|s| grasps[s.grasp].clone()).collect();
-        let at_second = self.sample(&format!("{stage} (second pose)"), arm, &kept, second.pose, second.other_q, second.object)?;
-        Ok(intersect_by_goal_manipulability(at_first, at_second))
+        // Only grasps valid at the fixed end matter at the other pose.
+        let kept: Vec<Grasp> = at_fixed.iter().map(|s| grasps[s.grasp].clone()).collect();
+        let (label, at) = other;
+        let at_other = self.sample(&format!("{arm} grasps at the {label}"), arm, &kept, at.pose, at.other_q, at.object)?;
+        Ok(match fixed.0 {
+            FixedEnd::Start => intersect_by_goal_manipulability(at_fixed, at_other),
+            FixedEnd::Goal => intersect_by_goal_manipulability(at_other, at_fixed),
+        })
     }
 
     /// A shortcut IK-BiRRT path of `arm` from `from` to one of `goals`.
     fn connect(&mut self, stage: &str, arm: ArmId, from: &[f64], goals: Vec<Vec<f64>>, other_q: &[f64], object: &ObjectState) -> Result<Option<Vec<Vec<f64>>>> {
+        let left = self.seconds_left();
+        if left <= 0.0 {
+            self.report.count(stage, "time limit reached", 1);
+            return Ok(None);
+        }
         let validity = self.world.validity(arm, other_q, object)?;
         let space = self.space(arm);
         self.calls += 1;
-        let birrt = IkBiRrtSettings { seed: self.settings.birrt.seed ^ self.calls.wrapping_mul(0x9E37_79B9_7F4A_7C15), ..self.settings.birrt.clone() };
+        let birrt = IkBiRrtSettings {
+            seed: self.settings.birrt.seed ^ self.calls.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            time_limit: self.settings.birrt.time_limit.min(left),
+            ..self.settings.birrt.clone()
+        };
         let mut stats = PlannerStats::default();
         match ik_birrt(&space, &validity, from, &mut GoalConfigurations::new(goals), &birrt, &mut stats)? {
             Ok(mut path) => {
@@ -268,17 +333,18 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let (start, goal) = (task.start, task.goal);
         let at_start = move |_: &Grasp| ObjectState::Resting { pose: start, touchable_by: Some(arm) };
         let at_goal = move |_: &Grasp| ObjectState::Resting { pose: goal, touchable_by: Some(arm) };
-        let stage = format!("{arm} grasps, one arm");
-        let pairs = self.timed(&stage, |p| {
+        let pairs = self.timed(&format!("{arm} grasps, one arm"), |p| {
             p.generate(
-                &stage,
                 arm,
                 &grasps,
-                PoseOfTask { pose: &start, other_q: &other_home, object: &at_start },
-                PoseOfTask { pose: &goal, other_q: &other_home, object: &at_goal },
+                (FixedEnd::Start, PoseOfTask { pose: &start, other_q: &other_home, object: &at_start }),
+                ("goal", PoseOfTask { pose: &goal, other_q: &other_home, object: &at_goal }),
             )
         })?;
         for pair in pairs.iter().take(self.settings.max_grasp_attempts) {
+            if self.out_of_time() {
+                break;
+            }
             let grasp = &grasps[pair.grasp];
             if let Some(plan) = self.timed(&format!("{arm} paths, one arm"), |p| p.single_arm_paths(arm, grasp, pair, task, gripper))? {
                 return Ok(Some(plan));
@@ -290,10 +356,10 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
     fn single_arm_paths(&mut self, arm: ArmId, grasp: &Grasp, pair: &GraspPair, task: &TaskInput, gripper: &Gripper) -> Result<Option<MotionPlan>> {
         let other_q = home(self.robot, arm.other());
         let home_q = home(self.robot, arm);
-        let stage = format!("{arm} paths");
+
         let held = ObjectState::Held { by: arm, object_in_tcp: grasp.object_in_tcp(), also_by: None };
         let Some(pick) = self.approach(
-            &stage,
+            &format!("{arm} approach at the start"),
             arm,
             GraspAt { grasp, q: &pair.at_start.q, pose: &task.start },
             &other_q,
@@ -302,23 +368,43 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         else {
             return Ok(None);
         };
-        let Some(lift) = self.lift(&stage, arm, GraspAt { grasp, q: &pair.at_start.q, pose: &task.start }, &other_q)? else { return Ok(None) };
-        let Some(mut lower) = self.lift(&stage, arm, GraspAt { grasp, q: &pair.at_goal.q, pose: &task.goal }, &other_q)? else { return Ok(None) };
+        let Some(lift) = self.lift(&format!("{arm} lift at the start"), arm, GraspAt { grasp, q: &pair.at_start.q, pose: &task.start }, &other_q)? else {
+            return Ok(None);
+        };
+        let Some(mut lower) = self.lift(&format!("{arm} place at the goal"), arm, GraspAt { grasp, q: &pair.at_goal.q, pose: &task.goal }, &other_q)? else {
+            return Ok(None);
+        };
         lower.reverse();
-        let Some(transit) =
-            self.connect(&stage, arm, &home_q, vec![pick.path[0].clone()], &other_q, &ObjectState::Resting { pose: task.start, touchable_by: None })?
+        let Some(transit) = self.connect(
+            &format!("{arm} path to the pregrasp"),
+            arm,
+            &home_q,
+            vec![pick.path[0].clone()],
+            &other_q,
+            &ObjectState::Resting { pose: task.start, touchable_by: None },
+        )?
         else {
             return Ok(None);
         };
-        let Some(carry) = self.connect(&stage, arm, lift.last().expect("a line has states"), vec![lower[0].clone()], &other_q, &held)? else { return Ok(None) };
+        let Some(carry) =
+            self.connect(&format!("{arm} carry to the goal"), arm, lift.last().expect("a line has states"), vec![lower[0].clone()], &other_q, &held)?
+        else {
+            return Ok(None);
+        };
         let retreat_pose = grasp.retreat_pose(&task.goal);
-        let Some(retreat) =
-            self.line(&stage, arm, &pair.at_goal.q, &retreat_pose, &other_q, &ObjectState::Resting { pose: task.goal, touchable_by: Some(arm) })?
+        let Some(retreat) = self.line(
+            &format!("{arm} retreat at the goal"),
+            arm,
+            &pair.at_goal.q,
+            &retreat_pose,
+            &other_q,
+            &ObjectState::Resting { pose: task.goal, touchable_by: Some(arm) },
+        )?
         else {
             return Ok(None);
         };
         let Some(back) = self.connect(
-            &stage,
+            &format!("{arm} path home"),
             arm,
             retreat.last().expect("a line has states"),
             vec![home_q],
@@ -361,34 +447,36 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let (first_home, second_home) = (home(self.robot, first), home(self.robot, second));
         let at_start = move |_: &Grasp| ObjectState::Resting { pose: start, touchable_by: Some(first) };
         let held_by_first = move |g: &Grasp| ObjectState::Held { by: first, object_in_tcp: g.object_in_tcp(), also_by: None };
-        let stage = format!("{first} grasps, start to handover");
-        let first_pairs = self.timed(&stage, |p| {
+        let first_pairs = self.timed(&format!("{first} grasps, start to handover"), |p| {
             p.generate(
-                &stage,
                 first,
                 &first_grasps,
-                PoseOfTask { pose: &start, other_q: &second_home, object: &at_start },
-                PoseOfTask { pose: &handover, other_q: &second_home, object: &held_by_first },
+                (FixedEnd::Start, PoseOfTask { pose: &start, other_q: &second_home, object: &at_start }),
+                ("handover", PoseOfTask { pose: &handover, other_q: &second_home, object: &held_by_first }),
             )
         })?;
         for x in first_pairs.iter().take(self.settings.max_grasp_attempts) {
+            if self.out_of_time() {
+                break;
+            }
             // Simulate(x, A_s, T_h): the first arm holds the object at the handover.
             let first_grasp = first_grasps[x.grasp].clone();
             let first_at_handover = x.at_goal.q.clone();
             let object_in_first = first_grasp.object_in_tcp();
             let shared = move |_: &Grasp| ObjectState::Held { by: first, object_in_tcp: object_in_first, also_by: Some(second) };
             let at_goal = move |_: &Grasp| ObjectState::Resting { pose: goal, touchable_by: Some(second) };
-            let stage = format!("{second} grasps, handover to goal");
-            let second_pairs = self.timed(&stage, |p| {
+            let second_pairs = self.timed(&format!("{second} grasps, handover to goal"), |p| {
                 p.generate(
-                    &stage,
                     second,
                     &second_grasps,
-                    PoseOfTask { pose: &handover, other_q: &first_at_handover, object: &shared },
-                    PoseOfTask { pose: &goal, other_q: &first_home, object: &at_goal },
+                    (FixedEnd::Goal, PoseOfTask { pose: &goal, other_q: &first_home, object: &at_goal }),
+                    ("handover", PoseOfTask { pose: &handover, other_q: &first_at_handover, object: &shared }),
                 )
             })?;
             for y in second_pairs.iter().take(self.settings.max_grasp_attempts) {
+                if self.out_of_time() {
+                    break;
+                }
                 let second_grasp = second_grasps[y.grasp].clone();
                 let plan = self.timed(&format!("paths, {first} to {second}"), |p| {
                     p.handover_paths(first, second, (&first_grasp, x), (&second_grasp, y), &handover, task)
@@ -420,12 +508,12 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         task: &TaskInput,
     ) -> Result<Option<MotionPlan>> {
         let (first_home, second_home) = (home(self.robot, first), home(self.robot, second));
-        let stage = "handover paths";
+
         let first_holds = ObjectState::Held { by: first, object_in_tcp: first_grasp.object_in_tcp(), also_by: None };
         let second_holds = ObjectState::Held { by: second, object_in_tcp: second_grasp.object_in_tcp(), also_by: None };
         // The first arm: pick at the start and carry to the handover, the second arm at home.
         let Some(pick) = self.approach(
-            stage,
+            &format!("{first} approach at the start"),
             first,
             GraspAt { grasp: first_grasp, q: &x.at_start.q, pose: &task.start },
             &second_home,
@@ -434,46 +522,90 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         else {
             return Ok(None);
         };
-        let Some(lift) = self.lift(stage, first, GraspAt { grasp: first_grasp, q: &x.at_start.q, pose: &task.start }, &second_home)? else { return Ok(None) };
-        let Some(transit) =
-            self.connect(stage, first, &first_home, vec![pick.path[0].clone()], &second_home, &ObjectState::Resting { pose: task.start, touchable_by: None })?
+        let Some(lift) =
+            self.lift(&format!("{first} lift at the start"), first, GraspAt { grasp: first_grasp, q: &x.at_start.q, pose: &task.start }, &second_home)?
+        else {
+            return Ok(None);
+        };
+        let Some(transit) = self.connect(
+            &format!("{first} path to the pregrasp"),
+            first,
+            &first_home,
+            vec![pick.path[0].clone()],
+            &second_home,
+            &ObjectState::Resting { pose: task.start, touchable_by: None },
+        )?
         else {
             return Ok(None);
         };
         let first_at_handover = x.at_goal.q.clone();
-        let Some(carry) = self.connect(stage, first, lift.last().expect("a line has states"), vec![first_at_handover.clone()], &second_home, &first_holds)?
+        let Some(carry) = self.connect(
+            &format!("{first} carry to the handover"),
+            first,
+            lift.last().expect("a line has states"),
+            vec![first_at_handover.clone()],
+            &second_home,
+            &first_holds,
+        )?
         else {
             return Ok(None);
         };
         // The second arm takes it at the handover, the first arm holding still.
         let shared_by_first = ObjectState::Held { by: first, object_in_tcp: first_grasp.object_in_tcp(), also_by: Some(second) };
-        let Some(take) =
-            self.approach(stage, second, GraspAt { grasp: second_grasp, q: &y.at_start.q, pose: handover }, &first_at_handover, &shared_by_first)?
+        let Some(take) = self.approach(
+            &format!("{second} approach at the handover"),
+            second,
+            GraspAt { grasp: second_grasp, q: &y.at_start.q, pose: handover },
+            &first_at_handover,
+            &shared_by_first,
+        )?
         else {
             return Ok(None);
         };
-        let Some(second_transit) = self.connect(stage, second, &second_home, vec![take.path[0].clone()], &first_at_handover, &first_holds)? else {
+        let Some(second_transit) =
+            self.connect(&format!("{second} path to the handover"), second, &second_home, vec![take.path[0].clone()], &first_at_handover, &first_holds)?
+        else {
             return Ok(None);
         };
         // The first arm lets go and withdraws, the second holding still.
         let second_at_handover = y.at_start.q.clone();
         let shared_by_second = ObjectState::Held { by: second, object_in_tcp: second_grasp.object_in_tcp(), also_by: Some(first) };
-        let Some(release) = self.line(stage, first, &first_at_handover, &first_grasp.retreat_pose(handover), &second_at_handover, &shared_by_second)? else {
+        let Some(release) = self.line(
+            &format!("{first} retreat at the handover"),
+            first,
+            &first_at_handover,
+            &first_grasp.retreat_pose(handover),
+            &second_at_handover,
+            &shared_by_second,
+        )?
+        else {
             return Ok(None);
         };
-        let Some(first_back) =
-            self.connect(stage, first, release.last().expect("a line has states"), vec![first_home.clone()], &second_at_handover, &second_holds)?
+        let Some(first_back) = self.connect(
+            &format!("{first} path home"),
+            first,
+            release.last().expect("a line has states"),
+            vec![first_home.clone()],
+            &second_at_handover,
+            &second_holds,
+        )?
         else {
             return Ok(None);
         };
         // The second arm carries it to the goal and places it, the first arm at home.
-        let Some(mut lower) = self.lift(stage, second, GraspAt { grasp: second_grasp, q: &y.at_goal.q, pose: &task.goal }, &first_home)? else {
+        let Some(mut lower) =
+            self.lift(&format!("{second} place at the goal"), second, GraspAt { grasp: second_grasp, q: &y.at_goal.q, pose: &task.goal }, &first_home)?
+        else {
             return Ok(None);
         };
         lower.reverse();
-        let Some(second_carry) = self.connect(stage, second, &second_at_handover, vec![lower[0].clone()], &first_home, &second_holds)? else { return Ok(None) };
+        let Some(second_carry) =
+            self.connect(&format!("{second} carry to the goal"), second, &second_at_handover, vec![lower[0].clone()], &first_home, &second_holds)?
+        else {
+            return Ok(None);
+        };
         let Some(retreat) = self.line(
-            stage,
+            &format!("{second} retreat at the goal"),
             second,
             &y.at_goal.q,
             &second_grasp.retreat_pose(&task.goal),
@@ -484,7 +616,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             return Ok(None);
         };
         let Some(second_back) = self.connect(
-            stage,
+            &format!("{second} path home"),
             second,
             retreat.last().expect("a line has states"),
             vec![second_home.clone()],
@@ -540,11 +672,27 @@ pub fn plan_motion<W: PlanningWorld>(
     settings.grasps.validate()?;
     settings.birrt.validate()?;
     settings.cartesian.validate()?;
+    if let Some(turn) = settings.handover_turns.iter().find(|t| !t.is_finite()) {
+        return Err(Error::invalid("planner.handover_turns", format!("must be finite angles [rad], got {turn}")));
+    }
+    if !(settings.time_limit.is_finite() && settings.time_limit > 0.0) {
+        return Err(Error::invalid("planner.time_limit", format!("must be positive and finite (seconds), got {}", settings.time_limit)));
+    }
     if !(settings.lift_distance.is_finite() && settings.lift_distance >= 0.0) {
         return Err(Error::invalid("planner.lift_distance", format!("must be non-negative and finite, got {}", settings.lift_distance)));
     }
     task.object.validate("object")?;
-    let mut pipeline = Pipeline { robot, solvers, world, settings, report: Report::default(), stage_seconds: Vec::new(), calls: 0 };
+    let mut pipeline = Pipeline {
+        robot,
+        solvers,
+        world,
+        settings,
+        report: Report::default(),
+        stage_seconds: Vec::new(),
+        calls: 0,
+        deadline: Instant::now() + std::time::Duration::from_secs_f64(settings.time_limit),
+        ends_cache: Default::default(),
+    };
     let infeasible = |pipeline: Pipeline<W>, reason: String| PipelineOutcome {
         motion: None,
         strategy: "infeasible".into(),
@@ -559,6 +707,9 @@ pub fn plan_motion<W: PlanningWorld>(
         }
     }
     for &arm in &task.single_arm {
+        if pipeline.out_of_time() {
+            break;
+        }
         if let Some(motion) = pipeline.single_arm(arm, task)? {
             return Ok(PipelineOutcome {
                 motion: Some(motion),
@@ -570,14 +721,24 @@ pub fn plan_motion<W: PlanningWorld>(
             });
         }
     }
+    let turns = if settings.handover_turns.is_empty() { vec![0.0] } else { settings.handover_turns.clone() };
     for &(first, second) in &task.handover_directions {
-        for (pose, manipulability) in task.handovers.iter().take(settings.max_handover_candidates) {
-            if let Some(motion) = pipeline.handover(first, second, pose, task)? {
+        for ((interpolated, manipulability), &turn) in
+            task.handovers.iter().take(settings.max_handover_candidates).flat_map(|c| turns.iter().map(move |t| (c, t)))
+        {
+            if pipeline.out_of_time() {
+                break;
+            }
+            let pose = Frame::new(
+                nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), turn).into_inner() * interpolated.rotation,
+                interpolated.translation,
+            );
+            if let Some(motion) = pipeline.handover(first, second, &pose, task)? {
                 return Ok(PipelineOutcome {
                     motion: Some(motion),
                     strategy: format!("handover_{first}_to_{second}"),
                     reason: format!("the {first} arm picks the object and hands it to the {second} arm"),
-                    handover: Some((*pose, *manipulability)),
+                    handover: Some((pose, *manipulability)),
                     report: pipeline.report,
                     stage_seconds: pipeline.stage_seconds,
                 });
@@ -586,6 +747,8 @@ pub fn plan_motion<W: PlanningWorld>(
     }
     let reason = if task.single_arm.is_empty() && task.handover_directions.is_empty() {
         "the reachability map puts no arm near the start, or none near the goal".to_string()
+    } else if pipeline.out_of_time() {
+        format!("the time limit of {} s ran out: {}", settings.time_limit, pipeline.report.summary())
     } else {
         format!("every option was rejected: {}", pipeline.report.summary())
     };

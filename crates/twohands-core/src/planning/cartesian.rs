@@ -83,11 +83,23 @@ pub fn cartesian_line<V: MotionValidity>(
     for (i, pose) in poses.iter().enumerate().skip(1) {
         let fraction_permille = (1000 * i / count) as u32;
         let previous = path.last().expect("the path starts with `start`").clone();
-        let mut accept = |q: &[f64]| q.iter().zip(&previous).all(|(a, b)| (a - b).abs() <= settings.max_joint_step);
-        if solver.solve_into(&mut ik_workspace, pose, &previous, i as u64, &mut accept, &mut q_out).is_err() {
-            return Ok(Err(CartesianFailure::NoIk { fraction_permille }));
+        // A redundant arm has a self-motion at each pose: the solver looks along it, nearest the
+        // previous configuration first, for one that is near enough and valid.
+        let (mut near, mut valid_near) = (false, false);
+        let mut accept = |q: &[f64]| {
+            if !q.iter().zip(&previous).all(|(a, b)| (a - b).abs() <= settings.max_joint_step) {
+                return false;
+            }
+            near = true;
+            let valid = validity.is_valid(workspace, q);
+            valid_near |= valid;
+            valid
+        };
+        let solved = solver.solve_into(&mut ik_workspace, pose, &previous, i as u64, &mut accept, &mut q_out).is_ok();
+        if !solved {
+            return Ok(Err(if near && !valid_near { CartesianFailure::Collision { fraction_permille } } else { CartesianFailure::NoIk { fraction_permille } }));
         }
-        if !validity.is_valid(workspace, &q_out) || !validity.is_motion_valid(workspace, &previous, &q_out) {
+        if !validity.is_motion_valid(workspace, &previous, &q_out) {
             return Ok(Err(CartesianFailure::Collision { fraction_permille }));
         }
         path.push(q_out.clone());

@@ -310,7 +310,7 @@ impl LaneModel {
             near |= primitive.hits(centre, radius);
         }
         for (b, body) in self.bodies.iter().enumerate() {
-            if !(body.arm == arm && body.is_gripper) {
+            if !(body.is_gripper && (body.arm == arm || object.both_grippers)) {
                 near |= spheres_overlap(centre, &data.bound_centre[b], radius + Lanes::splat(body.bound_radius) + data.margin[b]);
             }
         }

@@ -88,7 +88,7 @@ impl LaneModel {
         let world = scene.obstacles().len();
         let mut group_primitive_bodies = vec![Vec::new(); groups * primitives.len()];
         for (index, body) in bodies.iter().enumerate() {
-            for p in 0..world {
+            for &p in scene.obstacle_checks(index) {
                 group_primitive_bodies[body.group * primitives.len() + p].push(index);
             }
             for &s in scene.static_checks(index) {
@@ -185,6 +185,7 @@ impl LaneModel {
             bound: std::array::from_fn(|i| f(object.bound.centre[i])),
             radius: f(object.bound.radius) + LANE_MARGIN + slack,
             levers: (0..chain.dof()).map(|k| f(lever(chain, k, last, extent))).collect(),
+            both_grippers: object.touchable_by_both_grippers,
         }
     }
 }

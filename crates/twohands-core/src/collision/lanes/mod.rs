@@ -80,6 +80,8 @@ pub struct LaneObject {
     bound: [f32; 3],
     radius: f32,
     levers: Vec<f32>,
+    /// Both grippers may touch it (the exchange), not only the holder's.
+    both_grippers: bool,
 }
 
 /// The objects held by the left and the right hand, compiled for the kernel.
