@@ -1,4 +1,4 @@
-"""``twohands demo``: the pipeline on the default robot and scene, as far as it is built."""
+"""``twohands demo``: the paper's Fig. 1 task planned on the default robot and scene, written as a plan."""
 
 from __future__ import annotations
 
@@ -6,25 +6,16 @@ import time
 from pathlib import Path
 from typing import Optional
 
-from rich.table import Table
-
-from .._core import IkError
-from ..collision import CollisionChecker
-from ..grasp import side_grasp_poses
 from ..reach import ReachSettings
-from ..robot import Robot
-from ..scene import Scene
-from ..task import TaskDecision, evaluate_task
+from ..task import evaluate_task
 from .common import SceneOption, SceneSeedOption, console, load_map, load_scene, run_seed
+from .plan import OutputOption, plan_and_write
 from .robot import robot_tables
 from .task import print_decision
 
-#: Headings of the side grasps tried at each pose.
-SIDE_GRASP_HEADINGS = 16
 
-
-def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = SceneOption) -> None:
-    """Run the pipeline on the embedded default robot and scene, as far as it is built."""
+def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = SceneOption, output: Path = OutputOption) -> None:
+    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart) and write plan.json."""
     loaded_scene = load_scene(scene)
     seed = run_seed(loaded_scene, seed)
     robot = loaded_scene.load_robot()
@@ -38,36 +29,7 @@ def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = Scen
         f"(ready in {time.perf_counter() - start:.2f} s); reachable voxels: left {reach_map.reachable_voxels('left'):,}, "
         f"right {reach_map.reachable_voxels('right'):,}, both {reach_map.both_reachable_voxels():,}"
     )
-    console.rule(f"task: {loaded_scene.object.name} from the start to the goal (scene {loaded_scene.name})")
-    decision = evaluate_task(reach_map, loaded_scene.start.matrix(), loaded_scene.goal.matrix())
-    print_decision(decision, top=5)
-    if decision.handover_pose is not None:
-        console.rule("collision-free IK at the start, handover and goal (horizontal side grasps)")
-        console.print(side_grasp_table(robot, loaded_scene, decision))
-    console.rule("pipeline")
-    console.print(
-        "[yellow]Built so far: robot model, kinematics, reachability map, task evaluation, handover pose selection, "
-        "collision checking, analytic and numeric IK, collision-free IK, time parameterisation.[/] "
-        "In the core but not yet wired into a plan: grasp sets and Algorithm 2, IK-BiRRT, the dual-arm pipeline. "
-        "Not yet built: the plan output of this command, simulation."
-    )
-
-
-def side_grasp_table(robot: Robot, scene: Scene, decision: TaskDecision) -> Table:
-    """Collision-free IK for side grasps of the object at the start (first arm), the handover
-    (both arms) and the goal (second arm): the grasp stage's inputs, before grasp sampling exists."""
-    checker = CollisionChecker(robot, scene)
-    first, second = ("left", "right") if decision.strategy == "handover_left_to_right" else ("right", "left")
-    table = Table()
-    for column in ("pose", "arm", f"side grasps with a collision-free IK (of {SIDE_GRASP_HEADINGS} headings)", "best manipulability"):
-        table.add_column(column)
-    handover = decision.handover_candidates[0].position
-    for label, position, arm in (("start", scene.start.position, first), ("handover", handover, first), ("handover", handover, second), ("goal", scene.goal.position, second)):
-        found = []
-        for grasp in side_grasp_poses(position, SIDE_GRASP_HEADINGS):
-            try:
-                found.append(checker.ik(arm, grasp, max_solutions=1)[0][1])
-            except IkError:
-                pass
-        table.add_row(label, arm, str(len(found)), f"{max(found):.4f}" if found else "-")
-    return table
+    console.rule(f"task evaluation from the map: {loaded_scene.object.name} from the start to the goal (scene {loaded_scene.name})")
+    print_decision(evaluate_task(reach_map, loaded_scene.start.matrix(), loaded_scene.goal.matrix()), top=5)
+    console.rule("plan: grasps (Algorithms 1 and 2), IK-BiRRT paths, timing")
+    plan_and_write(loaded_scene, seed, output)
