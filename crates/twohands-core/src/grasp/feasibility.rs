@@ -20,10 +20,12 @@ pub struct GraspSolution {
 }
 
 /// Why grasps were left out, counted.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct GraspRejections {
     /// The arm cannot put its TCP at the grasp pose.
     pub no_ik: usize,
+    /// Those grasps' ids: out of reach at this object pose whatever else is in the world.
+    pub unreachable: Vec<usize>,
     /// It can, but every solution found collides.
     pub in_collision: usize,
 }
@@ -31,6 +33,7 @@ pub struct GraspRejections {
 impl GraspRejections {
     pub fn add(&mut self, other: &GraspRejections) {
         self.no_ik += other.no_ik;
+        self.unreachable.extend_from_slice(&other.unreachable);
         self.in_collision += other.in_collision;
     }
 }
@@ -92,6 +95,7 @@ pub fn sample_grasps(
                 rejections.in_collision += 1;
             } else {
                 rejections.no_ik += 1;
+                rejections.unreachable.push(grasp.id);
             }
             continue;
         }

@@ -106,12 +106,22 @@ struct Pipeline<'a, W: PlanningWorld> {
     /// Seeds each planner call differently but reproducibly.
     calls: u64,
     deadline: Instant,
+    /// The validity grasp sampling last used, kept while the arm, the other arm and the object's
+    /// state stay the same.
+    sampling_validity: Option<SamplingValidity<W::Validity>>,
+    /// Grasps found out of reach, per arm and object pose (see [`pose_key`]).
+    unreachable_cache: std::collections::HashMap<(ArmId, [u64; 12]), std::collections::HashSet<usize>>,
     /// SampleGrasps at the start and the goal, per arm: the same for every option tried.
     ends_cache: std::collections::HashMap<(ArmId, FixedEnd), Vec<GraspSolution>>,
 }
 
 fn home(robot: &Robot, arm: ArmId) -> Vec<f64> {
     robot.arm_by_id(arm).home.clone()
+}
+
+/// A pose as a hashable key: its exact bits.
+fn pose_key(pose: &Frame) -> [u64; 12] {
+    std::array::from_fn(|i| if i < 9 { pose.rotation[i].to_bits() } else { pose.translation[i - 9].to_bits() })
 }
 
 fn lifted(pose: &Frame, height: f64) -> Frame {
@@ -130,6 +140,15 @@ struct PoseOfTask<'s> {
     pose: &'s Frame,
     other_q: &'s [f64],
     object: &'s dyn Fn(&Grasp) -> ObjectState,
+}
+
+/// A validity of grasp sampling, and what it was made for.
+struct SamplingValidity<V: MotionValidity> {
+    arm: ArmId,
+    other_q: Vec<f64>,
+    state: ObjectState,
+    validity: V,
+    workspace: V::Workspace,
 }
 
 /// The ends of the task, where the object rests and the other arm stands at home.
@@ -195,15 +214,16 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let world = self.world;
         let mut error = None;
         // One validity (and workspace) serves every IK solution of a grasp, and every grasp that
-        // leaves the object in the same state.
-        let mut current: Option<(ObjectState, W::Validity, <W::Validity as MotionValidity>::Workspace)> = None;
+        // leaves the object in the same state, from call to call.
+        let cache = &mut self.sampling_validity;
         let mut is_free = |grasp: &Grasp, q: &[f64]| {
             let wanted = state(grasp);
-            if current.as_ref().map(|(s, ..)| s) != Some(&wanted) {
-                match world.validity(arm, other_q, &wanted) {
+            let fresh = cache.as_ref().is_some_and(|c| c.arm == arm && c.other_q == other_q && c.state == wanted);
+            if !fresh {
+                match world.configuration_validity(arm, other_q, &wanted) {
                     Ok(validity) => {
                         let workspace = validity.workspace();
-                        current = Some((wanted, validity, workspace));
+                        *cache = Some(SamplingValidity { arm, other_q: other_q.to_vec(), state: wanted, validity, workspace });
                     }
                     Err(e) => {
                         error.get_or_insert(e);
@@ -211,10 +231,16 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
                     }
                 }
             }
-            let (_, validity, workspace) = current.as_mut().expect("set just above");
-            validity.is_valid(workspace, q)
+            let c = cache.as_mut().expect("set just above");
+            c.validity.is_valid(&mut c.workspace, q)
         };
-        let found = sample_grasps(self.solvers[arm.index()], grasps, pose, &home(self.robot, arm), &self.settings.sampling, &mut is_free, &mut rejections);
+        // A grasp out of reach at a pose stays so whatever the other arm and the object do.
+        let key = (arm, pose_key(pose));
+        let known = self.unreachable_cache.entry(key).or_default();
+        let reachable: Vec<Grasp> = grasps.iter().filter(|g| !known.contains(&g.id)).cloned().collect();
+        rejections.no_ik = grasps.len() - reachable.len();
+        let found = sample_grasps(self.solvers[arm.index()], &reachable, pose, &home(self.robot, arm), &self.settings.sampling, &mut is_free, &mut rejections);
+        self.unreachable_cache.entry(key).or_default().extend(rejections.unreachable.iter().copied());
         if let Some(error) = error {
             return Err(error);
         }
@@ -464,19 +490,25 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             let first_at_handover = x.at_goal.q.clone();
             let object_in_first = first_grasp.object_in_tcp();
             let shared = move |_: &Grasp| ObjectState::Held { by: first, object_in_tcp: object_in_first, also_by: Some(second) };
+            // Algorithm 1's second arm, lazily: its grasps valid at the goal, best manipulability
+            // there first, each tried at the handover until one works.
             let at_goal = move |_: &Grasp| ObjectState::Resting { pose: goal, touchable_by: Some(second) };
-            let second_pairs = self.timed(&format!("{second} grasps, handover to goal"), |p| {
-                p.generate(
-                    second,
-                    &second_grasps,
-                    (FixedEnd::Goal, PoseOfTask { pose: &goal, other_q: &first_home, object: &at_goal }),
-                    ("handover", PoseOfTask { pose: &handover, other_q: &first_at_handover, object: &shared }),
-                )
+            let mut by_goal = self.timed(&format!("{second} grasps, handover to goal"), |p| {
+                p.sampled_at_end(second, FixedEnd::Goal, &second_grasps, PoseOfTask { pose: &goal, other_q: &first_home, object: &at_goal })
             })?;
-            for y in second_pairs.iter().take(self.settings.max_grasp_attempts) {
-                if self.out_of_time() {
+            by_goal.sort_by(|a, b| b.manipulability.total_cmp(&a.manipulability).then(a.grasp.cmp(&b.grasp)));
+            let mut attempts = 0;
+            for at_goal_solution in by_goal {
+                if attempts >= self.settings.max_grasp_attempts || self.out_of_time() {
                     break;
                 }
+                let candidate = [second_grasps[at_goal_solution.grasp].clone()];
+                let at_handover = self.timed(&format!("{second} grasps, handover to goal"), |p| {
+                    p.sample(&format!("{second} grasps at the handover"), second, &candidate, &handover, &first_at_handover, &shared)
+                })?;
+                let Some(at_start) = at_handover.into_iter().next() else { continue };
+                attempts += 1;
+                let y = &GraspPair { grasp: at_goal_solution.grasp, at_start, at_goal: at_goal_solution };
                 let second_grasp = second_grasps[y.grasp].clone();
                 let plan = self.timed(&format!("paths, {first} to {second}"), |p| {
                     p.handover_paths(first, second, (&first_grasp, x), (&second_grasp, y), &handover, task)
@@ -692,6 +724,8 @@ pub fn plan_motion<W: PlanningWorld>(
         calls: 0,
         deadline: Instant::now() + std::time::Duration::from_secs_f64(settings.time_limit),
         ends_cache: Default::default(),
+        sampling_validity: None,
+        unreachable_cache: Default::default(),
     };
     let infeasible = |pipeline: Pipeline<W>, reason: String| PipelineOutcome {
         motion: None,

@@ -16,6 +16,9 @@ pub struct SceneWorldSettings {
     /// How every configuration and motion of a plan is checked: continuous and exact by default,
     /// so that nothing between a path's states goes unchecked.
     pub motion: MotionCheck,
+    /// How grasp sampling checks single configurations: `Fast` (the sphere models alone) refuses
+    /// only what lies within the models' error of a collision, and costs no exact settle.
+    pub grasp_check: CheckMode,
     /// Largest error of the held object's sphere cover [m].
     pub object_max_error: f64,
     /// How far the object is lifted before asking whether it sinks into an obstacle: contact
@@ -25,7 +28,12 @@ pub struct SceneWorldSettings {
 
 impl Default for SceneWorldSettings {
     fn default() -> Self {
-        Self { motion: MotionCheck::continuous(0.05, CheckMode::Exact, MotionCheck::DEPTH_TOLERANCE), object_max_error: 0.005, support_tolerance: 0.002 }
+        Self {
+            motion: MotionCheck::continuous(0.05, CheckMode::Exact, MotionCheck::DEPTH_TOLERANCE),
+            grasp_check: CheckMode::Fast,
+            object_max_error: 0.005,
+            support_tolerance: 0.002,
+        }
     }
 }
 
@@ -134,6 +142,12 @@ impl PlanningWorld for SceneWorld {
         }
         let checker = self.checker_for(object)?;
         Ok(ArmValidity::new(CollisionValidity::new(checker, self.settings.motion)?, layout, moving, other_q))
+    }
+
+    fn configuration_validity(&self, moving: ArmId, other_q: &[f64], object: &ObjectState) -> Result<Self::Validity> {
+        let motion = MotionCheck { mode: self.settings.grasp_check, ..self.settings.motion };
+        let checker = self.checker_for(object)?;
+        Ok(ArmValidity::new(CollisionValidity::new(checker, motion)?, self.checker.scene().layout(), moving, other_q))
     }
 
     fn object_inside_obstacle(&self, pose: &Frame) -> Option<String> {

@@ -26,6 +26,12 @@ pub trait PlanningWorld {
     /// states (continuous mode), so every path built from it is collision-free throughout.
     fn validity(&self, moving: ArmId, other_q: &[f64], object: &ObjectState) -> Result<Self::Validity>;
 
+    /// As [`PlanningWorld::validity`], for single configurations only (grasp sampling): it may be
+    /// conservative (refuse a configuration that is just clear), never lenient.
+    fn configuration_validity(&self, moving: ArmId, other_q: &[f64], object: &ObjectState) -> Result<Self::Validity> {
+        self.validity(moving, other_q, object)
+    }
+
     /// The obstacle that the object at `pose` sinks into, if any (contact with a support it
     /// rests on is not sinking: the object is lifted by a small tolerance first).
     fn object_inside_obstacle(&self, pose: &Frame) -> Option<String>;
