@@ -50,7 +50,7 @@ pub struct GraspSampling {
 
 impl Default for GraspSampling {
     fn default() -> Self {
-        Self { solutions_per_grasp: 3, max_checked_solutions: 48 }
+        Self { solutions_per_grasp: 3, max_checked_solutions: 16 }
     }
 }
 

@@ -401,6 +401,18 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             return Ok(None);
         };
         lower.reverse();
+        let retreat_pose = grasp.retreat_pose(&task.goal);
+        let Some(retreat) = self.line(
+            &format!("{arm} retreat at the goal"),
+            arm,
+            &pair.at_goal.q,
+            &retreat_pose,
+            &other_q,
+            &ObjectState::Resting { pose: task.goal, touchable_by: Some(arm) },
+        )?
+        else {
+            return Ok(None);
+        };
         let Some(transit) = self.connect(
             &format!("{arm} path to the pregrasp"),
             arm,
@@ -414,18 +426,6 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         };
         let Some(carry) =
             self.connect(&format!("{arm} carry to the goal"), arm, lift.last().expect("a line has states"), vec![lower[0].clone()], &other_q, &held)?
-        else {
-            return Ok(None);
-        };
-        let retreat_pose = grasp.retreat_pose(&task.goal);
-        let Some(retreat) = self.line(
-            &format!("{arm} retreat at the goal"),
-            arm,
-            &pair.at_goal.q,
-            &retreat_pose,
-            &other_q,
-            &ObjectState::Resting { pose: task.goal, touchable_by: Some(arm) },
-        )?
         else {
             return Ok(None);
         };
@@ -543,6 +543,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
 
         let first_holds = ObjectState::Held { by: first, object_in_tcp: first_grasp.object_in_tcp(), also_by: None };
         let second_holds = ObjectState::Held { by: second, object_in_tcp: second_grasp.object_in_tcp(), also_by: None };
+        // Straight lines first (cheap, and where a grasp pair most often fails), then the paths.
         // The first arm: pick at the start and carry to the handover, the second arm at home.
         let Some(pick) = self.approach(
             &format!("{first} approach at the start"),
@@ -559,29 +560,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         else {
             return Ok(None);
         };
-        let Some(transit) = self.connect(
-            &format!("{first} path to the pregrasp"),
-            first,
-            &first_home,
-            vec![pick.path[0].clone()],
-            &second_home,
-            &ObjectState::Resting { pose: task.start, touchable_by: None },
-        )?
-        else {
-            return Ok(None);
-        };
         let first_at_handover = x.at_goal.q.clone();
-        let Some(carry) = self.connect(
-            &format!("{first} carry to the handover"),
-            first,
-            lift.last().expect("a line has states"),
-            vec![first_at_handover.clone()],
-            &second_home,
-            &first_holds,
-        )?
-        else {
-            return Ok(None);
-        };
         // The second arm takes it at the handover, the first arm holding still.
         let shared_by_first = ObjectState::Held { by: first, object_in_tcp: first_grasp.object_in_tcp(), also_by: Some(second) };
         let Some(take) = self.approach(
@@ -591,11 +570,6 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             &first_at_handover,
             &shared_by_first,
         )?
-        else {
-            return Ok(None);
-        };
-        let Some(second_transit) =
-            self.connect(&format!("{second} path to the handover"), second, &second_home, vec![take.path[0].clone()], &first_at_handover, &first_holds)?
         else {
             return Ok(None);
         };
@@ -613,6 +587,51 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         else {
             return Ok(None);
         };
+        // The second arm carries it to the goal and places it, the first arm at home.
+        let Some(mut lower) =
+            self.lift(&format!("{second} place at the goal"), second, GraspAt { grasp: second_grasp, q: &y.at_goal.q, pose: &task.goal }, &first_home)?
+        else {
+            return Ok(None);
+        };
+        lower.reverse();
+        let Some(retreat) = self.line(
+            &format!("{second} retreat at the goal"),
+            second,
+            &y.at_goal.q,
+            &second_grasp.retreat_pose(&task.goal),
+            &first_home,
+            &ObjectState::Resting { pose: task.goal, touchable_by: Some(second) },
+        )?
+        else {
+            return Ok(None);
+        };
+        let Some(transit) = self.connect(
+            &format!("{first} path to the pregrasp"),
+            first,
+            &first_home,
+            vec![pick.path[0].clone()],
+            &second_home,
+            &ObjectState::Resting { pose: task.start, touchable_by: None },
+        )?
+        else {
+            return Ok(None);
+        };
+        let Some(carry) = self.connect(
+            &format!("{first} carry to the handover"),
+            first,
+            lift.last().expect("a line has states"),
+            vec![first_at_handover.clone()],
+            &second_home,
+            &first_holds,
+        )?
+        else {
+            return Ok(None);
+        };
+        let Some(second_transit) =
+            self.connect(&format!("{second} path to the handover"), second, &second_home, vec![take.path[0].clone()], &first_at_handover, &first_holds)?
+        else {
+            return Ok(None);
+        };
         let Some(first_back) = self.connect(
             &format!("{first} path home"),
             first,
@@ -624,26 +643,8 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         else {
             return Ok(None);
         };
-        // The second arm carries it to the goal and places it, the first arm at home.
-        let Some(mut lower) =
-            self.lift(&format!("{second} place at the goal"), second, GraspAt { grasp: second_grasp, q: &y.at_goal.q, pose: &task.goal }, &first_home)?
-        else {
-            return Ok(None);
-        };
-        lower.reverse();
         let Some(second_carry) =
             self.connect(&format!("{second} carry to the goal"), second, &second_at_handover, vec![lower[0].clone()], &first_home, &second_holds)?
-        else {
-            return Ok(None);
-        };
-        let Some(retreat) = self.line(
-            &format!("{second} retreat at the goal"),
-            second,
-            &y.at_goal.q,
-            &second_grasp.retreat_pose(&task.goal),
-            &first_home,
-            &ObjectState::Resting { pose: task.goal, touchable_by: Some(second) },
-        )?
         else {
             return Ok(None);
         };

@@ -186,7 +186,10 @@ pub fn time_motion_plan<W: PlanningWorld>(robot: &Robot, world: &W, plan: &Motio
             continue;
         }
         let flat: Vec<f64> = waypoints.iter().flatten().copied().collect();
-        let mut deviation = settings.path.max_deviation;
+        // A lift or a place is a short straight line whose end touches the support: it follows
+        // its checked polyline exactly (blending it would gain nothing).
+        let on_support = segment.surroundings.as_ref().is_some_and(|around| around.support.is_some());
+        let mut deviation = if on_support { 0.0 } else { settings.path.max_deviation };
         let samples = loop {
             let path_settings = TimeOptimalSettings { max_deviation: deviation, ..settings.path.clone() };
             let timed = time_parameterize(&flat, &limits, &path_settings)?;
