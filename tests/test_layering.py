@@ -19,6 +19,7 @@ PYTHON_LAYERS = [
     {"collision"},
     {"reach"},
     {"task", "grasp", "plan", "trajectory"},
+    {"planner"},
     {"plots"},
     {"cli"},
 ]

@@ -3,6 +3,8 @@
 from ._core import IkError, RobotConfigError, TwohandsError, UrdfError
 from ._core import __version__ as __version__
 from .collision import CollisionChecker
+from .plan import Plan
+from .planner import PlannerSettings, plan_task
 from .reach import ReachabilityMap, ReachSettings
 from .robot import Arm, IkSettings, Robot
 from .scene import Scene, SceneError
@@ -15,6 +17,8 @@ __all__ = [
     "HandoverCandidate",
     "IkError",
     "IkSettings",
+    "Plan",
+    "PlannerSettings",
     "ReachSettings",
     "ReachabilityMap",
     "Robot",
@@ -29,5 +33,6 @@ __all__ = [
     "__version__",
     "evaluate_task",
     "handover_candidates",
+    "plan_task",
     "time_parameterize",
 ]

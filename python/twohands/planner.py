@@ -1,4 +1,4 @@
-"""Planning a scene's task end to end: ``twohands.plan(scene)`` returns a :class:`~twohands.plan.Plan`.
+"""Planning a scene's task end to end: ``twohands.plan_task(scene)`` returns a :class:`~twohands.plan.Plan`.
 
 The reachability map is the prior (which arm, which handover pose), grasps and IK the judge;
 Algorithms 1 and 2 of the paper, IK-BiRRT paths and their timing run in the core
@@ -40,7 +40,7 @@ def scene_as_loaded(scene: Scene) -> dict:
     return data
 
 
-def plan(
+def plan_task(
     scene: Scene,
     *,
     seed: Optional[int] = None,

@@ -10,7 +10,7 @@ from rich.table import Table
 
 from ..collision import CollisionChecker
 from ..plan import Plan
-from ..planner import plan as plan_scene
+from ..planner import plan_task
 from ..reach import ReachSettings
 from ..scene import Scene
 from .common import SceneSeedOption, console, load_map, run_seed
@@ -63,7 +63,7 @@ def plan_and_write(scene: Scene, seed: int, output: Path) -> Plan:
     robot = scene.load_robot()
     reach_map = load_map(robot, ReachSettings(seed=seed))
     with console.status("planning"):
-        result = plan_scene(scene, seed=seed, robot=robot, checker=CollisionChecker(robot, scene), reach_map=reach_map)
+        result = plan_task(scene, seed=seed, robot=robot, checker=CollisionChecker(robot, scene), reach_map=reach_map)
     print_plan(result)
     path = result.save(output)
     console.print(f"plan written to [bold]{path}[/]")
