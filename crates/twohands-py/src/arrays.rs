@@ -47,3 +47,55 @@ pub fn with_vector<T>(array: &Bound<'_, numpy::PyArray1<f64>>, field: &str, len:
         f(&values)
     }
 }
+
+/// `numpy.asarray` and `numpy.ascontiguousarray`, looked up once: an import per call costs
+/// several microseconds.
+static ASARRAY: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
+static CONTIGUOUS: pyo3::sync::PyOnceLock<Py<PyAny>> = pyo3::sync::PyOnceLock::new();
+
+fn numpy_function<'py>(py: Python<'py>, cell: &'static pyo3::sync::PyOnceLock<Py<PyAny>>, name: &str) -> PyResult<&'py Bound<'py, PyAny>> {
+    Ok(cell.get_or_try_init(py, || py.import("numpy")?.getattr(name).map(Bound::unbind))?.bind(py))
+}
+
+/// A shape as Python prints it: `(7,)`, `(2, 7)`.
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!("({})", shape.iter().map(usize::to_string).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// Any array-like of real numbers (a numpy array of any real dtype, a list, a tuple) as a
+/// C-contiguous float64 array of `D` dimensions whose last one is `last` long: as it is where it
+/// already is one (no copy, no call into Python), else converted by numpy. Errors name `field`.
+fn float_array<'py, D: numpy::ndarray::Dimension>(value: &Bound<'py, PyAny>, field: &str, last: usize) -> PyResult<Bound<'py, numpy::PyArray<f64, D>>> {
+    use numpy::{PyArrayDescrMethods, PyUntypedArray};
+    if let Ok(array) = value.cast::<numpy::PyArray<f64, D>>() {
+        if array.is_c_contiguous() && array.shape().last() == Some(&last) {
+            return Ok(array.clone());
+        }
+    }
+    let py = value.py();
+    let array = numpy_function(py, &ASARRAY, "asarray")?.call1((value,))?.cast_into::<PyUntypedArray>()?;
+    let dtype = array.dtype();
+    if !b"fiub".contains(&dtype.kind()) {
+        return Err(PyValueError::new_err(format!("{field}: expected real numbers, got an array of dtype {}", dtype.str()?)));
+    }
+    let ndim = D::NDIM.expect("fixed dimensions");
+    if array.ndim() != ndim || array.shape().last() != Some(&last) {
+        let expected = if ndim == 1 { format!("({last},)") } else { format!("(N, {last})") };
+        return Err(PyValueError::new_err(format!("{field}: expected shape {expected}, got {}", shape_text(array.shape()))));
+    }
+    let contiguous = numpy_function(py, &CONTIGUOUS, "ascontiguousarray")?.call1((array, numpy::dtype::<f64>(py)))?;
+    Ok(contiguous.cast_into::<numpy::PyArray<f64, D>>()?)
+}
+
+/// An array-like as a float64 vector of `len` values (see [`float_array`]).
+pub fn float_vector<'py>(value: &Bound<'py, PyAny>, field: &str, len: usize) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    float_array(value, field, len)
+}
+
+/// An array-like as float64 rows of `columns` values (see [`float_array`]).
+pub fn float_rows<'py>(value: &Bound<'py, PyAny>, field: &str, columns: usize) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    float_array(value, field, columns)
+}

@@ -1,13 +1,14 @@
 //! The collision checker: built from a robot (with cached spheres and ACM), obstacles, held objects.
+//! The Python `CollisionChecker` subclasses it: the checks its instances call are these methods,
+//! which take array-likes, arm names and the checker's default mode themselves.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Arc, RwLock};
 
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use twohands_core::collision::{
     self, AcmSettings, CheckMode, CollisionChecker, CollisionModelCache, MotionCheck, Obstacle, Primitive, SphereModelSettings, TriangleMesh,
 };
@@ -15,20 +16,19 @@ use twohands_core::math::Frame;
 use twohands_core::parallel::Threads;
 use twohands_core::Error;
 
-use crate::arrays::{matrix, rows_slice, vector, with_vector};
-use crate::errors::{detached, guarded, to_py};
-use crate::ik::{IkError, PyArmIk};
+use crate::arrays::{float_rows, float_vector, matrix, rows_slice, with_vector};
+use crate::counts::{count, threads};
+use crate::errors::{detached, guarded};
+use crate::ik::{IkError, PyArmIk, PyIkSettings};
 use crate::locks;
 use crate::robot::PyRobot;
-use twohands_core::ik::{self, ArmTarget, CollisionFreeSettings, IkSettings, Ranking};
+use twohands_core::ik::{self, ArmTarget, CollisionFreeSettings, Ranking};
 use twohands_core::model::ArmId;
 use twohands_py_boundary::boundary;
 
 type MeshArrays<'py> = (PyReadonlyArray2<'py, f64>, PyReadonlyArray2<'py, i64>);
 /// An obstacle as the Python wrapper passes it: name, shape kind, parameters, row-major pose, mesh.
 type ObstacleArguments<'py> = (String, String, Vec<f64>, Vec<f64>, Option<MeshArrays<'py>>);
-/// IK solutions: joint values, manipulability, distance to the seed.
-type IkSolutions<'py> = Vec<(Bound<'py, PyArray1<f64>>, f64, f64)>;
 /// Batched IK: one solution per target (rows), and which targets were solved.
 type IkBatch<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>);
 
@@ -47,55 +47,17 @@ fn triangle_mesh(vertices: &PyReadonlyArray2<'_, f64>, faces: &PyReadonlyArray2<
     })
 }
 
-/// A shape from the Python side: ("box", [sx, sy, sz]) full sizes, ("cylinder", [radius, length]),
-/// ("capsule", [radius, length]), ("sphere", [radius]) or ("mesh", [scale x, y, z] or [], mesh arrays).
+/// A shape from the Python side, parsed by the core (`Primitive::from_spec`).
 fn primitive(kind: &str, params: &[f64], mesh: Option<MeshArrays<'_>>, field: &str) -> PyResult<Primitive> {
-    let need = |n: usize| {
-        if params.len() == n {
-            Ok(())
-        } else {
-            Err(PyValueError::new_err(format!("{field}: a {kind} takes {n} parameters, got {}", params.len())))
-        }
-    };
-    Ok(match kind {
-        "box" => {
-            need(3)?;
-            Primitive::Box { half: [params[0] / 2.0, params[1] / 2.0, params[2] / 2.0] }
-        }
-        "cylinder" => {
-            need(2)?;
-            Primitive::Cylinder { radius: params[0], half_length: params[1] / 2.0 }
-        }
-        "capsule" => {
-            need(2)?;
-            Primitive::Capsule { radius: params[0], half_length: params[1] / 2.0 }
-        }
-        "sphere" => {
-            need(1)?;
-            Primitive::Sphere { radius: params[0] }
-        }
-        // A mesh's parameters are its scale per axis (none: unscaled).
-        "mesh" => {
-            let (v, f) = mesh.ok_or_else(|| PyValueError::new_err(format!("{field}: a mesh needs vertices and faces")))?;
-            let mesh = triangle_mesh(&v, &f, field)?;
-            if params.is_empty() {
-                Primitive::Mesh(Arc::new(mesh))
-            } else {
-                need(3)?;
-                let scale = [params[0], params[1], params[2]];
-                twohands_core::model::check_mesh_scale(&format!("{field}.scale"), scale).map_err(to_py)?;
-                Primitive::Mesh(Arc::new(mesh.scaled(scale)))
-            }
-        }
-        other => return Err(PyValueError::new_err(format!("{field}: unknown shape type '{other}' (box, cylinder, capsule, sphere, mesh)"))),
-    })
+    let mesh = mesh.map(|(v, f)| triangle_mesh(&v, &f, field)).transpose()?;
+    guarded(|| Primitive::from_spec(field, kind, params, mesh))
 }
 
 fn pose16(values: &[f64], field: &str) -> PyResult<Frame> {
     guarded(|| Frame::from_matrix_row_major(field, values))
 }
 
-#[pyclass(name = "CollisionChecker", module = "twohands._core", frozen)]
+#[pyclass(name = "CollisionChecker", module = "twohands._core", frozen, subclass)]
 pub struct PyCollisionChecker {
     inner: RwLock<CollisionChecker>,
     cache_json: String,
@@ -134,18 +96,6 @@ impl PyCollisionChecker {
         guarded(|| motion.validate().map(|()| motion))
     }
 
-    /// `value` as a float64 vector of `dof` values (see [`float_array`]).
-    fn float_vector<'py>(&self, value: &Bound<'py, PyAny>, field: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        static VECTOR: Converter = Converter::new();
-        float_array(value, field, self.dof, &VECTOR, "vector")
-    }
-
-    /// `value` as a float64 matrix of `dof` columns (see [`float_array`]).
-    fn float_rows<'py>(&self, value: &Bound<'py, PyAny>, field: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        static ROWS: Converter = Converter::new();
-        float_array(value, field, self.dof, &ROWS, "rows")
-    }
-
     /// Runs `f` on the reused workspace (made on first use), the checker read-locked.
     fn with_workspace<T>(&self, f: impl FnOnce(&CollisionChecker, &mut Workspace) -> PyResult<T>) -> PyResult<T> {
         let checker = self.read()?;
@@ -160,30 +110,6 @@ impl PyCollisionChecker {
     fn write(&self) -> PyResult<std::sync::RwLockWriteGuard<'_, CollisionChecker>> {
         locks::write(&self.inner, "collision checker")
     }
-}
-
-/// A converter of `twohands._arrays`, looked up once: an import per call costs several
-/// microseconds.
-type Converter = pyo3::sync::PyOnceLock<Py<PyAny>>;
-
-/// `value` as a float64 array: as it is where it is a C-contiguous one, else converted (or
-/// refused, naming `field`) by `twohands._arrays.<name>(value, field, dof)`, as the rest of the
-/// package does.
-fn float_array<'py, D: numpy::ndarray::Dimension>(
-    value: &Bound<'py, PyAny>,
-    field: &str,
-    dof: usize,
-    converter: &Converter,
-    name: &str,
-) -> PyResult<Bound<'py, numpy::PyArray<f64, D>>> {
-    if let Ok(array) = value.cast::<numpy::PyArray<f64, D>>() {
-        if array.is_c_contiguous() {
-            return Ok(array.clone());
-        }
-    }
-    let py = value.py();
-    let convert = converter.get_or_try_init(py, || py.import("twohands._arrays")?.getattr(name).map(Bound::unbind))?;
-    Ok(convert.bind(py).call1((value, field, dof))?.cast_into::<numpy::PyArray<f64, D>>()?)
 }
 
 fn mode(name: &str) -> PyResult<CheckMode> {
@@ -251,33 +177,32 @@ impl PyCollisionChecker {
         Ok(self.read()?.scene().sphere_count())
     }
 
-    /// Per body: name, link, whether it moves, whether it is the gripper, sphere count, measured error (m).
-    fn bodies<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    /// Per collision body: name, whether it moves, whether it is a gripper link, its sphere count
+    /// and its measured over-approximation (m).
+    fn sphere_report(&self) -> PyResult<Vec<PyBodySpheres>> {
         let checker = self.read()?;
-        checker
+        Ok(checker
             .scene()
             .bodies()
             .iter()
-            .map(|b| {
-                let d = PyDict::new(py);
-                d.set_item("name", &b.name)?;
-                d.set_item("moving", b.anchor != collision::Anchor::Static)?;
-                d.set_item("gripper", b.is_gripper)?;
-                d.set_item("spheres", b.spheres.len())?;
-                d.set_item("max_error", b.sphere_error)?;
-                Ok(d)
+            .map(|b| PyBodySpheres {
+                name: b.name.clone(),
+                moving: b.anchor != collision::Anchor::Static,
+                gripper: b.is_gripper,
+                spheres: b.spheres.len(),
+                max_error: b.sphere_error,
             })
-            .collect()
+            .collect())
     }
 
-    /// Disabled pairs: {(a, b): reason}.
+    /// Pairs never checked, with why: adjacent, always, never, static or user.
     fn allowed_pairs(&self) -> PyResult<HashMap<(String, String), String>> {
         let checker = self.read()?;
         Ok(checker.scene().acm().pairs.iter().map(|(k, v)| (k.clone(), format!("{v:?}").to_lowercase())).collect())
     }
 
     /// Replaces the obstacles: (name, type, params, pose 4x4 flat, optional (vertices, faces)).
-    fn set_obstacles(&self, obstacles: Vec<ObstacleArguments<'_>>) -> PyResult<()> {
+    fn _set_obstacles(&self, obstacles: Vec<ObstacleArguments<'_>>) -> PyResult<()> {
         let mut built = Vec::new();
         for (name, kind, params, pose, mesh) in obstacles {
             let field = format!("obstacles['{name}']");
@@ -289,15 +214,17 @@ impl PyCollisionChecker {
         Ok(())
     }
 
+    #[getter]
     fn obstacle_names(&self) -> PyResult<Vec<String>> {
         Ok(self.read()?.scene().obstacles().iter().map(|o| o.name.clone()).collect())
     }
 
+    /// Holds a shape (type, params, optional mesh: see `Primitive::from_spec`) in `arm`'s gripper.
     #[pyo3(signature = (arm, name, kind, params, object_in_tcp, max_error = 0.005, mesh = None))]
     #[allow(clippy::too_many_arguments)]
-    fn attach(
+    fn _attach(
         &self,
-        arm: usize,
+        arm: &str,
         name: String,
         kind: String,
         params: Vec<f64>,
@@ -305,20 +232,21 @@ impl PyCollisionChecker {
         max_error: f64,
         mesh: Option<MeshArrays<'_>>,
     ) -> PyResult<()> {
-        let arm = guarded(|| ArmId::from_index(arm))?;
+        let arm = guarded(|| ArmId::parse(arm))?;
         let shape = primitive(&kind, &params, mesh, "object")?;
         let pose = pose16(&object_in_tcp, "object_in_tcp")?;
         let mut checker = self.write()?;
         guarded(|| checker.attach(arm, &name, shape, pose, max_error))
     }
 
-    fn detach(&self, arm: usize) -> PyResult<()> {
-        let arm = guarded(|| ArmId::from_index(arm))?;
+    /// Lets go of what `arm` ("left" or "right") holds.
+    fn detach(&self, arm: &str) -> PyResult<()> {
+        let arm = guarded(|| ArmId::parse(arm))?;
         self.write()?.detach(arm);
         Ok(())
     }
 
-    /// The mode that calls without one use ("fast" or "exact").
+    /// The mode of calls that name none: "fast" or "exact".
     #[getter]
     fn get_mode(&self) -> &'static str {
         if self.exact_by_default.load(std::sync::atomic::Ordering::Relaxed) {
@@ -335,13 +263,12 @@ impl PyCollisionChecker {
         Ok(())
     }
 
-    /// Whether `q` collides. Called straight from Python (the wrapper binds it to its instances),
-    /// so it takes what the wrapper would: any array-like `q`, and no mode for the default one.
+    /// Whether configuration `q` (any array-like of the checker's `dof` values) collides.
     #[pyo3(signature = (q, mode = None))]
     fn in_collision(&self, q: &Bound<'_, PyAny>, mode: Option<&str>) -> PyResult<bool> {
         let mode = self.mode_or_default(mode)?;
         // Converted before any lock is taken.
-        let array = self.float_vector(q, "q")?;
+        let array = float_vector(q, "q", self.dof)?;
         self.with_workspace(|checker, workspace| {
             with_vector(&array, "q", self.dof, |q| {
                 guarded(|| {
@@ -353,10 +280,14 @@ impl PyCollisionChecker {
     }
 
     /// Whether the segment from `start` to `end` collides at any state interpolated every
-    /// `max_step` (largest joint motion). A single segment takes microseconds, so the call keeps
-    /// the GIL and reuses the checker's workspace, as `in_collision` does.
-    /// With `continuous`, the whole segment between the states too, down to contacts shallower
-    /// than `depth_tolerance` metres (`collision::check_motion`).
+    /// `max_step` (largest joint step): one segment, in a few microseconds, for planners that
+    /// check their motions one at a time (the GIL is kept and the checker's workspace reused).
+    /// Runs of segments that hold one arm still check that arm once (the checker remembers it
+    /// from call to call).
+    ///
+    /// With `continuous`, every configuration between the states too: the segment is free only
+    /// if no contact deeper than `depth_tolerance` metres lies anywhere on it (about 3.5x the
+    /// cost of a discrete check; docs/collision.md).
     #[pyo3(signature = (start, end, max_step = 0.02, mode = None, continuous = false, depth_tolerance = MotionCheck::DEPTH_TOLERANCE))]
     #[allow(clippy::too_many_arguments)]
     fn check_motion(
@@ -369,7 +300,7 @@ impl PyCollisionChecker {
         depth_tolerance: f64,
     ) -> PyResult<bool> {
         let motion = self.motion_check(max_step, mode, continuous, depth_tolerance)?;
-        let (start, end) = (self.float_vector(start, "start")?, self.float_vector(end, "end")?);
+        let (start, end) = (float_vector(start, "start", self.dof)?, float_vector(end, "end", self.dof)?);
         self.with_workspace(|checker, workspace| {
             with_vector(&start, "start", self.dof, |start| {
                 with_vector(&end, "end", self.dof, |end| {
@@ -383,28 +314,30 @@ impl PyCollisionChecker {
         })
     }
 
-    /// Whether arm `arm` (0 or 1) at `q_arm` hits itself or the torso, the other arm at home.
-    fn arm_self_collision(&self, arm: usize, q_arm: PyReadonlyArray1<'_, f64>, mode_name: &str) -> PyResult<bool> {
-        let arm = guarded(|| ArmId::from_index(arm))?;
+    /// Whether `arm` ("left" or "right") at `q_arm` hits itself or the torso, the other arm and
+    /// the world ignored: the samples the reachability map leaves out.
+    #[pyo3(signature = (arm, q_arm, mode = "exact"))]
+    fn arm_self_collision(&self, arm: &str, q_arm: &Bound<'_, PyAny>, mode: &str) -> PyResult<bool> {
+        let arm = guarded(|| ArmId::parse(arm))?;
+        let mode = self::mode(mode)?;
         let checker = self.read()?;
-        let layout = checker.scene().layout();
-        let q_arm = vector(&q_arm, "q", layout.arm_dof(arm))?;
-        let mode = mode(mode_name)?;
+        let q_arm = float_vector(q_arm, "q", checker.scene().layout().arm_dof(arm))?;
+        let q_arm = q_arm.readonly();
+        let q_arm = q_arm.as_slice()?;
         guarded(|| {
-            checker.scene().check_joint_values("q", q_arm, layout.range(arm).start)?;
-            let robot = checker.robot();
-            let mut full = layout.join(&robot.arms[0].home, &robot.arms[1].home);
-            layout.set_arm(&mut full, arm, q_arm);
             let mut data = checker.data();
-            Ok(checker.collision_in_scope(&mut data, &full, mode, collision::Scope::arm_self(arm)).is_some())
+            checker.arm_self_collision(&mut data, arm, q_arm, mode)
         })
     }
 
-    /// Every colliding pair at `q`, by name.
-    fn collisions(&self, q: PyReadonlyArray1<'_, f64>, mode_name: &str) -> PyResult<Vec<(String, String)>> {
+    /// Every colliding pair at `q`, by link, obstacle or object name.
+    #[pyo3(signature = (q, mode = None))]
+    fn collisions(&self, q: &Bound<'_, PyAny>, mode: Option<&str>) -> PyResult<Vec<(String, String)>> {
+        let mode = self.mode_or_default(mode)?;
+        let q = float_vector(q, "q", self.dof)?;
+        let q = q.readonly();
+        let q = q.as_slice()?;
         let checker = self.read()?;
-        let q = vector(&q, "q", checker.dof())?;
-        let mode = mode(mode_name)?;
         guarded(|| {
             checker.scene().check_configuration(q)?;
             let mut data = checker.data();
@@ -412,24 +345,22 @@ impl PyCollisionChecker {
         })
     }
 
-    #[pyo3(signature = (configurations, mode_name, threads = 0))]
-    fn check_batch<'py>(
-        &self,
-        py: Python<'py>,
-        configurations: PyReadonlyArray2<'py, f64>,
-        mode_name: &str,
-        threads: usize,
-    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    /// In-collision flags (N,) for configurations (N, dof). `threads=0` uses all cores.
+    #[pyo3(signature = (configurations, mode = None, threads = 0))]
+    fn check_batch<'py>(&self, py: Python<'py>, configurations: &Bound<'py, PyAny>, mode: Option<&str>, threads: i128) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let mode = self.mode_or_default(mode)?;
+        let threads = self::threads(threads)?;
+        let configurations = float_rows(configurations, "configurations", self.dof)?;
+        let configurations = configurations.readonly();
+        let (q, rows) = matrix(&configurations, "configurations", self.dof)?;
         let checker = self.read()?;
-        let (q, rows) = matrix(&configurations, "configurations", checker.dof())?;
-        let mode = mode(mode_name)?;
         let mut out = vec![false; rows];
-        detached(py, || collision::check_batch(&checker, q, mode, Threads::from_count(threads), &mut out))?;
+        detached(py, || collision::check_batch(&checker, q, mode, threads, &mut out))?;
         Ok(out.into_pyarray(py))
     }
 
-    /// Per segment, whether any state interpolated every `max_step` (largest joint motion)
-    /// collides (with `continuous`, anywhere on it, as `check_motion`).
+    /// Per segment, whether any state interpolated every `max_step` (largest joint step)
+    /// collides; with `continuous`, any configuration on it (see `check_motion`).
     #[pyo3(signature = (starts, ends, max_step = 0.02, mode = None, threads = 0, continuous = false, depth_tolerance = MotionCheck::DEPTH_TOLERANCE))]
     #[allow(clippy::too_many_arguments)]
     fn check_motions<'py>(
@@ -439,14 +370,15 @@ impl PyCollisionChecker {
         ends: &Bound<'py, PyAny>,
         max_step: f64,
         mode: Option<&str>,
-        threads: usize,
+        threads: i128,
         continuous: bool,
         depth_tolerance: f64,
     ) -> PyResult<Bound<'py, PyArray1<bool>>> {
         Ok(self.check_motions_counted(py, starts, ends, max_step, mode, threads, continuous, depth_tolerance)?.0)
     }
 
-    /// As `check_motions`, also returning the number of interpolated states checked.
+    /// As `check_motions`, also returning the number of interpolated states checked (in
+    /// continuous checks, of the fine states, no farther apart than `depth_tolerance`).
     #[pyo3(signature = (starts, ends, max_step = 0.02, mode = None, threads = 0, continuous = false, depth_tolerance = MotionCheck::DEPTH_TOLERANCE))]
     #[allow(clippy::too_many_arguments)]
     fn check_motions_counted<'py>(
@@ -456,13 +388,14 @@ impl PyCollisionChecker {
         ends: &Bound<'py, PyAny>,
         max_step: f64,
         mode: Option<&str>,
-        threads: usize,
+        threads: i128,
         continuous: bool,
         depth_tolerance: f64,
     ) -> PyResult<(Bound<'py, PyArray1<bool>>, usize)> {
         let motion = self.motion_check(max_step, mode, continuous, depth_tolerance)?;
+        let threads = self::threads(threads)?;
         // Converted before any lock is taken.
-        let (starts, ends) = (self.float_rows(starts, "starts")?, self.float_rows(ends, "ends")?);
+        let (starts, ends) = (float_rows(starts, "starts", self.dof)?, float_rows(ends, "ends", self.dof)?);
         let (starts, ends) = (starts.readonly(), ends.readonly());
         let (a, rows) = matrix(&starts, "starts", self.dof)?;
         let (b, rows_b) = matrix(&ends, "ends", self.dof)?;
@@ -478,20 +411,18 @@ impl PyCollisionChecker {
             })?
         } else {
             let checker = self.read()?;
-            detached(py, || collision::check_motions(&checker, a, b, &motion, Threads::from_count(threads), &mut out))?
+            detached(py, || collision::check_motions(&checker, a, b, &motion, threads, &mut out))?
         };
         Ok((out.into_pyarray(py), states))
     }
 
-    /// World spheres at `q`: (names, centres (S, 3), radii (S,)).
+    /// The sphere model placed at `q`: (body names, centres (S, 3), radii (S,)).
     #[allow(clippy::type_complexity)]
-    fn world_spheres<'py>(
-        &self,
-        py: Python<'py>,
-        q: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<(Vec<String>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn world_spheres<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<(Vec<String>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+        let q = float_vector(q, "q", self.dof)?;
+        let q = q.readonly();
+        let q = q.as_slice()?;
         let checker = self.read()?;
-        let q = vector(&q, "q", checker.dof())?;
         let spheres = guarded(|| {
             checker.scene().check_configuration(q)?;
             let mut data = checker.data();
@@ -504,10 +435,12 @@ impl PyCollisionChecker {
         Ok((names, centres.into_pyarray(py), radii.into_pyarray(py)))
     }
 
-    /// The smallest exact distance (m) between any checked pair at `q`, and the pair's names.
-    fn min_distance(&self, q: PyReadonlyArray1<'_, f64>) -> PyResult<(f64, Option<(String, String)>)> {
+    /// The smallest exact distance (m) between any checked pair at `q`, with the pair (0 in contact).
+    fn min_distance(&self, q: &Bound<'_, PyAny>) -> PyResult<(f64, Option<(String, String)>)> {
+        let q = float_vector(q, "q", self.dof)?;
+        let q = q.readonly();
+        let q = q.as_slice()?;
         let checker = self.read()?;
-        let q = vector(&q, "q", checker.dof())?;
         guarded(|| {
             checker.scene().check_configuration(q)?;
             let mut data = checker.data();
@@ -516,65 +449,75 @@ impl PyCollisionChecker {
         })
     }
 
-    /// Collision-free IK solutions of `arm` (0 or 1) for `target`, best first: (q, manipulability, seed distance).
-    #[pyo3(signature = (arm_ik, arm, target, other_q, seed, solver = "auto", ranking = "manipulability", max_solutions = 8, mode_name = "exact"))]
+    /// Collision-free IK solutions of `arm` for `target` (4x4), the other arm at `other_q` (None:
+    /// home), from `seed` (None: home), best first.
+    #[pyo3(signature = (arm_ik, arm, target, other_q, seed, solver, ik_settings, settings))]
     #[allow(clippy::too_many_arguments)]
-    fn ik<'py>(
+    fn _ik(
         &self,
-        py: Python<'py>,
+        py: Python<'_>,
         arm_ik: &PyArmIk,
-        arm: usize,
-        target: PyReadonlyArray2<'py, f64>,
-        other_q: PyReadonlyArray1<'py, f64>,
-        seed: PyReadonlyArray1<'py, f64>,
+        arm: &str,
+        target: PyReadonlyArray2<'_, f64>,
+        other_q: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
         solver: &str,
-        ranking: &str,
-        max_solutions: usize,
-        mode_name: &str,
-    ) -> PyResult<IkSolutions<'py>> {
-        let arm = guarded(|| ArmId::from_index(arm))?;
-        let checker = self.read()?;
-        let layout = checker.scene().layout();
+        ik_settings: Option<&PyIkSettings>,
+        settings: &PyCollisionFreeSettings,
+    ) -> PyResult<Vec<PyIkSolution>> {
+        let arm = guarded(|| ArmId::parse(arm))?;
         let (t, rows) = matrix(&target, "target", 4)?;
         if rows != 4 {
             return Err(PyValueError::new_err(format!("target: expected a 4x4 transform, got ({rows}, 4)")));
         }
-        let other_q = vector(&other_q, "other_q", layout.arm_dof(arm.other()))?;
-        let seed = vector(&seed, "seed", layout.arm_dof(arm))?;
-        let solver = arm_ik.solver(solver, IkSettings::default())?;
-        let settings = CollisionFreeSettings { ranking: guarded(|| Ranking::parse(ranking))?, max_solutions, mode: mode(mode_name)? };
+        let checker = self.read()?;
+        let robot = checker.robot();
+        let layout = checker.scene().layout();
+        let other_q = match other_q {
+            Some(values) => float_vector(values, "other_q", layout.arm_dof(arm.other()))?.to_vec()?,
+            None => robot.arms[arm.other().index()].home.clone(),
+        };
+        let seed = match seed {
+            Some(values) => float_vector(values, "seed", layout.arm_dof(arm))?.to_vec()?,
+            None => robot.arms[arm.index()].home.clone(),
+        };
+        let solver = arm_ik.solver(solver, PyIkSettings::or_default(ik_settings))?;
+        let settings = settings.inner;
         let result = detached(py, || {
             let target = Frame::from_matrix_row_major("target", t)?;
-            checker.scene().check_joint_values("other_q", other_q, layout.range(arm.other()).start)?;
-            twohands_core::error::check_finite("seed", seed)?;
+            checker.scene().check_joint_values("other_q", &other_q, layout.range(arm.other()).start)?;
+            twohands_core::error::check_finite("seed", &seed)?;
             let mut data = checker.data();
             let mut workspace = solver.workspace();
-            let problem = ArmTarget { arm, target: &target, other_q, seed, stream: 0 };
+            let problem = ArmTarget { arm, target: &target, other_q: &other_q, seed: &seed, stream: 0 };
             Ok(ik::collision_free_solutions(&*solver, &checker, &mut data, &mut workspace, &problem, &settings).map_err(|failure| failure.message(&target)))
         })?;
         match result {
-            Ok(solutions) => Ok(solutions.into_iter().map(|s| (s.q.into_pyarray(py), s.manipulability, s.seed_distance)).collect()),
+            Ok(solutions) => Ok(solutions
+                .into_iter()
+                .map(|s| PyIkSolution { q: s.q.into_pyarray(py).unbind(), manipulability: s.manipulability, seed_distance: s.seed_distance })
+                .collect()),
             Err(message) => Err(IkError::new_err(format!("no collision-free IK solution: {message}"))),
         }
     }
 
-    /// The best collision-free solution per target (N, 4, 4 flattened to N, 16): (solutions (N, dof), success (N,)).
-    #[pyo3(signature = (arm_ik, arm, targets, other_q, seeds, solver = "auto", ranking = "manipulability", max_solutions = 4, mode_name = "exact"))]
+    /// The best collision-free solution per target (N, 16: row-major 4x4), from seeds (N, dof):
+    /// (solutions (N, dof), NaN rows where none was found; success (N,)).
+    #[pyo3(signature = (arm_ik, arm, targets, other_q, seeds, solver, ik_settings, settings))]
     #[allow(clippy::too_many_arguments)]
-    fn ik_batch<'py>(
+    fn _ik_batch<'py>(
         &self,
         py: Python<'py>,
         arm_ik: &PyArmIk,
-        arm: usize,
+        arm: &str,
         targets: PyReadonlyArray2<'py, f64>,
-        other_q: PyReadonlyArray1<'py, f64>,
+        other_q: Option<&Bound<'py, PyAny>>,
         seeds: PyReadonlyArray2<'py, f64>,
         solver: &str,
-        ranking: &str,
-        max_solutions: usize,
-        mode_name: &str,
+        ik_settings: Option<&PyIkSettings>,
+        settings: &PyCollisionFreeSettings,
     ) -> PyResult<IkBatch<'py>> {
-        let arm = guarded(|| ArmId::from_index(arm))?;
+        let arm = guarded(|| ArmId::parse(arm))?;
         let checker = self.read()?;
         let layout = checker.scene().layout();
         let own = layout.arm_dof(arm);
@@ -583,19 +526,116 @@ impl PyCollisionChecker {
         if seed_rows != rows {
             return Err(PyValueError::new_err(format!("seeds: expected {rows} rows like targets, got {seed_rows}")));
         }
-        let other_q = vector(&other_q, "other_q", layout.arm_dof(arm.other()))?;
-        let solver = arm_ik.solver(solver, IkSettings::default())?;
-        let settings = CollisionFreeSettings { ranking: guarded(|| Ranking::parse(ranking))?, max_solutions, mode: mode(mode_name)? };
+        let other_q = match other_q {
+            Some(values) => float_vector(values, "other_q", layout.arm_dof(arm.other()))?.to_vec()?,
+            None => checker.robot().arms[arm.other().index()].home.clone(),
+        };
+        let solver = arm_ik.solver(solver, PyIkSettings::or_default(ik_settings))?;
+        let settings = settings.inner;
         let mut solutions = vec![f64::NAN; rows * own];
         let mut success = vec![false; rows];
         detached(py, || {
             let frames = (0..rows)
                 .map(|i| Frame::from_matrix_row_major(&format!("targets[{i}]"), &t[i * 16..(i + 1) * 16]))
                 .collect::<twohands_core::Result<Vec<_>>>()?;
-            ik::collision_free_batch(&*solver, &checker, arm, &frames, other_q, s, &settings, Threads::All, &mut solutions, &mut success)
+            ik::collision_free_batch(&*solver, &checker, arm, &frames, &other_q, s, &settings, Threads::All, &mut solutions, &mut success)
         })?;
         let solutions = numpy::ndarray::Array2::from_shape_vec((rows, own), solutions).expect("rows of dof");
         Ok((solutions.into_pyarray(py), success.into_pyarray(py)))
+    }
+}
+
+/// One body of the sphere model (`CollisionChecker.sphere_report`).
+#[pyclass(name = "BodySpheres", module = "twohands._core", frozen, get_all)]
+pub struct PyBodySpheres {
+    name: String,
+    /// Whether it moves with an arm (static bodies are checked on their true geometry).
+    moving: bool,
+    /// Whether it is a gripper link (its cover has its own error budget).
+    gripper: bool,
+    /// The number of spheres that cover it.
+    spheres: usize,
+    /// The measured over-approximation of its cover (m).
+    max_error: f64,
+}
+
+#[boundary]
+#[pymethods]
+impl PyBodySpheres {
+    fn __repr__(&self) -> String {
+        let flag = |b: bool| if b { "True" } else { "False" };
+        format!(
+            "BodySpheres(name={:?}, moving={}, gripper={}, spheres={}, max_error={})",
+            self.name,
+            flag(self.moving),
+            flag(self.gripper),
+            self.spheres,
+            self.max_error
+        )
+    }
+}
+
+/// One collision-free IK solution (`CollisionChecker.ik`).
+#[pyclass(name = "IkSolution", module = "twohands._core", frozen, get_all)]
+pub struct PyIkSolution {
+    /// The arm's joint values.
+    q: Py<PyArray1<f64>>,
+    manipulability: f64,
+    /// Distance to the seed (the largest joint difference, as the ranking measures it).
+    seed_distance: f64,
+}
+
+#[boundary]
+#[pymethods]
+impl PyIkSolution {
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let q: Vec<f64> = self.q.bind(py).to_vec()?;
+        Ok(format!("IkSolution(q={q:?}, manipulability={}, seed_distance={})", self.manipulability, self.seed_distance))
+    }
+}
+
+/// How collision-free IK searches and ranks its solutions: the core's `CollisionFreeSettings`.
+#[pyclass(name = "CollisionFreeSettings", module = "twohands._core", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub struct PyCollisionFreeSettings {
+    inner: CollisionFreeSettings,
+}
+
+#[boundary]
+#[pymethods]
+impl PyCollisionFreeSettings {
+    /// `ranking`: "manipulability" or "seed_distance"; `max_solutions`: distinct solutions to
+    /// collect (at least 1); `mode`: how candidates are checked, "exact" or "fast".
+    #[new]
+    #[pyo3(signature = (*, ranking = "manipulability", max_solutions = 8, mode = "exact"))]
+    fn new(ranking: &str, max_solutions: i128, mode: &str) -> PyResult<Self> {
+        let inner = CollisionFreeSettings { ranking: guarded(|| Ranking::parse(ranking))?, max_solutions: count("max_solutions", max_solutions, 1)?, mode: self::mode(mode)? };
+        Ok(Self { inner })
+    }
+
+    #[getter]
+    fn ranking(&self) -> &'static str {
+        match self.inner.ranking {
+            Ranking::Manipulability => "manipulability",
+            Ranking::SeedDistance => "seed_distance",
+        }
+    }
+
+    #[getter]
+    fn max_solutions(&self) -> usize {
+        self.inner.max_solutions
+    }
+
+    #[getter]
+    fn mode(&self) -> &'static str {
+        match self.inner.mode {
+            CheckMode::Fast => "fast",
+            CheckMode::Exact => "exact",
+        }
+    }
+
+    fn __repr__(&self) -> String {
+        format!("CollisionFreeSettings(ranking={:?}, max_solutions={}, mode={:?})", self.ranking(), self.inner.max_solutions, self.mode())
     }
 }
 
@@ -615,6 +655,9 @@ pub fn srdf_disabled_pairs(text: &str) -> PyResult<Vec<(String, String)>> {
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyCollisionChecker>()?;
+    m.add_class::<PyBodySpheres>()?;
+    m.add_class::<PyIkSolution>()?;
+    m.add_class::<PyCollisionFreeSettings>()?;
     m.add_function(wrap_pyfunction!(srdf_disabled_pairs, m)?)?;
     m.add("EXACT_MARGIN", collision::EXACT_MARGIN)?;
     m.add("COLLISION_CACHE_VERSION", collision::CACHE_FORMAT_VERSION)?;

@@ -7,10 +7,10 @@ use pyo3::prelude::*;
 use twohands_core::ik::{self, AnalyticSrsIk, IkSettings, IkSolver, NumericIk, Seeds};
 use twohands_core::math::Frame;
 use twohands_core::model::ArmChain;
-use twohands_core::parallel::Threads;
 use twohands_core::Error;
 
 use crate::arrays::{matrix, vector};
+use crate::counts::count;
 use crate::errors::{detached, guarded, to_py, TwohandsError};
 use crate::robot::PyRobot;
 use twohands_py_boundary::boundary;
@@ -96,15 +96,6 @@ impl std::ops::Deref for Solver<'_> {
             Solver::Borrowed(s) => *s,
             Solver::Owned(s) => &**s,
         }
-    }
-}
-
-/// An integer argument as a count: Python ints may be negative (or huge), and pyo3's own
-/// conversion would raise an OverflowError that names no field.
-pub(crate) fn count(field: &str, value: i128, minimum: usize) -> PyResult<usize> {
-    match usize::try_from(value) {
-        Ok(v) if v >= minimum => Ok(v),
-        _ => Err(to_py(Error::invalid(field, format!("must be an integer of at least {minimum}, got {value}")))),
     }
 }
 
@@ -196,9 +187,11 @@ impl PyIkSettings {
     }
 }
 
-/// The given settings, or the defaults.
-fn settings_or_default(settings: Option<&PyIkSettings>) -> IkSettings {
-    settings.map_or_else(IkSettings::default, |s| s.inner.clone())
+impl PyIkSettings {
+    /// The given settings, or the defaults.
+    pub(crate) fn or_default(settings: Option<&PyIkSettings>) -> IkSettings {
+        settings.map_or_else(IkSettings::default, |s| s.inner.clone())
+    }
 }
 
 #[boundary]
@@ -286,7 +279,7 @@ impl PyArmIk {
         settings: Option<&PyIkSettings>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, (f64, f64, usize))> {
         let (t, seed) = self.target_and_seed(&target, seed.as_ref())?;
-        let solver = self.solver(solver, settings_or_default(settings))?;
+        let solver = self.solver(solver, PyIkSettings::or_default(settings))?;
         let (frame, result) = guarded(|| {
             let frame = Frame::from_matrix_row_major("target", t)?;
             Ok((frame, solver.solve(&frame, &seed, &mut |_| true)?))
@@ -312,7 +305,7 @@ impl PyArmIk {
         settings: Option<&PyIkSettings>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
         let dof = self.chain().dof();
-        let threads = count("threads", threads, 0)?;
+        let threads = crate::counts::threads(threads)?;
         let (t, rows) = matrix(&targets, "targets", 16)?;
         let seed_rows = match &seeds {
             Some(s) => Some(matrix(s, "seeds", dof)?),
@@ -324,7 +317,7 @@ impl PyArmIk {
             Some((s, n)) if n == rows => Seeds::PerTarget(s),
             Some((_, n)) => return Err(to_py(Error::shape("seeds", format!("({rows}, {dof}) or (1, {dof})"), format!("({n}, {dof})")))),
         };
-        let solver = self.solver(solver, settings_or_default(settings))?;
+        let solver = self.solver(solver, PyIkSettings::or_default(settings))?;
         let solutions = PyArray2::<f64>::zeros(py, [rows, dof], false);
         let success = PyArray1::<bool>::zeros(py, [rows], false);
         {
@@ -333,7 +326,7 @@ impl PyArmIk {
             let q = q.as_slice_mut().expect("fresh arrays are contiguous");
             let ok = ok.as_slice_mut().expect("fresh arrays are contiguous");
             let solver: &dyn IkSolver = &*solver;
-            detached(py, || ik::ik_batch(solver, t, seeds, q, ok, Threads::from_count(threads), |_, _| true))?;
+            detached(py, || ik::ik_batch(solver, t, seeds, q, ok, threads, |_, _| true))?;
         }
         Ok((solutions, success))
     }

@@ -3,6 +3,7 @@
 
 mod arrays;
 mod collision;
+mod counts;
 mod errors;
 mod handover;
 mod ik;
@@ -22,6 +23,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<robot::PyArm>()?;
+    m.add_class::<robot::PyArmInfo>()?;
+    m.add_class::<robot::PyLinkGeometry>()?;
     reach::register(m)?;
     collision::register(m)?;
     handover::register(m)?;

@@ -7,7 +7,6 @@ use numpy::ndarray::Array1;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use twohands_core::reach::{self, ArmReach, KeepAll, ReachBuilder, ReachMap, ReachSettings, VoxelGrid};
 
 use crate::arrays::matrix;
@@ -22,12 +21,29 @@ pub struct PyReachBuilder {
     builder: Mutex<Option<ReachBuilder>>,
 }
 
-fn grid_dict<'py>(py: Python<'py>, grid: &VoxelGrid) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("origin", grid.origin.to_vec())?;
-    d.set_item("resolution", grid.resolution)?;
-    d.set_item("dims", grid.dims.to_vec())?;
-    Ok(d)
+/// The voxel grid of a map: its lower corner, voxel edge and voxel counts.
+#[pyclass(name = "VoxelGrid", module = "twohands._core", frozen, get_all)]
+pub struct PyVoxelGrid {
+    /// The grid's lower corner (m).
+    origin: [f64; 3],
+    /// The voxel edge (m).
+    resolution: f64,
+    /// Voxels along x, y and z.
+    dims: [usize; 3],
+}
+
+impl From<&VoxelGrid> for PyVoxelGrid {
+    fn from(grid: &VoxelGrid) -> Self {
+        Self { origin: grid.origin, resolution: grid.resolution, dims: grid.dims }
+    }
+}
+
+#[boundary]
+#[pymethods]
+impl PyVoxelGrid {
+    fn __repr__(&self) -> String {
+        format!("VoxelGrid(origin={:?}, resolution={}, dims={:?})", self.origin, self.resolution, self.dims)
+    }
 }
 
 impl PyReachBuilder {
@@ -59,9 +75,8 @@ impl PyReachBuilder {
         self.with(|b| b.total_chunks())
     }
 
-    fn grid<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let grid = self.with(|b| *b.grid())?;
-        grid_dict(py, &grid)
+    fn grid(&self) -> PyResult<PyVoxelGrid> {
+        self.with(|b| PyVoxelGrid::from(b.grid()))
     }
 
     /// Samples the next `chunks` chunks of arm 0 (left) or 1 (right); returns the number done.
@@ -141,8 +156,8 @@ impl PyReachMap {
         Ok(Self { inner: Arc::new(map) })
     }
 
-    fn grid<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        grid_dict(py, &self.inner.grid)
+    fn grid(&self) -> PyVoxelGrid {
+        PyVoxelGrid::from(&self.inner.grid)
     }
 
     #[getter]
@@ -233,6 +248,7 @@ impl PyReachMap {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyReachBuilder>()?;
     m.add_class::<PyReachMap>()?;
+    m.add_class::<PyVoxelGrid>()?;
     m.add("DIRECTION_BINS", reach::DIRECTION_BINS)?;
     m.add("CHUNK_SAMPLES", reach::CHUNK_SAMPLES)?;
     Ok(())

@@ -6,12 +6,10 @@ use std::sync::Arc;
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use twohands_core::kinematics::{self, ChainData};
 use twohands_core::math::Frame;
 use twohands_core::model::ArmChain;
 use twohands_core::model::{Robot, RobotConfig};
-use twohands_core::parallel::Threads;
 
 use crate::arrays::{matrix, vector};
 use crate::errors::{detached, guarded};
@@ -98,8 +96,8 @@ impl PyRobot {
         Ok(out.into_pyarray(py))
     }
 
-    /// Link collision and visual geometry, as plain dicts for the Python side (viewer, export).
-    fn link_geometry<'py>(&self, py: Python<'py>, link: &str, kind: &str) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    /// Link collision or visual geometry (`kind`), each shape with its origin in the link frame.
+    fn link_geometry(&self, py: Python<'_>, link: &str, kind: &str) -> PyResult<Vec<PyLinkGeometry>> {
         use twohands_core::model::Shape;
         let model = &self.inner.model;
         let id = model.link_id(link).ok_or_else(|| pyo3::exceptions::PyValueError::new_err(format!("link: unknown link '{link}'")))?;
@@ -108,39 +106,65 @@ impl PyRobot {
             "visual" => &model.links[id].visual,
             other => return Err(pyo3::exceptions::PyValueError::new_err(format!("kind: expected 'collision' or 'visual', got '{other}'"))),
         };
-        geometries
+        Ok(geometries
             .iter()
             .map(|g| {
-                let d = PyDict::new(py);
-                d.set_item("origin", frame_to_array(&g.origin).into_pyarray(py))?;
+                let mut geometry = PyLinkGeometry {
+                    kind: "",
+                    origin: frame_to_array(&g.origin).into_pyarray(py).unbind(),
+                    size: None,
+                    radius: None,
+                    length: None,
+                    path: None,
+                    scale: None,
+                };
                 match &g.shape {
-                    Shape::Box { size } => {
-                        d.set_item("type", "box")?;
-                        d.set_item("size", size.to_vec())?;
-                    }
-                    Shape::Cylinder { radius, length } => {
-                        d.set_item("type", "cylinder")?;
-                        d.set_item("radius", radius)?;
-                        d.set_item("length", length)?;
-                    }
-                    Shape::Capsule { radius, length } => {
-                        d.set_item("type", "capsule")?;
-                        d.set_item("radius", radius)?;
-                        d.set_item("length", length)?;
-                    }
-                    Shape::Sphere { radius } => {
-                        d.set_item("type", "sphere")?;
-                        d.set_item("radius", radius)?;
-                    }
-                    Shape::Mesh { path, scale } => {
-                        d.set_item("type", "mesh")?;
-                        d.set_item("path", path.clone())?;
-                        d.set_item("scale", scale.to_vec())?;
-                    }
+                    Shape::Box { size } => (geometry.kind, geometry.size) = ("box", Some(*size)),
+                    Shape::Cylinder { radius, length } => (geometry.kind, geometry.radius, geometry.length) = ("cylinder", Some(*radius), Some(*length)),
+                    Shape::Capsule { radius, length } => (geometry.kind, geometry.radius, geometry.length) = ("capsule", Some(*radius), Some(*length)),
+                    Shape::Sphere { radius } => (geometry.kind, geometry.radius) = ("sphere", Some(*radius)),
+                    Shape::Mesh { path, scale } => (geometry.kind, geometry.path, geometry.scale) = ("mesh", Some(path.clone()), Some(*scale)),
                 }
-                Ok(d)
+                geometry
             })
-            .collect()
+            .collect())
+    }
+}
+
+/// One shape of a link (`Robot.link_geometry`): its type, its origin in the link frame, and the
+/// fields of that type (the others are None).
+#[pyclass(name = "LinkGeometry", module = "twohands._core", frozen, get_all)]
+pub struct PyLinkGeometry {
+    /// "box", "cylinder", "capsule", "sphere" or "mesh".
+    #[pyo3(name = "type")]
+    kind: &'static str,
+    /// The shape's pose in the link frame (4x4).
+    origin: Py<PyArray2<f64>>,
+    /// A box's full sizes along x, y, z.
+    size: Option<[f64; 3]>,
+    /// A cylinder's, capsule's or sphere's radius.
+    radius: Option<f64>,
+    /// A cylinder's or capsule's length along z.
+    length: Option<f64>,
+    /// A mesh's file, resolved.
+    path: Option<PathBuf>,
+    /// A mesh's scale per axis.
+    scale: Option<[f64; 3]>,
+}
+
+#[boundary]
+#[pymethods]
+impl PyLinkGeometry {
+    fn __repr__(&self) -> String {
+        let fields = [
+            self.size.map(|v| format!("size={v:?}")),
+            self.radius.map(|v| format!("radius={v}")),
+            self.length.map(|v| format!("length={v}")),
+            self.path.as_ref().map(|v| format!("path={:?}", v.display().to_string())),
+            self.scale.map(|v| format!("scale={v:?}")),
+        ];
+        let fields: Vec<String> = fields.into_iter().flatten().collect();
+        format!("LinkGeometry(type={:?}, {})", self.kind, fields.join(", "))
     }
 }
 
@@ -170,27 +194,28 @@ impl PyArm {
         self.chain().dof()
     }
 
-    /// Static facts about the arm, as a dict the Python wrapper turns into attributes.
-    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// Static facts about the arm: names, limits, home, links.
+    fn info(&self, py: Python<'_>) -> PyArmInfo {
         let arm = &self.robot.arms[self.index];
         let chain = &arm.chain;
         let model = &self.robot.model;
-        let d = PyDict::new(py);
-        d.set_item("joint_names", chain.joint_names.clone())?;
-        d.set_item("lower", chain.lower.clone().into_pyarray(py))?;
-        d.set_item("upper", chain.upper.clone().into_pyarray(py))?;
-        d.set_item("velocity_limits", chain.velocity.clone().into_pyarray(py))?;
-        d.set_item("effort_limits", chain.effort.clone().into_pyarray(py))?;
-        d.set_item("acceleration_limits", arm.acceleration_limits.clone().map(|a| a.into_pyarray(py)))?;
-        d.set_item("home", arm.home.clone().into_pyarray(py))?;
-        d.set_item("base_link", arm.base_link.clone())?;
-        d.set_item("tcp_link", arm.tcp_link.clone())?;
-        d.set_item("base_pose", frame_to_array(&chain.base_pose).into_pyarray(py))?;
-        d.set_item("link_names", chain.links.iter().map(|l| l.name.clone()).collect::<Vec<_>>())?;
-        d.set_item("gripper_links", arm.gripper_links.iter().map(|&l| model.links[l].name.clone()).collect::<Vec<_>>())?;
-        d.set_item("finger_joints", arm.finger_joints.iter().map(|&j| model.joints[j].name.clone()).collect::<Vec<_>>())?;
-        d.set_item("model_q_indices", chain.model_q_indices.clone())?;
-        Ok(d)
+        let array = |values: &Vec<f64>| values.clone().into_pyarray(py).unbind();
+        PyArmInfo {
+            joint_names: chain.joint_names.clone(),
+            lower: array(&chain.lower),
+            upper: array(&chain.upper),
+            velocity_limits: array(&chain.velocity),
+            effort_limits: array(&chain.effort),
+            acceleration_limits: arm.acceleration_limits.as_ref().map(array),
+            home: array(&arm.home),
+            base_link: arm.base_link.clone(),
+            tcp_link: arm.tcp_link.clone(),
+            base_pose: frame_to_array(&chain.base_pose).into_pyarray(py).unbind(),
+            link_names: chain.links.iter().map(|l| l.name.clone()).collect(),
+            gripper_links: arm.gripper_links.iter().map(|&l| model.links[l].name.clone()).collect(),
+            finger_joints: arm.finger_joints.iter().map(|&j| model.joints[j].name.clone()).collect(),
+            model_q_indices: chain.model_q_indices.clone(),
+        }
     }
 
     fn fk<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -247,41 +272,76 @@ impl PyArm {
     }
 
     #[pyo3(signature = (configurations, threads = 0))]
-    fn fk_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, threads: usize) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    fn fk_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, threads: i128) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let threads = crate::counts::threads(threads)?;
         let chain = self.chain();
         let (q, rows) = matrix(&configurations, "configurations", chain.dof())?;
         let out = PyArray3::<f64>::zeros(py, [rows, 4, 4], false);
         {
             let mut write = out.readwrite();
             let poses = write.as_slice_mut().expect("fresh arrays are contiguous");
-            detached(py, || kinematics::fk_batch(chain, q, poses, Threads::from_count(threads)))?;
+            detached(py, || kinematics::fk_batch(chain, q, poses, threads))?;
         }
         Ok(out)
     }
 
     #[pyo3(signature = (configurations, threads = 0))]
-    fn jacobian_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, threads: usize) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    fn jacobian_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, threads: i128) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let threads = crate::counts::threads(threads)?;
         let chain = self.chain();
         let (q, rows) = matrix(&configurations, "configurations", chain.dof())?;
         let out = PyArray3::<f64>::zeros(py, [rows, 6, chain.dof()], false);
         {
             let mut write = out.readwrite();
             let jacobians = write.as_slice_mut().expect("fresh arrays are contiguous");
-            detached(py, || kinematics::jacobian_batch(chain, q, jacobians, Threads::from_count(threads)))?;
+            detached(py, || kinematics::jacobian_batch(chain, q, jacobians, threads))?;
         }
         Ok(out)
     }
 
     #[pyo3(signature = (configurations, threads = 0))]
-    fn manipulability_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, threads: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn manipulability_batch<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, threads: i128) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let threads = crate::counts::threads(threads)?;
         let chain = self.chain();
         let (q, rows) = matrix(&configurations, "configurations", chain.dof())?;
         let out = PyArray1::<f64>::zeros(py, [rows], false);
         {
             let mut write = out.readwrite();
             let values = write.as_slice_mut().expect("fresh arrays are contiguous");
-            detached(py, || kinematics::manipulability_batch(chain, q, values, Threads::from_count(threads)))?;
+            detached(py, || kinematics::manipulability_batch(chain, q, values, threads))?;
         }
         Ok(out)
+    }
+}
+
+/// Static facts about one arm (`Arm.info`), which the Python `Arm` keeps as attributes.
+#[pyclass(name = "ArmInfo", module = "twohands._core", frozen, get_all)]
+pub struct PyArmInfo {
+    /// The arm's joints, in the order of its joint vectors.
+    joint_names: Vec<String>,
+    lower: Py<PyArray1<f64>>,
+    upper: Py<PyArray1<f64>>,
+    velocity_limits: Py<PyArray1<f64>>,
+    effort_limits: Py<PyArray1<f64>>,
+    /// From the robot config; None where it gives none.
+    acceleration_limits: Option<Py<PyArray1<f64>>>,
+    home: Py<PyArray1<f64>>,
+    base_link: String,
+    tcp_link: String,
+    /// The base link's pose in the world (4x4).
+    base_pose: Py<PyArray2<f64>>,
+    /// The links the arm carries, base first.
+    link_names: Vec<String>,
+    gripper_links: Vec<String>,
+    finger_joints: Vec<String>,
+    /// Where the arm's joints sit in the robot's full configuration.
+    model_q_indices: Vec<usize>,
+}
+
+#[boundary]
+#[pymethods]
+impl PyArmInfo {
+    fn __repr__(&self) -> String {
+        format!("ArmInfo({} joints, {} -> {})", self.joint_names.len(), self.base_link, self.tcp_link)
     }
 }

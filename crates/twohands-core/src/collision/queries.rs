@@ -3,11 +3,12 @@
 
 use rayon::prelude::*;
 
-use super::checker::{CheckerData, CollisionChecker};
+use super::checker::{CheckerData, CollisionChecker, Scope};
 use super::clearance::Stretch;
 use super::contact::CheckMode;
 use super::lanes::StillArms;
 use super::scoped::check_block;
+use crate::model::ArmId;
 use crate::parallel::{pool, Threads};
 use crate::vector::{Lanes, LANES};
 use crate::{Error, Result};
@@ -64,6 +65,20 @@ impl CollisionChecker {
             still.found_free();
         }
         collides
+    }
+
+    /// Whether `arm` at `q_arm` hits itself or the torso, the other arm (at home) and the world
+    /// ignored: the samples the reachability map leaves out, one at a time.
+    pub fn arm_self_collision(&self, data: &mut CheckerData, arm: ArmId, q_arm: &[f64], mode: CheckMode) -> Result<bool> {
+        let layout = self.scene().layout();
+        if q_arm.len() != layout.arm_dof(arm) {
+            return Err(Error::shape("q", format!("({},)", layout.arm_dof(arm)), format!("({},)", q_arm.len())));
+        }
+        self.scene().check_joint_values("q", q_arm, layout.range(arm).start)?;
+        let robot = self.robot();
+        let mut q = layout.join(&robot.arms[0].home, &robot.arms[1].home);
+        layout.set_arm(&mut q, arm, q_arm);
+        Ok(self.collision_in_scope(data, &q, mode, Scope::arm_self(arm)).is_some())
     }
 }
 

@@ -111,6 +111,51 @@ pub enum Primitive {
 }
 
 impl Primitive {
+    /// A shape as scenes write it: `kind` with its parameters in full sizes, "box" [sx, sy, sz],
+    /// "cylinder" or "capsule" [radius, length], "sphere" [radius], or "mesh" with `mesh` and
+    /// its scale per axis as parameters (none: unscaled). Errors name `field`; the values
+    /// themselves are checked by [`Primitive::validate`].
+    pub fn from_spec(field: &str, kind: &str, params: &[f64], mesh: Option<TriangleMesh>) -> Result<Primitive> {
+        let need = |n: usize| {
+            if params.len() == n {
+                Ok(())
+            } else {
+                Err(Error::invalid(field, format!("a {kind} takes {n} parameters, got {}", params.len())))
+            }
+        };
+        Ok(match kind {
+            "box" => {
+                need(3)?;
+                Primitive::Box { half: [params[0] / 2.0, params[1] / 2.0, params[2] / 2.0] }
+            }
+            "cylinder" | "capsule" => {
+                need(2)?;
+                let (radius, half_length) = (params[0], params[1] / 2.0);
+                if kind == "cylinder" {
+                    Primitive::Cylinder { radius, half_length }
+                } else {
+                    Primitive::Capsule { radius, half_length }
+                }
+            }
+            "sphere" => {
+                need(1)?;
+                Primitive::Sphere { radius: params[0] }
+            }
+            "mesh" => {
+                let mesh = mesh.ok_or_else(|| Error::invalid(field, "a mesh needs vertices and faces"))?;
+                if params.is_empty() {
+                    Primitive::Mesh(Arc::new(mesh))
+                } else {
+                    need(3)?;
+                    let scale = [params[0], params[1], params[2]];
+                    crate::model::check_mesh_scale(&format!("{field}.scale"), scale)?;
+                    Primitive::Mesh(Arc::new(mesh.scaled(scale)))
+                }
+            }
+            other => return Err(Error::invalid(field, format!("unknown shape type '{other}' (box, cylinder, capsule, sphere, mesh)"))),
+        })
+    }
+
     pub fn validate(&self, field: &str) -> Result<()> {
         let positive = |what: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
@@ -289,6 +334,23 @@ pub fn parry_pose(frame: &Frame) -> PPose {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn specs_give_half_sizes_and_errors_name_the_field() {
+        let spec = |kind: &str, params: &[f64]| Primitive::from_spec("obstacles['a']", kind, params, None);
+        assert!(matches!(spec("box", &[0.2, 0.4, 0.6]).unwrap(), Primitive::Box { half } if half == [0.1, 0.2, 0.3]));
+        assert!(matches!(spec("cylinder", &[0.05, 0.3]).unwrap(), Primitive::Cylinder { radius, half_length } if radius == 0.05 && half_length == 0.15));
+        assert!(matches!(spec("capsule", &[0.05, 0.3]).unwrap(), Primitive::Capsule { radius, half_length } if radius == 0.05 && half_length == 0.15));
+        assert!(matches!(spec("sphere", &[0.1]).unwrap(), Primitive::Sphere { radius } if radius == 0.1));
+        let message = |kind: &str, params: &[f64]| spec(kind, params).unwrap_err().to_string();
+        assert!(message("box", &[1.0]).contains("obstacles['a']: a box takes 3 parameters, got 1"), "{}", message("box", &[1.0]));
+        assert!(message("cone", &[]).contains("unknown shape type 'cone'"));
+        assert!(message("mesh", &[]).contains("a mesh needs vertices and faces"));
+        let mirrored = Primitive::from_spec("object", "mesh", &[1.0, 1.0, 0.0], Some(palm())).unwrap_err().to_string();
+        assert!(mirrored.contains("object.scale z"), "{mirrored}");
+        let scaled = Primitive::from_spec("object", "mesh", &[2.0, 1.0, 1.0], Some(palm())).unwrap();
+        assert!(matches!(scaled, Primitive::Mesh(mesh) if mesh.vertices.iter().any(|v| v[0] == 0.6)));
+    }
 
     /// A 0.6 x 0.6 x 0.06 box, outward wound, with vertices repeated per triangle (as STL has them).
     fn palm() -> TriangleMesh {
