@@ -38,7 +38,7 @@ def main() -> None:
             config_path.write_text(yaml.safe_dump(config))
             load = lambda: twohands.Robot.from_urdf(urdf, config_path, package_dirs=[data.parent.parent])  # noqa: E731
             robot = load()
-            paths = sorted({str(g["path"]) for link in robot.link_names for g in robot.link_geometry(link) if g["type"] == "mesh"})
+            paths = sorted({str(g.path) for link in robot.link_names for g in robot.link_geometry(link) if g.type == "mesh"})
             size = sum(Path(p).stat().st_size for p in paths)
             loading = best_of(repeats, load)
             hashing = best_of(repeats, lambda: [hashlib.sha256(Path(p).read_bytes()).digest() for p in paths])

@@ -147,4 +147,4 @@ class CoalContacts:
 
 
 def moving_links(checker) -> set[str]:
-    return {body["name"] for body in checker.sphere_report() if body["moving"]}
+    return {body.name for body in checker.sphere_report() if body.moving}

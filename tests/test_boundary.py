@@ -39,7 +39,7 @@ def disarm() -> None:
 
 @pytest.fixture(scope="module")
 def instances(default_robot: twohands.Robot) -> dict:
-    checker = twohands.CollisionChecker(default_robot)._core
+    checker = twohands.CollisionChecker(default_robot)
     arm_ik = _core.ArmIk.from_robot(default_robot._core, "left")
     reach_map = twohands.ReachabilityMap.build(default_robot, twohands.reach.ReachSettings(0.1, 2_000, 0, self_collision=False), progress=False)._core
     return {
@@ -67,7 +67,8 @@ def arguments(instances: dict) -> tuple[dict, dict]:
         "obstacles": [], "name": "x", "kind": "sphere", "params": [1.0], "object_in_tcp": [0.0] * 16,
         "mode_name": "fast", "link": "x", "text": "", "site": None,
         "arm_ik": instances["ArmIk"], "robot": instances["Robot"], "map": instances["ReachMap"], "other": instances["ReachMap"],
-        "start_usable": 0, "goal_usable": 0,
+        "start_usable": 0, "goal_usable": 0, "settings": _core.HandoverSettings(),
+        "ik_settings": None, "solver": "auto",
         "waypoints": f64_2, "velocity_limits": f64_1, "acceleration_limits": f64_1, "times": f64_1, "dt": 0.1, "s": f64_1,
         # Constructors and static methods.
         "max_error": 0.005, "gripper_max_error": 0.005, "acm_samples": 1, "acm_seed": 0, "meshes": {},
@@ -78,6 +79,9 @@ def arguments(instances: dict) -> tuple[dict, dict]:
     }
     by_entry = {
         "ReachBuilder.__init__.seed": 0,
+        "CollisionChecker._ik.settings": _core.CollisionFreeSettings(),
+        "CollisionChecker._ik_batch.settings": _core.CollisionFreeSettings(),
+        **{f"CollisionChecker.{m}.arm": "left" for m in ("_attach", "detach", "arm_self_collision", "_ik", "_ik_batch")},
         "ReachMap.from_arrays.seed": 0,
         "ArmIk.from_robot.arm": "left",
         "Robot.arm.name": "left",
@@ -102,7 +106,8 @@ def entry_points(instances: dict) -> list[tuple[str, object, list[str]]]:
             found.append((name, value, required(value.__text_signature__)))
     found.append(("_testing.inject_panic", inject_panic, ["site"]))
     for owner, instance in instances.items():
-        cls = type(instance)
+        # The core's class itself, where the package subclasses it (CollisionChecker).
+        cls = next(c for c in type(instance).__mro__ if c.__module__ == "twohands._core")
         if cls.__text_signature__:  # a class with a constructor
             found.append((f"{owner}.__init__", cls, required(cls.__text_signature__)))
         for member, descriptor in vars(cls).items():

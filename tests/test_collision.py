@@ -292,70 +292,70 @@ def test_constructor_errors_name_the_field(default_robot: twohands.Robot, kwargs
 ARM_MAX_ERROR, GRIPPER_MAX_ERROR = 0.006, 0.005  # CollisionChecker's default budgets
 
 
-def cover_error(robot: twohands.Robot, body: dict) -> float:
+def cover_error(robot: twohands.Robot, body: twohands._core.BodySpheres) -> float:
     """The over-approximation docs/collision.md gives for a link's sphere cover, within its error
     budget e: none for a sphere; for a cylinder of radius r, e on the side and, beyond the caps, the
     bulge R - sqrt(R² - r²) of its end spheres (R = r + e); for a box, within e of every face."""
-    budget = GRIPPER_MAX_ERROR if body["gripper"] else ARM_MAX_ERROR
-    (shape,) = robot._core.link_geometry(body["name"], "collision")
-    if shape["type"] == "sphere":
+    budget = GRIPPER_MAX_ERROR if body.gripper else ARM_MAX_ERROR
+    (shape,) = robot.link_geometry(body.name, "collision")
+    if shape.type == "sphere":
         return 0.0
-    if shape["type"] == "cylinder":
-        r = shape["radius"]
+    if shape.type == "cylinder":
+        r = shape.radius
         return max(budget, (r + budget) - np.sqrt((r + budget) ** 2 - r**2))
-    assert shape["type"] == "box", shape
-    assert 0.5 * budget < body["max_error"] <= budget, body
-    return body["max_error"]
+    assert shape.type == "box", shape
+    assert 0.5 * budget < body.max_error <= budget, body
+    return body.max_error
 
 
 def test_sphere_report(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
     report = checker.sphere_report()
-    names = [body["name"] for body in report]
+    names = [body.name for body in report]
     assert len(names) == len(set(names))
     gripper_links = set(default_robot.arms["left"].gripper_links) | set(default_robot.arms["right"].gripper_links)
-    assert {body["name"] for body in report if body["gripper"]} == gripper_links
+    assert {body.name for body in report if body.gripper} == gripper_links
     arm_links = {link for arm in default_robot.arms.values() for link in arm.link_names}
     for body in report:
-        if body["moving"]:
-            assert body["spheres"] > 0, body
-            assert body["max_error"] == pytest.approx(cover_error(default_robot, body), abs=5e-4), body
+        if body.moving:
+            assert body.spheres > 0, body
+            assert body.max_error == pytest.approx(cover_error(default_robot, body), abs=5e-4), body
         else:
-            assert body["spheres"] == 0, body
-        if body["gripper"]:
-            assert body["moving"] and body["max_error"] <= GRIPPER_MAX_ERROR, body
-    moving = {body["name"] for body in report if body["moving"]}
+            assert body.spheres == 0, body
+        if body.gripper:
+            assert body.moving and body.max_error <= GRIPPER_MAX_ERROR, body
+    moving = {body.name for body in report if body.moving}
     assert {f"{side}_arm_{k}_link" for side in ("left", "right") for k in range(1, 8)} <= moving
     assert "torso" not in moving and moving <= arm_links | gripper_links
-    assert sum(body["spheres"] for body in report) == checker.sphere_count == len(checker.world_spheres(np.zeros(checker.dof))[2])
+    assert sum(body.spheres for body in report) == checker.sphere_count == len(checker.world_spheres(np.zeros(checker.dof))[2])
 
 
 def test_spheres_cover_the_links(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
     """Points sampled inside every moving link's primitives lie inside that link's spheres."""
     rng = np.random.default_rng(61)
-    report = {body["name"]: body for body in checker.sphere_report()}
+    report = {body.name: body for body in checker.sphere_report()}
     for q in random_dual(default_robot, 5, seed=63):
         full = default_robot.full_configuration(q[:7], q[7:])
         poses = default_robot.link_poses(full)
         names, centres, radii = checker.world_spheres(q)
         names = np.array(names)
         for link, body in report.items():
-            if not body["moving"]:
+            if not body.moving:
                 continue
             mine = names == link
             for geometry in default_robot.link_geometry(link):
                 n = 400
-                if geometry["type"] == "box":
-                    local = (rng.random((n, 3)) - 0.5) * np.asarray(geometry["size"])
-                elif geometry["type"] == "cylinder":
-                    r = geometry["radius"] * np.sqrt(rng.random(n))
+                if geometry.type == "box":
+                    local = (rng.random((n, 3)) - 0.5) * np.asarray(geometry.size)
+                elif geometry.type == "cylinder":
+                    r = geometry.radius * np.sqrt(rng.random(n))
                     angle = rng.random(n) * 2 * np.pi
-                    local = np.column_stack([r * np.cos(angle), r * np.sin(angle), (rng.random(n) - 0.5) * geometry["length"]])
-                elif geometry["type"] == "sphere":
+                    local = np.column_stack([r * np.cos(angle), r * np.sin(angle), (rng.random(n) - 0.5) * geometry.length])
+                elif geometry.type == "sphere":
                     direction = rng.normal(size=(n, 3))
-                    local = direction / np.linalg.norm(direction, axis=1, keepdims=True) * geometry["radius"] * rng.random((n, 1)) ** (1 / 3)
+                    local = direction / np.linalg.norm(direction, axis=1, keepdims=True) * geometry.radius * rng.random((n, 1)) ** (1 / 3)
                 else:
                     continue
-                world = (poses[link] @ geometry["origin"] @ np.column_stack([local, np.ones(n)]).T).T[:, :3]
+                world = (poses[link] @ geometry.origin @ np.column_stack([local, np.ones(n)]).T).T[:, :3]
                 gap = np.linalg.norm(world[:, None, :] - centres[mine][None], axis=2) - radii[mine][None]
                 assert gap.min(axis=1).max() <= 1e-9, f"{link}: a point {gap.min(axis=1).max():.4f} m outside every sphere"
 
@@ -383,8 +383,10 @@ def test_subclasses_keep_their_overrides(default_robot: twohands.Robot, scene: t
     assert not checker.check_motions(home[None], home[None]).any()
     assert Counting.calls == 3
     plain = CollisionChecker(default_robot, scene)
-    assert plain.check_motion == plain._core.check_motion and plain.in_collision == plain._core.in_collision
-    assert plain.check_motions == plain._core.check_motions and plain.check_motions_counted == plain._core.check_motions_counted
+    # No Python layer between a plain checker's single checks and the core.
+    core = twohands._core.CollisionChecker
+    assert type(plain).check_motion is core.check_motion and type(plain).in_collision is core.in_collision
+    assert type(plain).check_motions is core.check_motions and type(plain).check_motions_counted is core.check_motions_counted
     # Lists are converted as the package converts them, and refused with the field's name.
     assert plain.check_motions([home.tolist()], [home.tolist()], 0.01).tolist() == [False]
     with pytest.raises(ValueError, match="starts: expected shape"):
@@ -415,3 +417,13 @@ def test_threads_that_wait_for_a_busy_checker_do_not_deadlock() -> None:
     )
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0 and result.stdout.strip() == "done", result.stderr
+
+
+def test_arm_configurations_split_what_configuration_joins(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
+    left, right = (default_robot.arms[a].random_configurations(1, seed=s)[0] for a, s in (("left", 3), ("right", 4)))
+    q = checker.configuration(left, right)
+    split_left, split_right = checker.arm_configurations(q.tolist())
+    np.testing.assert_array_equal(split_left, left)
+    np.testing.assert_array_equal(split_right, right)
+    with pytest.raises(ValueError, match=r"q: expected shape \(14,\)"):
+        checker.arm_configurations(q[:7])

@@ -26,14 +26,14 @@ def test_collision_free_solutions_reach_the_target_and_are_free(checker: Collisi
         except twohands.IkError:
             continue
         solved += 1
-        manipulability = [m for _, m, _ in solutions]
+        manipulability = [s.manipulability for s in solutions]
         assert manipulability == sorted(manipulability, reverse=True)
-        for solution, m, _ in solutions:
+        for solution, m in ((s.q, s.manipulability) for s in solutions):
             np.testing.assert_allclose(left.fk(solution), target, atol=1e-8)
             assert (solution >= left.lower).all() and (solution <= left.upper).all()
             assert not checker.in_collision(checker.configuration(solution, other), mode="exact")
             assert m == pytest.approx(left.manipulability(solution))
-        distinct = [s for s, _, _ in solutions]
+        distinct = [s.q for s in solutions]
         for i in range(len(distinct)):
             for j in range(i):
                 assert np.linalg.norm(distinct[i] - distinct[j]) > 1e-3
@@ -44,7 +44,7 @@ def test_seed_distance_ranking(checker: CollisionChecker, default_robot: twohand
     left = default_robot.arms["left"]
     target = left.fk(left.home)
     solutions = checker.ik("left", target, seed=left.home, ranking="seed_distance", max_solutions=5)
-    distances = [d for _, _, d in solutions]
+    distances = [s.seed_distance for s in solutions]
     assert distances == sorted(distances)
     assert distances[0] < 1e-6  # home itself is free, and nothing is closer to home than home
 
@@ -60,6 +60,21 @@ def test_the_other_arm_and_held_objects_block_solutions(default_robot: twohands.
     away = np.array([-0.74, -0.5, 0.672, 1.9, -0.322, -0.807, 0.245])
     assert not checker.in_collision(checker.configuration(left.home, away), mode="exact")
     assert checker.ik("left", target, other_q=away, max_solutions=1)
+
+
+def test_ik_settings_reach_the_solver(checker: CollisionChecker, default_robot: twohands.Robot) -> None:
+    """The solver runs with the IkSettings given (the run's seed among them), not its defaults."""
+    left = default_robot.arms["left"]
+    target = left.fk(left.random_configurations(1, seed=21)[0])
+    found = checker.ik("left", target, solver="numeric", max_solutions=3, settings=twohands.IkSettings(random_seed=7))
+    again = checker.ik("left", target, solver="numeric", max_solutions=3, settings=twohands.IkSettings(random_seed=7))
+    assert [s.q.tolist() for s in found] == [s.q.tolist() for s in again]
+    starved = twohands.IkSettings(max_iterations=1, max_restarts=0)
+    with pytest.raises(twohands.IkError):
+        checker.ik("left", target, solver="numeric", settings=starved)
+    _, success = checker.ik_batch("left", target[None], solver="numeric", settings=starved)
+    assert not success.any()
+    assert checker.ik_batch("left", target[None], solver="numeric")[1].all()
 
 
 def test_ik_batch_matches_single(checker: CollisionChecker, default_robot: twohands.Robot) -> None:

@@ -174,10 +174,10 @@ class CoalOracle:
             exempt |= {tuple(sorted((name, link))) for link in arm.gripper_links}
         held_names = {name for name in links if name.startswith("object held by ")}
         self.names = links
-        report = {body["name"]: body for body in checker.sphere_report()}
+        report = {body.name: body for body in checker.sphere_report()}
         missing = set(links) - set(report) - obstacle_names - held_names
         assert not missing, f"coal geometry on links twohands has no collision body for: {missing}"
-        self.twohands_moving = {name for name, body in report.items() if body["moving"]}
+        self.twohands_moving = {name for name, body in report.items() if body.moving}
         self.allowed = {pair: reason for pair, reason in checker.allowed_pairs().items()}
         user = {tuple(sorted(pair)) for pair in srdf_pairs}
 

@@ -226,3 +226,27 @@ def test_ik_counts_name_the_field(default_robot: twohands.Robot) -> None:
         with pytest.raises(twohands.TwohandsError, match=f"{message}$"):
             call()
     assert len(arm.ik_all(target, samples=8)[0]) >= 1
+
+
+def test_batch_counts_name_the_field(default_robot: twohands.Robot) -> None:
+    """Every batch takes its thread count as the IK batch does: any int, negatives refused by name;
+    so do the settings' counts."""
+    arm = default_robot.arms["left"]
+    checker = twohands.CollisionChecker(default_robot)
+    q = np.zeros((2, 7))
+    dual = np.tile(checker.configuration(arm.home, default_robot.arms["right"].home), (2, 1))
+    huge = 1 << 70
+    for call, message in (
+        (lambda: arm.fk_batch(q, threads=-1), "threads: must be an integer of at least 0, got -1"),
+        (lambda: arm.jacobian_batch(q, threads=-2), "threads: must be an integer of at least 0, got -2"),
+        (lambda: arm.manipulability_batch(q, threads=-1), "threads: must be an integer of at least 0, got -1"),
+        (lambda: checker.check_batch(dual, threads=-1), "threads: must be an integer of at least 0, got -1"),
+        (lambda: checker.check_motions(dual, dual, threads=-1), "threads: must be an integer of at least 0, got -1"),
+        (lambda: checker.check_motions_counted(dual, dual, threads=huge), f"threads: must be an integer of at least 0, got {huge}"),
+        (lambda: checker.ik("left", arm.fk(arm.home), max_solutions=0), "max_solutions: must be an integer of at least 1, got 0"),
+        (lambda: twohands.HandoverSettings(max_candidates=-1), "max_candidates: must be an integer of at least 1, got -1"),
+        (lambda: twohands.HandoverSettings(vicinity_voxels=0.0), "vicinity_voxels: must be positive, got 0"),
+    ):
+        with pytest.raises(twohands.TwohandsError, match=f"{message}$"):
+            call()
+    assert arm.fk_batch(q, threads=1).shape == (2, 4, 4) and not checker.check_batch(dual, threads=2).any()

@@ -102,7 +102,7 @@ def test_min_distance_agrees_with_coal_with_held_objects(default_robot: twohands
         chosen = np.concatenate([np.flatnonzero(near)[:350], np.flatnonzero(~near)])[:700]
         assert len(chosen) >= 680, f"only {len(chosen)} free configurations sampled"
         errors, near_obstacle, near_torso, object_closest = [], 0, 0, 0
-        static_links = {body["name"] for body in checker.sphere_report() if not body["moving"]}
+        static_links = {body.name for body in checker.sphere_report() if not body.moving}
         obstacle_names = {item.name for item in obstacles}
         for i in chosen:
             x, pairs = candidates[i], object_pairs[i]

@@ -140,7 +140,7 @@ def test_talos_checks_miss_no_coal_contact(talos: twohands.Robot) -> None:
     # 3 cm covers: any budget gives conservative spheres; the default 6 mm takes minutes to cover
     # Talos' mesh links (docs/benchmarks.md).
     checker = twohands.CollisionChecker(talos, acm_samples=2000, use_cache=False, max_error=0.03, gripper_max_error=0.03)
-    mirrored_links = {link for link in talos.link_names if any(np.prod(g.get("scale", (1, 1, 1))) < 0 for g in talos.link_geometry(link) if g["type"] == "mesh")}
+    mirrored_links = {link for link in talos.link_names if any(np.prod(g.scale) < 0 for g in talos.link_geometry(link) if g.type == "mesh")}
     assert {"arm_right_1_link", "arm_right_4_link"} <= mirrored_links
     # The pairs twohands checks: those disabled as always colliding (the torso's parts overlap) or
     # as never colliding in the ACM's samples are left out, as in tests/test_collision_oracle.py,

@@ -238,7 +238,7 @@ def test_self_colliding_samples_are_left_out(default_robot: twohands.Robot) -> N
     from twohands.collision import CollisionChecker
 
     checker = CollisionChecker(default_robot)
-    builder = _core.ReachBuilder(default_robot._core, 0.06, 2 * _core.CHUNK_SAMPLES, 8, checker._core)
+    builder = _core.ReachBuilder(default_robot._core, 0.06, 2 * _core.CHUNK_SAMPLES, 8, checker)
     configurations = {arm: np.vstack([builder.chunk_configurations(i, c) for c in range(builder.total_chunks)]) for i, arm in enumerate(ARMS)}
     reach_map = ReachabilityMap(builder.finish(), {})
     assert "self-collision" in reach_map.sample_filter

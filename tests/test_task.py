@@ -7,7 +7,7 @@ import pytest
 
 import twohands
 from twohands.poses import matrix_to_quaternion, pose_matrix, quaternion_to_matrix
-from twohands.task import evaluate_task, handover_candidates
+from twohands.task import HandoverSettings, evaluate_task, handover_candidates
 
 
 def slerp_reference(q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
@@ -82,7 +82,7 @@ def test_unusable_approach_directions_are_named(default_map: twohands.Reachabili
 def test_candidates_are_near_the_segment_and_reachable_by_both(default_map: twohands.ReachabilityMap) -> None:
     scene = twohands.Scene.default()
     start, goal = scene.start.matrix(), scene.goal.matrix()
-    evaluation = evaluate_task(default_map, start, goal, max_candidates=1000)
+    evaluation = evaluate_task(default_map, start, goal, HandoverSettings(max_candidates=1000))
     assert not evaluation.vicinity_widened
     assert evaluation.vicinity == pytest.approx(3 * default_map.resolution)
     positions = np.array([c.position for c in evaluation.handover_candidates])
@@ -107,7 +107,7 @@ def test_rotation_is_slerp_with_exact_endpoints(default_map: twohands.Reachabili
     qg = np.array([0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)])  # 90° about z
     # Start and goal both in the region both arms reach, so voxels beyond each end clamp t to 0 and 1.
     start, goal = pose_matrix([0.40, -0.05, 0.85], qs), pose_matrix([0.40, 0.05, 0.85], qg)
-    selection = handover_candidates(default_map, start, goal, max_candidates=10_000)
+    selection = handover_candidates(default_map, start, goal, HandoverSettings(max_candidates=10_000))
     ts = np.array([c.t for c in selection.candidates])
     assert (ts == 0).any() and (ts == 1).any() and ((ts > 0) & (ts < 1)).any()
     for c in selection.candidates:
@@ -121,7 +121,7 @@ def test_rotation_is_slerp_with_exact_endpoints(default_map: twohands.Reachabili
 def test_vicinity_widens_when_empty(default_map: twohands.ReachabilityMap) -> None:
     # A segment entirely on the left arm's side: no voxel both arms reach lies within 3 voxels of it.
     start, goal = pose_matrix([0.2, 0.85, 0.9]), pose_matrix([0.4, 0.95, 0.9])
-    selection = handover_candidates(default_map, start, goal, vicinity_voxels=1.0)
+    selection = handover_candidates(default_map, start, goal, HandoverSettings(vicinity_voxels=1.0))
     assert selection.vicinity_widened and selection.vicinity > selection.requested_vicinity
     assert selection.candidates
 
@@ -129,7 +129,7 @@ def test_vicinity_widens_when_empty(default_map: twohands.ReachabilityMap) -> No
 def test_alternative_criteria(default_map: twohands.ReachabilityMap) -> None:
     scene = twohands.Scene.default()
     start, goal = scene.start.matrix(), scene.goal.matrix()
-    results = {c: handover_candidates(default_map, start, goal, criterion=c, max_candidates=5000) for c in ("average", "max_min", "product", "midpoint")}
+    results = {c: handover_candidates(default_map, start, goal, HandoverSettings(criterion=c, max_candidates=5000)) for c in ("average", "max_min", "product", "midpoint")}
     everything = results["average"].candidates
     for criterion, key in (("max_min", lambda c: min(c.manipulability.values())), ("product", lambda c: c.manipulability["left"] * c.manipulability["right"])):
         assert results[criterion].candidates[0].score == pytest.approx(max(key(c) for c in everything))
@@ -137,7 +137,7 @@ def test_alternative_criteria(default_map: twohands.ReachabilityMap) -> None:
     nearest = min(np.linalg.norm(np.array(c.position) - midpoint) for c in everything)
     assert np.linalg.norm(np.array(results["midpoint"].candidates[0].position) - midpoint) == pytest.approx(nearest)
     with pytest.raises(ValueError, match="criterion"):
-        handover_candidates(default_map, start, goal, criterion="best")  # type: ignore[arg-type]
+        HandoverSettings(criterion="best")
 
 
 def test_bad_poses(default_map: twohands.ReachabilityMap) -> None:

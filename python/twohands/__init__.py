@@ -6,13 +6,14 @@ from .collision import CollisionChecker
 from .reach import ReachabilityMap, ReachSettings
 from .robot import Arm, IkSettings, Robot
 from .scene import Scene, SceneError
-from .task import HandoverCandidate, TaskDecision, evaluate_task, handover_candidates
+from .task import HandoverCandidate, HandoverSettings, TaskDecision, evaluate_task, handover_candidates
 from .trajectory import Trajectory, TrajectorySamples, time_parameterize
 
 __all__ = [
     "Arm",
     "CollisionChecker",
     "HandoverCandidate",
+    "HandoverSettings",
     "IkError",
     "IkSettings",
     "ReachSettings",

@@ -5,7 +5,9 @@ The public API is the Python package (`twohands.Robot`, `Arm`, `ReachabilityMap`
 """
 
 from os import PathLike
-from typing import Any, Optional
+from typing import Optional
+
+from typing_extensions import Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -14,6 +16,7 @@ __version__: str
 DIRECTION_BINS: int
 CHUNK_SAMPLES: int
 EXACT_MARGIN: float
+COLLISION_CACHE_VERSION: int
 
 F64 = NDArray[np.float64]
 
@@ -34,12 +37,39 @@ class Robot:
     fixed_configuration: F64
     def arm(self, name: str) -> Arm: ...
     def link_poses(self, q: F64) -> F64: ...
-    def link_geometry(self, link: str, kind: str) -> list[dict[str, Any]]: ...
+    def link_geometry(self, link: str, kind: str) -> list[LinkGeometry]: ...
+
+class LinkGeometry:
+    """One shape of a link; the fields its type lacks are None."""
+
+    type: str  # "box", "cylinder", "capsule", "sphere" or "mesh"
+    origin: F64  # (4, 4), in the link frame
+    size: Optional[list[float]]  # a box's full sizes
+    radius: Optional[float]
+    length: Optional[float]
+    path: Optional[str]  # a mesh's file
+    scale: Optional[list[float]]  # a mesh's scale per axis
+
+class ArmInfo:
+    joint_names: list[str]
+    lower: F64
+    upper: F64
+    velocity_limits: F64
+    effort_limits: F64
+    acceleration_limits: Optional[F64]
+    home: F64
+    base_link: str
+    tcp_link: str
+    base_pose: F64
+    link_names: list[str]
+    gripper_links: list[str]
+    finger_joints: list[str]
+    model_q_indices: list[int]
 
 class Arm:
     name: str
     dof: int
-    def info(self) -> dict[str, Any]: ...
+    def info(self) -> ArmInfo: ...
     def fk(self, q: F64) -> F64: ...
     def jacobian(self, q: F64) -> F64: ...
     def manipulability(self, q: F64) -> float: ...
@@ -72,10 +102,15 @@ class ArmIk:
                     settings: Optional[IkSettings] = None) -> tuple[F64, NDArray[np.bool_]]: ...
     def analytic_solutions(self, target: F64, psi: Optional[float] = None, samples: int = 64, seed: Optional[F64] = None) -> tuple[F64, F64]: ...
 
+class VoxelGrid:
+    origin: list[float]
+    resolution: float
+    dims: list[int]
+
 class ReachBuilder:
     def __init__(self, robot: Robot, resolution: float, samples_per_arm: int, seed: int, checker: Optional[CollisionChecker] = None) -> None: ...
     total_chunks: int
-    def grid(self) -> dict[str, Any]: ...
+    def grid(self) -> VoxelGrid: ...
     def add_chunks(self, arm: int, chunks: int) -> int: ...
     def chunk_configurations(self, arm: int, chunk: int) -> F64: ...
     def finish(self) -> ReachMap: ...
@@ -88,7 +123,7 @@ class ReachMap:
     samples_per_arm: int
     seed: int
     filter: str
-    def grid(self) -> dict[str, Any]: ...
+    def grid(self) -> VoxelGrid: ...
     def rejected_samples(self, arm: str) -> int: ...
     def counts(self, arm: str) -> NDArray[np.uint32]: ...
     def manipulability(self, arm: str) -> F64: ...
@@ -100,43 +135,97 @@ class ReachMap:
     def direction_bins(self) -> F64: ...
     def cone_mask(self, axis: list[float], angle: float) -> int: ...
 
-def evaluate_task(map: ReachMap, start: F64, goal: F64, start_usable: int, goal_usable: int, criterion: str = "average",
-                  vicinity_voxels: float = 3.0, max_candidates: int = 100) -> dict[str, Any]: ...
-def handover_candidates(map: ReachMap, start: F64, goal: F64, criterion: str = "average", vicinity_voxels: float = 3.0,
-                        max_candidates: int = 100) -> dict[str, Any]: ...
+class HandoverSettings:
+    def __init__(self, *, criterion: str = "average", vicinity_voxels: float = 3.0, max_candidates: int = 100) -> None: ...
+    criterion: str  # "average", "max_min", "product" or "midpoint"
+    vicinity_voxels: float
+    max_candidates: int
+
+class ArmAtPose:
+    samples: int
+    manipulability: float
+    usable_directions: int
+    reachable: bool
+
+class HandoverCandidate:
+    pose: F64  # (4, 4)
+    t: float
+    distance: float
+    manipulability: list[float]  # [left, right]
+    score: float
+    voxel: int
+
+class HandoverSelection:
+    candidates: list[HandoverCandidate]
+    criterion: str
+    vicinity: float
+    requested_vicinity: float
+    widened: bool
+    total: int
+
+class TaskDecision:
+    strategy: str
+    reason: str
+    start: list[ArmAtPose]  # [left, right]
+    goal: list[ArmAtPose]
+    handover: Optional[HandoverSelection]
+
+def evaluate_task(map: ReachMap, start: F64, goal: F64, start_usable: int, goal_usable: int, settings: HandoverSettings) -> TaskDecision: ...
+def handover_candidates(map: ReachMap, start: F64, goal: F64, settings: HandoverSettings) -> HandoverSelection: ...
 def srdf_disabled_pairs(text: str) -> list[tuple[str, str]]: ...  # raises TwohandsError on malformed XML
 
+class BodySpheres:
+    name: str
+    moving: bool
+    gripper: bool
+    spheres: int
+    max_error: float  # m
+
+class IkSolution:
+    q: F64
+    manipulability: float
+    seed_distance: float
+
+class CollisionFreeSettings:
+    def __init__(self, *, ranking: str = "manipulability", max_solutions: int = 8, mode: str = "exact") -> None: ...
+    ranking: str
+    max_solutions: int
+    mode: str
+
 class CollisionChecker:
-    def __init__(self, robot: Robot, max_error: float, gripper_max_error: float, acm_samples: int, acm_seed: int,
-                 meshes: dict[str, tuple[F64, NDArray[np.int64]]], cache_json: Optional[str] = None,
-                 disabled_pairs: list[tuple[str, str]] = ...) -> None: ...
+    """Subclassed by `twohands.CollisionChecker`; every `q` is any array-like of `dof` values, every
+    `arm` "left" or "right", and a `mode` of None the checker's `mode`."""
+
+    def __new__(cls, robot: Robot, max_error: float, gripper_max_error: float, acm_samples: int, acm_seed: int,
+                meshes: dict[str, tuple[F64, NDArray[np.int64]]], cache_json: Optional[str] = None,
+                disabled_pairs: list[tuple[str, str]] = ...) -> Self: ...
     cache_json: str
     dof: int
     sphere_count: int
-    def bodies(self) -> list[dict[str, Any]]: ...
-    def allowed_pairs(self) -> dict[tuple[str, str], str]: ...
-    def set_obstacles(self, obstacles: list[tuple[str, str, list[float], list[float], Optional[tuple[F64, NDArray[np.int64]]]]]) -> None: ...
-    def obstacle_names(self) -> list[str]: ...
-    def attach(self, arm: int, name: str, kind: str, params: list[float], object_in_tcp: list[float], max_error: float = 0.005,
-               mesh: Optional[tuple[F64, NDArray[np.int64]]] = None) -> None: ...
-    def detach(self, arm: int) -> None: ...
+    obstacle_names: list[str]
     mode: str
+    def sphere_report(self) -> list[BodySpheres]: ...
+    def allowed_pairs(self) -> dict[tuple[str, str], str]: ...
+    def _set_obstacles(self, obstacles: list[tuple[str, str, list[float], list[float], Optional[tuple[F64, NDArray[np.int64]]]]]) -> None: ...
+    def _attach(self, arm: str, name: str, kind: str, params: list[float], object_in_tcp: list[float], max_error: float = 0.005,
+                mesh: Optional[tuple[F64, NDArray[np.int64]]] = None) -> None: ...
+    def detach(self, arm: str) -> None: ...
     def in_collision(self, q: ArrayLike, mode: Optional[str] = None) -> bool: ...
-    def arm_self_collision(self, arm: int, q_arm: F64, mode_name: str) -> bool: ...
-    def collisions(self, q: F64, mode_name: str) -> list[tuple[str, str]]: ...
-    def check_batch(self, configurations: F64, mode_name: str, threads: int = 0) -> NDArray[np.bool_]: ...
+    def arm_self_collision(self, arm: str, q_arm: ArrayLike, mode: str = "exact") -> bool: ...
+    def collisions(self, q: ArrayLike, mode: Optional[str] = None) -> list[tuple[str, str]]: ...
+    def check_batch(self, configurations: ArrayLike, mode: Optional[str] = None, threads: int = 0) -> NDArray[np.bool_]: ...
     def check_motion(self, start: ArrayLike, end: ArrayLike, max_step: float = 0.02, mode: Optional[str] = None, continuous: bool = False,
                      depth_tolerance: float = 1e-5) -> bool: ...
     def check_motions(self, starts: ArrayLike, ends: ArrayLike, max_step: float = 0.02, mode: Optional[str] = None, threads: int = 0,
                       continuous: bool = False, depth_tolerance: float = 1e-5) -> NDArray[np.bool_]: ...
     def check_motions_counted(self, starts: ArrayLike, ends: ArrayLike, max_step: float = 0.02, mode: Optional[str] = None,
                               threads: int = 0, continuous: bool = False, depth_tolerance: float = 1e-5) -> tuple[NDArray[np.bool_], int]: ...
-    def world_spheres(self, q: F64) -> tuple[list[str], F64, F64]: ...
-    def min_distance(self, q: F64) -> tuple[float, Optional[tuple[str, str]]]: ...
-    def ik(self, arm_ik: ArmIk, arm: int, target: F64, other_q: F64, seed: F64, solver: str = "auto", ranking: str = "manipulability",
-           max_solutions: int = 8, mode_name: str = "exact") -> list[tuple[F64, float, float]]: ...
-    def ik_batch(self, arm_ik: ArmIk, arm: int, targets: F64, other_q: F64, seeds: F64, solver: str = "auto", ranking: str = "manipulability",
-                 max_solutions: int = 4, mode_name: str = "exact") -> tuple[F64, NDArray[np.bool_]]: ...
+    def world_spheres(self, q: ArrayLike) -> tuple[list[str], F64, F64]: ...
+    def min_distance(self, q: ArrayLike) -> tuple[float, Optional[tuple[str, str]]]: ...
+    def _ik(self, arm_ik: ArmIk, arm: str, target: F64, other_q: Optional[ArrayLike], seed: Optional[ArrayLike], solver: str,
+            ik_settings: Optional[IkSettings], settings: CollisionFreeSettings) -> list[IkSolution]: ...
+    def _ik_batch(self, arm_ik: ArmIk, arm: str, targets: F64, other_q: Optional[ArrayLike], seeds: F64, solver: str,
+                  ik_settings: Optional[IkSettings], settings: CollisionFreeSettings) -> tuple[F64, NDArray[np.bool_]]: ...
 
 class Trajectory:
     @property

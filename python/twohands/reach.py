@@ -62,9 +62,9 @@ class ReachabilityMap:
         self._core = core_map
         self.metadata = metadata
         grid = core_map.grid()
-        self.origin = np.array(grid["origin"])
-        self.resolution: float = grid["resolution"]
-        self.dims: tuple[int, int, int] = tuple(grid["dims"])  # type: ignore[assignment]
+        self.origin = np.array(grid.origin)
+        self.resolution: float = grid.resolution
+        self.dims: tuple[int, int, int] = tuple(grid.dims)  # type: ignore[assignment]
         self.build_seconds: float | None = metadata.get("build_seconds")
 
     # ---- building -------------------------------------------------------------------------
@@ -81,7 +81,7 @@ class ReachabilityMap:
         def make_builder() -> _core.ReachBuilder:
             checker = None
             if settings.self_collision:
-                checker = CollisionChecker(robot)._core
+                checker = CollisionChecker(robot)
             return _core.ReachBuilder(robot._core, settings.resolution, settings.samples, settings.seed, checker)
 
         def run(builder: _core.ReachBuilder, report: ProgressCallback) -> None:

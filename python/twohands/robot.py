@@ -59,20 +59,20 @@ class Arm:
         info = core_arm.info()
         self.name: str = core_arm.name
         self.dof: int = core_arm.dof
-        self.joint_names: list[str] = info["joint_names"]
-        self.lower: NDArray[np.float64] = info["lower"]
-        self.upper: NDArray[np.float64] = info["upper"]
-        self.velocity_limits: NDArray[np.float64] = info["velocity_limits"]
-        self.effort_limits: NDArray[np.float64] = info["effort_limits"]
-        self.acceleration_limits: NDArray[np.float64] | None = info["acceleration_limits"]
-        self.home: NDArray[np.float64] = info["home"]
-        self.base_link: str = info["base_link"]
-        self.tcp_link: str = info["tcp_link"]
-        self.base_pose: NDArray[np.float64] = info["base_pose"]
-        self.link_names: list[str] = info["link_names"]
-        self.gripper_links: list[str] = info["gripper_links"]
-        self.finger_joints: list[str] = info["finger_joints"]
-        self.model_q_indices: list[int] = info["model_q_indices"]
+        self.joint_names: list[str] = info.joint_names
+        self.lower: NDArray[np.float64] = info.lower
+        self.upper: NDArray[np.float64] = info.upper
+        self.velocity_limits: NDArray[np.float64] = info.velocity_limits
+        self.effort_limits: NDArray[np.float64] = info.effort_limits
+        self.acceleration_limits: NDArray[np.float64] | None = info.acceleration_limits
+        self.home: NDArray[np.float64] = info.home
+        self.base_link: str = info.base_link
+        self.tcp_link: str = info.tcp_link
+        self.base_pose: NDArray[np.float64] = info.base_pose
+        self.link_names: list[str] = info.link_names
+        self.gripper_links: list[str] = info.gripper_links
+        self.finger_joints: list[str] = info.finger_joints
+        self.model_q_indices: list[int] = info.model_q_indices
         for array in (self.lower, self.upper, self.home, self.base_pose):
             array.setflags(write=False)
 
@@ -298,6 +298,7 @@ class Robot:
         full = self.full_configuration() if q is None else _arrays.vector(q, "q", len(self.joint_names))
         return dict(zip(self.link_names, self._core.link_poses(full)))
 
-    def link_geometry(self, link: str, kind: str = "collision") -> list[dict[str, Any]]:
-        """Shapes of one link (``kind`` 'collision' or 'visual'), each with its origin in the link frame."""
+    def link_geometry(self, link: str, kind: str = "collision") -> list[_core.LinkGeometry]:
+        """Shapes of one link (``kind`` 'collision' or 'visual'), each with its ``type``, its ``origin``
+        in the link frame and the fields of that type (``size``; ``radius``, ``length``; ``path``, ``scale``)."""
         return self._core.link_geometry(link, kind)

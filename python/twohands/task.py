@@ -14,8 +14,11 @@ from .poses import matrix_to_quaternion, pose_matrix
 from .reach import ARMS, ReachabilityMap
 
 Strategy = Literal["single_left", "single_right", "handover_left_to_right", "handover_right_to_left", "infeasible"]
-Criterion = Literal["average", "max_min", "product", "midpoint"]
-CRITERIA: tuple[str, ...] = ("average", "max_min", "product", "midpoint")
+
+#: How handover candidates are ranked and how many are kept, the core's own type: ``criterion``
+#: ("average", the paper's, "max_min", "product" or "midpoint"), ``vicinity_voxels`` (3),
+#: ``max_candidates`` (100); validated when it is made.
+HandoverSettings = _core.HandoverSettings
 
 #: Approaches from below are excluded at the start and goal: the object rests on a support there,
 #: so a gripper whose approach axis (TCP z) points up within this cone of vertical cannot grasp it.
@@ -80,19 +83,16 @@ def evaluate_task(
     reach_map: ReachabilityMap,
     start: ArrayLike,
     goal: ArrayLike,
-    criterion: Criterion = "average",
-    vicinity_voxels: float = 3.0,
-    max_candidates: int = 100,
+    settings: HandoverSettings = HandoverSettings(),
     start_usable: Optional[int] = None,
     goal_usable: Optional[int] = None,
 ) -> TaskDecision:
     """Decides one arm, a handover either way, or infeasible; for a handover, ranks handover poses.
 
-    ``start`` and ``goal`` are 4x4 object poses. ``criterion`` ranks the handover candidates: the
-    paper's ``average`` manipulability of the two arms, ``max_min``, ``product`` or ``midpoint``.
+    ``start`` and ``goal`` are 4x4 object poses. ``settings`` ranks the handover candidates
+    (:class:`HandoverSettings`: by default the paper's ``average`` manipulability of the two arms).
     ``*_usable`` are masks of the approach-direction bins a grasp may use at each pose.
     """
-    _check_handover_options(criterion, vicinity_voxels, max_candidates)
     default = default_usable_mask(reach_map)
     result = _core.evaluate_task(
         reach_map._core,
@@ -100,46 +100,28 @@ def evaluate_task(
         _arrays.transform(goal, "goal"),
         default if start_usable is None else int(start_usable),
         default if goal_usable is None else int(goal_usable),
-        criterion,
-        float(vicinity_voxels),
-        int(max_candidates),
+        settings,
     )
-    states = {label: {arm: ArmAtPose(**result[label][arm]) for arm in ARMS} for label in ("start", "goal")}
-    candidates, extra = ([], {}) if result["handover"] is None else _selection(result["handover"])
-    return TaskDecision(result["strategy"], result["reason"], states["start"], states["goal"], candidates, **extra)
+    states = {label: {arm: _arm_at_pose(at) for arm, at in zip(ARMS, arms)} for label, arms in (("start", result.start), ("goal", result.goal))}
+    if result.handover is None:
+        return TaskDecision(result.strategy, result.reason, states["start"], states["goal"])  # type: ignore[arg-type]
+    selection = _selection(result.handover)
+    return TaskDecision(
+        result.strategy,  # type: ignore[arg-type]
+        result.reason,
+        states["start"],
+        states["goal"],
+        selection.candidates,
+        selection.criterion,
+        selection.vicinity,
+        selection.requested_vicinity,
+        selection.vicinity_widened,
+        selection.candidates_in_vicinity,
+    )
 
 
-def _selection(handover: dict) -> tuple[list[HandoverCandidate], dict]:
-    candidates = []
-    for c in handover["candidates"]:
-        pose = c["pose"]
-        candidates.append(
-            HandoverCandidate(
-                position=tuple(float(v) for v in pose[:3, 3]),  # type: ignore[arg-type]
-                orientation=matrix_to_quaternion(pose[:3, :3]),
-                t=c["t"],
-                distance_to_segment=c["distance"],
-                manipulability=dict(zip(ARMS, c["manipulability"])),
-                score=c["score"],
-            )
-        )
-    extra = {
-        "criterion": handover["criterion"],
-        "vicinity": handover["vicinity"],
-        "requested_vicinity": handover["requested_vicinity"],
-        "vicinity_widened": handover["widened"],
-        "candidates_in_vicinity": handover["total"],
-    }
-    return candidates, extra
-
-
-def _check_handover_options(criterion: str, vicinity_voxels: float, max_candidates: int) -> None:
-    if criterion not in CRITERIA:
-        raise ValueError(f"criterion: expected one of {', '.join(CRITERIA)}, got {criterion!r}")
-    if not (math.isfinite(vicinity_voxels) and vicinity_voxels > 0):
-        raise ValueError(f"vicinity_voxels: must be positive, got {vicinity_voxels}")
-    if max_candidates < 1:
-        raise ValueError(f"max_candidates: must be at least 1, got {max_candidates}")
+def _arm_at_pose(at: _core.ArmAtPose) -> ArmAtPose:
+    return ArmAtPose(at.samples, at.manipulability, at.usable_directions, at.reachable)
 
 
 @dataclass(frozen=True)
@@ -152,22 +134,25 @@ class HandoverSelection:
     candidates_in_vicinity: int
 
 
-def handover_candidates(
-    reach_map: ReachabilityMap,
-    start: ArrayLike,
-    goal: ArrayLike,
-    criterion: Criterion = "average",
-    vicinity_voxels: float = 3.0,
-    max_candidates: int = 100,
-) -> HandoverSelection:
+def _selection(selection: _core.HandoverSelection) -> HandoverSelection:
+    candidates = [
+        HandoverCandidate(
+            position=tuple(float(v) for v in c.pose[:3, 3]),  # type: ignore[arg-type]
+            orientation=matrix_to_quaternion(c.pose[:3, :3]),
+            t=c.t,
+            distance_to_segment=c.distance,
+            manipulability=dict(zip(ARMS, c.manipulability)),
+            score=c.score,
+        )
+        for c in selection.candidates
+    ]
+    return HandoverSelection(candidates, selection.criterion, selection.vicinity, selection.requested_vicinity, selection.widened, selection.total)
+
+
+def handover_candidates(reach_map: ReachabilityMap, start: ArrayLike, goal: ArrayLike, settings: HandoverSettings = HandoverSettings()) -> HandoverSelection:
     """Ranks the voxels both arms reach near the start–goal segment (II-C.1), whatever the strategy.
 
     Position: the voxel centre. Rotation: slerp(R_start, R_goal, t), t the projection onto the segment.
     When no voxel lies within the vicinity, it doubles until one does (``vicinity_widened``).
     """
-    _check_handover_options(criterion, vicinity_voxels, max_candidates)
-    result = _core.handover_candidates(
-        reach_map._core, _arrays.transform(start, "start"), _arrays.transform(goal, "goal"), criterion, float(vicinity_voxels), int(max_candidates)
-    )
-    candidates, extra = _selection(result)
-    return HandoverSelection(candidates, **extra)
+    return _selection(_core.handover_candidates(reach_map._core, _arrays.transform(start, "start"), _arrays.transform(goal, "goal"), settings))

@@ -565,7 +565,7 @@ impl PyBodySpheres {
     fn __repr__(&self) -> String {
         let flag = |b: bool| if b { "True" } else { "False" };
         format!(
-            "BodySpheres(name={:?}, moving={}, gripper={}, spheres={}, max_error={})",
+            "BodySpheres(name='{}', moving={}, gripper={}, spheres={}, max_error={})",
             self.name,
             flag(self.moving),
             flag(self.gripper),
@@ -609,16 +609,17 @@ impl PyCollisionFreeSettings {
     #[new]
     #[pyo3(signature = (*, ranking = "manipulability", max_solutions = 8, mode = "exact"))]
     fn new(ranking: &str, max_solutions: i128, mode: &str) -> PyResult<Self> {
-        let inner = CollisionFreeSettings { ranking: guarded(|| Ranking::parse(ranking))?, max_solutions: count("max_solutions", max_solutions, 1)?, mode: self::mode(mode)? };
+        let inner = CollisionFreeSettings {
+            ranking: guarded(|| Ranking::parse(ranking))?,
+            max_solutions: count("max_solutions", max_solutions, 1)?,
+            mode: self::mode(mode)?,
+        };
         Ok(Self { inner })
     }
 
     #[getter]
     fn ranking(&self) -> &'static str {
-        match self.inner.ranking {
-            Ranking::Manipulability => "manipulability",
-            Ranking::SeedDistance => "seed_distance",
-        }
+        self.ranking_name()
     }
 
     #[getter]
@@ -628,14 +629,27 @@ impl PyCollisionFreeSettings {
 
     #[getter]
     fn mode(&self) -> &'static str {
+        self.mode_name()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("CollisionFreeSettings(ranking='{}', max_solutions={}, mode='{}')", self.ranking_name(), self.inner.max_solutions, self.mode_name())
+    }
+}
+
+impl PyCollisionFreeSettings {
+    fn ranking_name(&self) -> &'static str {
+        match self.inner.ranking {
+            Ranking::Manipulability => "manipulability",
+            Ranking::SeedDistance => "seed_distance",
+        }
+    }
+
+    fn mode_name(&self) -> &'static str {
         match self.inner.mode {
             CheckMode::Fast => "fast",
             CheckMode::Exact => "exact",
         }
-    }
-
-    fn __repr__(&self) -> String {
-        format!("CollisionFreeSettings(ranking={:?}, max_solutions={}, mode={:?})", self.ranking(), self.inner.max_solutions, self.mode())
     }
 }
 

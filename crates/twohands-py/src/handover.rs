@@ -61,7 +61,8 @@ impl PyHandoverSettings {
     }
 
     fn __repr__(&self) -> String {
-        format!("HandoverSettings(criterion={:?}, vicinity_voxels={}, max_candidates={})", self.criterion(), self.inner.vicinity_voxels, self.inner.max_candidates)
+        let s = &self.inner;
+        format!("HandoverSettings(criterion='{}', vicinity_voxels={}, max_candidates={})", s.criterion.name(), s.vicinity_voxels, s.max_candidates)
     }
 }
 
@@ -119,7 +120,10 @@ pub struct PyHandoverCandidate {
 #[pymethods]
 impl PyHandoverCandidate {
     fn __repr__(&self) -> String {
-        format!("HandoverCandidate(voxel={}, t={}, distance={}, manipulability={:?}, score={})", self.voxel, self.t, self.distance, self.manipulability, self.score)
+        format!(
+            "HandoverCandidate(voxel={}, t={}, distance={}, manipulability={:?}, score={})",
+            self.voxel, self.t, self.distance, self.manipulability, self.score
+        )
     }
 }
 
@@ -142,7 +146,7 @@ pub struct PyHandoverSelection {
 #[pymethods]
 impl PyHandoverSelection {
     fn __repr__(&self) -> String {
-        format!("HandoverSelection({} of {} candidates, criterion={:?}, vicinity={})", self.candidates.len(), self.total, self.criterion, self.vicinity)
+        format!("HandoverSelection({} of {} candidates, criterion='{}', vicinity={})", self.candidates.len(), self.total, self.criterion, self.vicinity)
     }
 }
 
@@ -154,8 +158,14 @@ impl PyHandoverSelection {
             .map(|c| {
                 let mut matrix = numpy::ndarray::Array2::<f64>::zeros((4, 4));
                 c.pose.to_matrix_row_major(matrix.as_slice_mut().expect("contiguous"));
-                let candidate =
-                    PyHandoverCandidate { pose: matrix.into_pyarray(py).unbind(), t: c.t, distance: c.distance, manipulability: c.manipulability, score: c.score, voxel: c.voxel };
+                let candidate = PyHandoverCandidate {
+                    pose: matrix.into_pyarray(py).unbind(),
+                    t: c.t,
+                    distance: c.distance,
+                    manipulability: c.manipulability,
+                    score: c.score,
+                    voxel: c.voxel,
+                };
                 Py::new(py, candidate)
             })
             .collect::<PyResult<_>>()?;
@@ -188,7 +198,7 @@ pub struct PyTaskDecision {
 #[pymethods]
 impl PyTaskDecision {
     fn __repr__(&self) -> String {
-        format!("TaskDecision(strategy={:?}, reason={:?})", self.strategy, self.reason)
+        format!("TaskDecision(strategy='{}', reason='{}')", self.strategy, self.reason)
     }
 }
 

@@ -160,11 +160,11 @@ impl PyLinkGeometry {
             self.size.map(|v| format!("size={v:?}")),
             self.radius.map(|v| format!("radius={v}")),
             self.length.map(|v| format!("length={v}")),
-            self.path.as_ref().map(|v| format!("path={:?}", v.display().to_string())),
+            self.path.as_ref().map(|v| format!("path='{}'", v.display())),
             self.scale.map(|v| format!("scale={v:?}")),
         ];
         let fields: Vec<String> = fields.into_iter().flatten().collect();
-        format!("LinkGeometry(type={:?}, {})", self.kind, fields.join(", "))
+        format!("LinkGeometry(type='{}', {})", self.kind, fields.join(", "))
     }
 }
 

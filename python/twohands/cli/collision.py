@@ -29,7 +29,7 @@ def report_collision_model(
     for column in ("link", "moves", "gripper", "spheres", "over-approximation [mm]"):
         table.add_column(column, justify="left" if column == "link" else "right")
     for body in checker.sphere_report():
-        table.add_row(body["name"], "yes" if body["moving"] else "static", "yes" if body["gripper"] else "", str(body["spheres"]), f"{1000 * body['max_error']:.1f}" if body["moving"] else "exact")
+        table.add_row(body.name, "yes" if body.moving else "static", "yes" if body.gripper else "", str(body.spheres), f"{1000 * body.max_error:.1f}" if body.moving else "exact")
     console.print(table)
     reasons = Counter(checker.allowed_pairs().values())
     console.print("pairs never checked: " + ", ".join(f"{count} {reason}" for reason, count in sorted(reasons.items())))

@@ -12,7 +12,7 @@ from .._core import IkError
 from ..collision import CollisionChecker
 from ..grasp import side_grasp_poses
 from ..reach import ReachSettings
-from ..robot import Robot
+from ..robot import IkSettings, Robot
 from ..scene import Scene
 from ..task import TaskDecision, evaluate_task
 from .common import SceneOption, SceneSeedOption, console, load_map, load_scene, run_seed
@@ -43,7 +43,7 @@ def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = Scen
     print_decision(decision, top=5)
     if decision.handover_pose is not None:
         console.rule("collision-free IK at the start, handover and goal (horizontal side grasps)")
-        console.print(side_grasp_table(robot, loaded_scene, decision))
+        console.print(side_grasp_table(robot, loaded_scene, decision, IkSettings(random_seed=seed)))
     console.rule("pipeline")
     console.print(
         "[yellow]Built so far: robot model, kinematics, reachability map, task evaluation, handover pose selection, "
@@ -53,9 +53,10 @@ def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = Scen
     )
 
 
-def side_grasp_table(robot: Robot, scene: Scene, decision: TaskDecision) -> Table:
+def side_grasp_table(robot: Robot, scene: Scene, decision: TaskDecision, ik_settings: IkSettings) -> Table:
     """Collision-free IK for side grasps of the object at the start (first arm), the handover
-    (both arms) and the goal (second arm): the grasp stage's inputs, before grasp sampling exists."""
+    (both arms) and the goal (second arm): the grasp stage's inputs, before grasp sampling exists.
+    ``ik_settings`` carry the run's seed."""
     checker = CollisionChecker(robot, scene)
     first, second = ("left", "right") if decision.strategy == "handover_left_to_right" else ("right", "left")
     table = Table()
@@ -66,7 +67,7 @@ def side_grasp_table(robot: Robot, scene: Scene, decision: TaskDecision) -> Tabl
         found = []
         for grasp in side_grasp_poses(position, SIDE_GRASP_HEADINGS):
             try:
-                found.append(checker.ik(arm, grasp, max_solutions=1)[0][1])
+                found.append(checker.ik(arm, grasp, max_solutions=1, settings=ik_settings)[0].manipulability)
             except IkError:
                 pass
         table.add_row(label, arm, str(len(found)), f"{max(found):.4f}" if found else "-")

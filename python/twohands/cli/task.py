@@ -10,7 +10,7 @@ import typer
 from rich.table import Table
 
 from ..poses import parse_pose
-from ..task import TaskDecision, evaluate_task
+from ..task import HandoverSettings, TaskDecision, evaluate_task
 from .common import ResolutionOption, SamplesOption, SceneOption, SceneSeedOption, console, load_map, load_scene, reach_settings, run_seed
 
 
@@ -59,7 +59,7 @@ def evaluate(
     except ValueError as error:
         raise typer.BadParameter(str(error)) from None
     reach_map = load_map(robot, reach_settings(resolution, samples, run_seed(loaded_scene, seed)))
-    decision = evaluate_task(reach_map, start_pose, goal_pose, criterion=criterion, vicinity_voxels=vicinity, max_candidates=max(top, 1))  # type: ignore[arg-type]
+    decision = evaluate_task(reach_map, start_pose, goal_pose, HandoverSettings(criterion=criterion, vicinity_voxels=vicinity, max_candidates=max(top, 1)))
     if as_json:
         print(json.dumps(decision.to_dict(), indent=2))
     else:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,11 +36,11 @@ def _boxes(robot: Robot, scene: Optional[Scene]) -> list[tuple[str, NDArray[np.f
             corners = _local_corners(geometry)
             if corners is None:
                 continue
-            world = (pose @ geometry["origin"] @ np.c_[corners, np.ones(len(corners))].T).T[:, :3]
+            world = (pose @ geometry.origin @ np.c_[corners, np.ones(len(corners))].T).T[:, :3]
             boxes.append(("robot", world.min(axis=0), world.max(axis=0)))
     if scene is not None:
         for obstacle in scene.obstacles:
-            corners = _local_corners(obstacle.shape.model_dump())
+            corners = _local_corners(obstacle.shape)
             if corners is None:
                 continue
             world = (obstacle.pose.matrix() @ np.c_[corners, np.ones(len(corners))].T).T[:, :3]
@@ -48,15 +48,17 @@ def _boxes(robot: Robot, scene: Optional[Scene]) -> list[tuple[str, NDArray[np.f
     return boxes
 
 
-def _local_corners(shape: dict) -> Optional[NDArray[np.float64]]:
-    kind = shape["type"]
+def _local_corners(shape: Any) -> Optional[NDArray[np.float64]]:
+    """The corners of a shape's box in its frame: a link's ``LinkGeometry`` or a scene shape model
+    (both name their fields alike); None for a mesh."""
+    kind = shape.type
     if kind == "box":
-        half = np.asarray(shape["size"]) / 2
+        half = np.asarray(shape.size) / 2
     elif kind in ("cylinder", "capsule"):
-        extra = shape["radius"] if kind == "capsule" else 0.0
-        half = np.array([shape["radius"], shape["radius"], shape["length"] / 2 + extra])
+        extra = shape.radius if kind == "capsule" else 0.0
+        half = np.array([shape.radius, shape.radius, shape.length / 2 + extra])
     elif kind == "sphere":
-        half = np.full(3, shape["radius"])
+        half = np.full(3, shape.radius)
     else:
         return None
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)

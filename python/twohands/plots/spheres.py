@@ -18,13 +18,13 @@ def write_sphere_model_plot(checker: CollisionChecker, q: ArrayLike, path: str |
     from matplotlib.patches import Circle
 
     names, centres, radii = checker.world_spheres(q)
-    gripper = {b["name"] for b in checker.sphere_report() if b["gripper"]}
+    gripper = {body.name for body in checker.sphere_report() if body.gripper}
     fig, axes = plt.subplots(1, 2, figsize=(12, 6))
     for ax, (i, j, title) in zip(axes, ((1, 2, "front view (y–z)"), (0, 2, "side view (x–z)"))):
         for name, centre, radius in zip(names, centres, radii):
             colour = "tab:orange" if name in gripper else "tab:blue"
             ax.add_patch(Circle((centre[i], centre[j]), radius, fill=True, alpha=0.25, color=colour, lw=0))
-        for link, pose in checker.robot.link_poses(checker.robot.full_configuration(q[: checker._split], q[checker._split :])).items():
+        for link, pose in checker.robot.link_poses(checker.robot.full_configuration(*checker.arm_configurations(q))).items():
             ax.plot(pose[i, 3], pose[j, 3], ".", color="black", ms=3)
         ax.set_xlabel("xyz"[i] + " [m]")
         ax.set_ylabel("xyz"[j] + " [m]")
