@@ -7,10 +7,9 @@ The public API is the Python package (`twohands.Robot`, `Arm`, `ReachabilityMap`
 from os import PathLike
 from typing import Optional
 
-from typing_extensions import Self
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from typing_extensions import Self
 
 __version__: str
 DIRECTION_BINS: int

@@ -1,5 +1,6 @@
 //! Thin PyO3 bindings of twohands-core, imported as `twohands._core`.
-//! Validation of shapes happens here; every algorithm lives in the core.
+//! Arrays are converted and their shapes checked here (scene shapes are parsed by the core,
+//! `Primitive::from_spec`); every algorithm lives in the core; results are typed classes.
 
 mod arrays;
 mod collision;
