@@ -48,6 +48,8 @@ def instances(default_robot: twohands.Robot) -> dict:
         "CollisionChecker": checker,
         "ArmIk": arm_ik,
         "IkSettings": _core.IkSettings(),
+        "HandoverSettings": _core.HandoverSettings(),
+        "CollisionFreeSettings": _core.CollisionFreeSettings(),
         "ReachBuilder": _core.ReachBuilder(default_robot._core, 0.1, 10, 0),
         "ReachMap": reach_map,
         "Trajectory": _core.time_parameterize(np.zeros((2, 1)), np.ones(1), np.ones(1)),

@@ -119,19 +119,8 @@ class CollisionChecker(_core.CollisionChecker):
             os.replace(temporary, cache_path)
         return checker
 
-    def __init__(
-        self,
-        robot: Robot,
-        scene: Optional["Scene"] = None,
-        mode: Mode = "fast",
-        max_error: float = 0.006,
-        gripper_max_error: float = 0.005,
-        acm_samples: int = 20_000,
-        acm_seed: int = 0,
-        srdf: Optional[str | os.PathLike[str]] = None,
-        use_cache: bool = True,
-    ) -> None:
-        # The model is built in __new__ (the core's constructor); what is left is the Python side.
+    def __init__(self, robot: Robot, scene: Optional["Scene"] = None, mode: Mode = "fast", *model_settings: object, **named_model_settings: object) -> None:
+        # The model was built by __new__ (the core's constructor), from the settings after `mode`.
         self.robot = robot
         self.mode = mode
         if scene is not None:

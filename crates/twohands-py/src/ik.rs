@@ -268,7 +268,7 @@ impl PyArmIk {
         Ok((numpy::IntoPyArray::into_pyarray(array, py), numpy::IntoPyArray::into_pyarray(angles, py)))
     }
 
-    /// One solve; raises IkError when there is no solution. Returns (q, stats dict).
+    /// One solve; raises IkError when there is no solution. Returns (q, (position error, orientation error, iterations)).
     #[pyo3(signature = (target, seed = None, solver = "auto", settings = None))]
     fn solve<'py>(
         &self,

@@ -7,6 +7,7 @@ use numpy::ndarray::Array1;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use twohands_core::model::ArmId;
 use twohands_core::reach::{self, ArmReach, KeepAll, ReachBuilder, ReachMap, ReachSettings, VoxelGrid};
 
 use crate::arrays::matrix;
@@ -81,9 +82,7 @@ impl PyReachBuilder {
 
     /// Samples the next `chunks` chunks of arm 0 (left) or 1 (right); returns the number done.
     fn add_chunks(&self, py: Python<'_>, arm: usize, chunks: usize) -> PyResult<usize> {
-        if arm > 1 {
-            return Err(PyValueError::new_err(format!("arm: expected 0 (left) or 1 (right), got {arm}")));
-        }
+        guarded(|| ArmId::from_index(arm))?;
         let mut guard = locks::lock(&self.builder, "reach builder")?;
         let builder = guard.as_mut().ok_or_else(|| PyRuntimeError::new_err("reach builder already finished"))?;
         detached(py, || Ok(builder.add_chunks(arm, chunks)))
@@ -91,9 +90,7 @@ impl PyReachBuilder {
 
     /// The configurations (S, dof) that chunk `chunk` of `arm` samples.
     fn chunk_configurations<'py>(&self, py: Python<'py>, arm: usize, chunk: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        if arm > 1 {
-            return Err(PyValueError::new_err(format!("arm: expected 0 (left) or 1 (right), got {arm}")));
-        }
+        guarded(|| ArmId::from_index(arm))?;
         let (flat, dof) = self.with(|b| (b.chunk_configurations(arm, chunk), b.dof(arm)))?;
         Ok(numpy::ndarray::Array2::from_shape_vec((flat.len() / dof, dof), flat).expect("rows of dof").into_pyarray(py))
     }
