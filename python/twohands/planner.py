@@ -72,7 +72,7 @@ def plan_task(
     start, goal = scene.start.matrix(), scene.goal.matrix()
     usable = default_usable_mask(reach_map)
     planned = _core.plan_task(
-        checker._core,
+        checker,
         robot.arms["left"]._ik_core(),
         robot.arms["right"]._ik_core(),
         reach_map._core,

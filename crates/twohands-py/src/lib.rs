@@ -1,8 +1,10 @@
 //! Thin PyO3 bindings of twohands-core, imported as `twohands._core`.
-//! Validation of shapes happens here; every algorithm lives in the core.
+//! Arrays are converted and their shapes checked here (scene shapes are parsed by the core,
+//! `Primitive::from_spec`); every algorithm lives in the core; results are typed classes.
 
 mod arrays;
 mod collision;
+mod counts;
 mod errors;
 mod handover;
 mod ik;
@@ -23,6 +25,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<robot::PyArm>()?;
+    m.add_class::<robot::PyArmInfo>()?;
+    m.add_class::<robot::PyLinkGeometry>()?;
     reach::register(m)?;
     collision::register(m)?;
     handover::register(m)?;
