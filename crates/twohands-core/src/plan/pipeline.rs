@@ -40,6 +40,10 @@ pub struct PipelineSettings {
     pub lift_distance: f64,
     /// Handover poses tried, best first.
     pub max_handover_candidates: usize,
+    /// Handover candidates closer than this to one already taken are skipped [m]: the map ranks
+    /// neighbouring voxels alike, and a few metres apart give the grasps more to choose from than
+    /// many side by side.
+    pub handover_spacing: f64,
     /// Turns of the object about the vertical tried at each handover position, as offsets from the
     /// rotation interpolated between start and goal [rad], in order (the first is usually 0). The
     /// paper fixes the rotation; a turn there changes where each hand's grasp sits around the
@@ -60,7 +64,8 @@ impl Default for PipelineSettings {
             shortcut: ShortcutSettings::default(),
             cartesian: CartesianSettings::default(),
             lift_distance: 0.05,
-            max_handover_candidates: 5,
+            max_handover_candidates: 20,
+            handover_spacing: 0.06,
             handover_turns: [0.0, -90.0, 90.0, 180.0, -45.0, 45.0, -135.0, 135.0].iter().map(|d: &f64| d.to_radians()).collect(),
             max_grasp_attempts: 6,
             time_limit: 10.0,
@@ -708,6 +713,9 @@ pub fn plan_motion<W: PlanningWorld>(
     if let Some(turn) = settings.handover_turns.iter().find(|t| !t.is_finite()) {
         return Err(Error::invalid("planner.handover_turns", format!("must be finite angles [rad], got {turn}")));
     }
+    if !(settings.handover_spacing.is_finite() && settings.handover_spacing >= 0.0) {
+        return Err(Error::invalid("planner.handover_spacing", format!("must be non-negative and finite [m], got {}", settings.handover_spacing)));
+    }
     if !(settings.time_limit.is_finite() && settings.time_limit > 0.0) {
         return Err(Error::invalid("planner.time_limit", format!("must be positive and finite (seconds), got {}", settings.time_limit)));
     }
@@ -757,9 +765,18 @@ pub fn plan_motion<W: PlanningWorld>(
         }
     }
     let turns = if settings.handover_turns.is_empty() { vec![0.0] } else { settings.handover_turns.clone() };
+    let mut spread: Vec<&(Frame, [f64; 2])> = Vec::new();
+    for candidate in &task.handovers {
+        if spread.len() >= settings.max_handover_candidates {
+            break;
+        }
+        if spread.iter().all(|taken| (taken.0.translation - candidate.0.translation).norm() >= settings.handover_spacing) {
+            spread.push(candidate);
+        }
+    }
     for &(first, second) in &task.handover_directions {
         for ((interpolated, manipulability), &turn) in
-            task.handovers.iter().take(settings.max_handover_candidates).flat_map(|c| turns.iter().map(move |t| (c, t)))
+            spread.iter().flat_map(|&c| turns.iter().map(move |t| (c, t)))
         {
             if pipeline.out_of_time() {
                 break;
