@@ -104,6 +104,7 @@ class PlanOracle:
             self.obstacle_index[item.name] = geometry.addGeometryObject(pin.GeometryObject(item.name, 0, 0, pin.SE3(item.pose.matrix()), shape))
         self.object = geometry.addGeometryObject(pin.GeometryObject(scene.object.name, 0, 0, pin.SE3.Identity(), object_geometry(scene.object.shape.model_dump(), scene.base_dir)))
         self.names = link + [g.name for g in geometry.geometryObjects[robot_count:]]
+        self.robot_links = set(link)
         objects = geometry.geometryObjects
         pairs = []
         for i in range(robot_count):
