@@ -10,11 +10,10 @@ import numpy as np
 import pytest
 
 import twohands
-from twohands.planner import plan
-from twohands.plan import Plan, Trajectory
-from twohands.scene import Scene
-
 from twohands.collision import CollisionChecker
+from twohands.plan import Plan, Trajectory
+from twohands.planner import plan
+from twohands.scene import Scene
 
 from plan_oracle import JOINT_STEP, PlanOracle, check_plan, dense_states, inspect_plan
 

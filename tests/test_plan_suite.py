@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 import twohands
-from twohands.planner import PlannerSettings, plan
 from twohands.plan import Plan
+from twohands.planner import PlannerSettings, plan
 from twohands.scene import Scene, SceneError
 
 from mesh_robots import box_mesh, write_mesh
@@ -270,8 +270,9 @@ def test_planning_keeps_to_its_time_limit(planned, name: str) -> None:
 
 
 def test_same_seed_gives_the_same_plan(planned, default_robot: twohands.Robot, default_map: twohands.ReachabilityMap) -> None:
-    first = planned("box_single_left")
+    first = planned("bottle_single_right")
     again = plan(first.scene, robot=default_robot, reach_map=default_map)
+    assert first.plan.trajectory is not None, first.plan.reason
     assert again.strategy == first.plan.strategy
     assert again.trajectory == first.plan.trajectory
     assert again.holds == first.plan.holds and again.grasps == first.plan.grasps
