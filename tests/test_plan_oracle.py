@@ -12,7 +12,7 @@ import pytest
 import twohands
 from twohands.collision import CollisionChecker
 from twohands.plan import Plan, Trajectory
-from twohands.planner import plan
+from twohands.planner import plan_task as plan
 from twohands.scene import Scene
 
 from plan_oracle import JOINT_STEP, PlanOracle, check_plan, dense_states, inspect_plan
@@ -50,11 +50,6 @@ def new_violations(found: list[str], baseline: list[str], kind: str) -> list[str
     return [v for v in found if v.startswith(kind) and v not in baseline]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="planner bug: paths are checked with the fingers at the collision model's fixed configuration (0, closed) while the trajectory "
-    "moves with them open (0.05 m): on the way to the pregrasp the open left_finger_2_link sinks ~5 mm into the table (t = 8.47 s)",
-)
 def test_default_plan_passes_the_oracle(default_plan: Plan, default_scene: Scene, default_robot: twohands.Robot) -> None:
     assert default_plan.strategy == "handover_left_to_right", default_plan.reason
     check = inspect_plan(default_plan, default_scene, default_robot)
@@ -65,14 +60,15 @@ def test_default_plan_passes_the_oracle(default_plan: Plan, default_scene: Scene
 
 def test_the_oracle_skips_only_pairs_twohands_disables_as_adjacent_or_static(default_scene: Scene, default_robot: twohands.Robot) -> None:
     """The oracle compares every pair of links but those joined in Pinocchio's tree or fixed to the
-    same joint: stricter than twohands' ACM, whose sampled "never" and "always" pairs it checks too."""
+    same joint: stricter than twohands' ACM, whose sampled "never" pairs (and "always" ones, where
+    a robot has them) it checks too."""
     oracle = PlanOracle(default_scene, default_robot)
     allowed = {tuple(sorted(pair)): reason for pair, reason in CollisionChecker(default_robot).allowed_pairs().items()}
     compared = {tuple(sorted((oracle.names[i], oracle.names[j]))) for i, j in oracle.pairs}
     links = sorted(oracle.robot_links)
     skipped = {(a, b) for a in links for b in links if a < b} - compared
     assert skipped and all(allowed.get(pair) in ("adjacent", "static") for pair in skipped), {pair: allowed.get(pair) for pair in skipped}
-    assert {reason for pair, reason in allowed.items() if pair in compared} >= {"never", "always"}
+    assert "never" in {reason for pair, reason in allowed.items() if pair in compared}
     obstacles = {item.name for item in default_scene.obstacles} | {default_scene.object.name}
     assert {(link, other) for link in links for other in obstacles} <= {(a, b) if a in oracle.robot_links else (b, a) for a, b in compared}
 

@@ -18,7 +18,8 @@ import pytest
 
 import twohands
 from twohands.plan import Plan
-from twohands.planner import PlannerSettings, plan
+from twohands.planner import PlannerSettings
+from twohands.planner import plan_task as plan
 from twohands.scene import Scene, SceneError
 
 from mesh_robots import box_mesh, write_mesh
@@ -155,23 +156,11 @@ TASKS: dict[str, Task] = {
 
 # Feasible tasks the planner currently fails, with what goes wrong (the planner is being improved:
 # these stay strict, so a fixed one shows as XPASS and must be moved out).
-OPEN_FINGERS = (
-    "planner bug: paths are checked with the fingers closed (the collision model's fixed configuration, 0) "
-    "while the trajectory moves with them open (0.05 m): "
-)
 INFEASIBLE_BUT_FEASIBLE = "planner returns infeasible for a task like a feasible one with another object shape: "
 KNOWN_FAILURES: dict[str, str] = {
-    "bottle_left_to_right": OPEN_FINGERS + "left_finger_2_link 5.0 mm into the table on the way to the pregrasp",
-    "bottle_right_to_left": OPEN_FINGERS + "right_finger_2_link 18 mm into the held object on the way home, left_finger_1_link 5.3 mm into the table",
-    "bottle_single_left": OPEN_FINGERS + "left_finger_2_link 9 mm into the placed object on the way home",
-    "bottle_single_right": OPEN_FINGERS + "right_finger_1_link 26 mm into the resting object on the way to the pregrasp",
-    "can_single_right_to_cart": OPEN_FINGERS + "right_finger_1_link 6.6 mm into the resting object on the way to the pregrasp",
-    "box_left_to_right": INFEASIBLE_BUT_FEASIBLE + "time limit; 352 of 432 left grasps at the handover IK in collision, 51 right approaches at the handover in collision",
     "box_turned_right_to_left": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 622 of 720 right grasps at the handover IK in collision",
     "sphere_left_to_right": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 1876 of 3344 right grasps at the handover IK in collision",
     "capsule_right_to_left": INFEASIBLE_BUT_FEASIBLE + "time limit; 30 of 32 right grasps at the handover IK in collision",
-    "capsule_single_left": OPEN_FINGERS + "left_finger_1_link 20 mm into the resting object on the way to the pregrasp",
-    "sphere_single_right": "planner bug: right_finger_2_link 33 mm into the table while the gripper opens at the goal (the opening fingers are not checked)",
     "box_single_left": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 12 of 18 left grasps at the goal IK in collision, the place at the goal without IK along the line",
     "cluttered_single_left": "planner returns infeasible (the same pick succeeds in cluttered_left_to_right; the goal is 2.5 cm from a clutter box, "
     "so this one is not proven feasible): left approach at the start in collision, no free home path",
@@ -184,9 +173,7 @@ NOT_RUN: dict[str, str] = {"mesh_left_to_right": "planner: a mesh object's plann
 
 #: Tasks whose planning has run out of time: their planning time is checked against the budget.
 TIME_LIMITED = ["box_left_to_right", "capsule_right_to_left", "can_lying_left_to_right"]
-KNOWN_OVERRUNS: dict[str, str] = {
-    "capsule_right_to_left": "planner: the stage 'right grasps, start to handover' ignores the time limit (14 s with a 2 s limit, 23-36 s with 5 s)",
-}
+KNOWN_OVERRUNS: dict[str, str] = {}
 
 FEASIBLE = [name for name, task in TASKS.items() if task.expected != INFEASIBLE]
 INFEASIBLE_TASKS = [name for name, task in TASKS.items() if task.expected == INFEASIBLE]

@@ -29,10 +29,11 @@ fn checker() -> CollisionChecker {
 }
 
 #[test]
-fn acm_disables_adjacent_and_closed_fingers() {
+fn acm_disables_adjacent_pairs_and_keeps_the_open_fingers() {
     let checker = checker();
     assert!(checker.scene().acm().count(DisableReason::Adjacent) >= 16);
-    assert!(checker.scene().acm().is_disabled("left_finger_1_link", "left_finger_2_link"));
+    // The model holds the jaws open (as a plan moves them): the fingers are apart, and checked.
+    assert!(!checker.scene().acm().is_disabled("left_finger_1_link", "left_finger_2_link"));
     assert!(!checker.scene().acm().is_disabled("left_gripper_palm", "right_gripper_palm"));
     assert!(checker.scene().sphere_count() > 20);
 }
@@ -504,7 +505,7 @@ fn swept_lanes_keep_open_boxes_where_only_the_held_object_collides() {
         !pairs.is_empty() && pairs.iter().all(|(a, b)| matches!(a, collision::Part::Object(_)) || matches!(b, collision::Part::Object(_)))
     };
     let (mut contacts, mut tested) = (0, 0);
-    for _ in 0..100_000 {
+    for _ in 0..400_000 {
         if contacts == 300 {
             break;
         }

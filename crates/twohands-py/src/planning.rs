@@ -12,8 +12,8 @@ use twohands_core::plan::{self, PlannedTask, PlannerSettings, Task};
 use twohands_core::Error;
 
 use crate::collision::{primitive, MeshArrays, PyCollisionChecker};
-use crate::errors::{detached, guarded, to_py};
 use crate::counts::count;
+use crate::errors::{detached, guarded, to_py};
 use crate::ik::{PyArmIk, PyIkSettings};
 use crate::reach::PyReachMap;
 use twohands_py_boundary::boundary;

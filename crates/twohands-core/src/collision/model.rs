@@ -44,7 +44,7 @@ pub struct CollisionModelCache {
     pub acm: AllowedCollisions,
 }
 
-pub const CACHE_FORMAT_VERSION: u32 = 3;
+pub const CACHE_FORMAT_VERSION: u32 = 4;
 
 /// Per body pair: samples in contact exactly, and samples whose sphere models overlap.
 type PairCounts = HashMap<(usize, usize), [usize; 2]>;

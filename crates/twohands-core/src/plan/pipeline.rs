@@ -775,9 +775,7 @@ pub fn plan_motion<W: PlanningWorld>(
         }
     }
     for &(first, second) in &task.handover_directions {
-        for ((interpolated, manipulability), &turn) in
-            spread.iter().flat_map(|&c| turns.iter().map(move |t| (c, t)))
-        {
+        for ((interpolated, manipulability), &turn) in spread.iter().flat_map(|&c| turns.iter().map(move |t| (c, t))) {
             if pipeline.out_of_time() {
                 break;
             }

@@ -92,7 +92,7 @@ mod tests {
         panic!("the shipped robot has no meshes, asked for {}", path.display())
     }
 
-    /// A segment of the left arm whose ends are free but whose middle passes through a small box
+    /// A segment of the left arm whose ends are free but whose middle passes through a box
     /// placed at the middle state's TCP, and the checker with that box: the first joint and
     /// swing (from home) for which both ends are free with the box in place.
     fn through_a_box() -> (CollisionChecker, Vec<f64>, Vec<f64>, Vec<f64>) {
@@ -114,7 +114,7 @@ mod tests {
                 space.interpolate(&a, &b, 0.5, &mut middle);
                 forward_kinematics(chain, &mut kinematics, layout.arm(&middle, ArmId::Left));
                 let at = kinematics.tcp.translation;
-                let block = Obstacle::new("block", Primitive::Box { half: [0.03; 3] }, Frame::from_translation([at.x, at.y, at.z])).unwrap();
+                let block = Obstacle::new("block", Primitive::Box { half: [0.06; 3] }, Frame::from_translation([at.x, at.y, at.z])).unwrap();
                 let checker = CollisionChecker::new(Arc::new(scene.with_obstacles(vec![block])));
                 let mut data = checker.data();
                 if !checker.in_collision(&mut data, &a, CheckMode::Fast) && !checker.in_collision(&mut data, &b, CheckMode::Fast) {
