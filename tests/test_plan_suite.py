@@ -158,6 +158,7 @@ TASKS: dict[str, Task] = {
 # these stay strict, so a fixed one shows as XPASS and must be moved out).
 INFEASIBLE_BUT_FEASIBLE = "planner returns infeasible for a task like a feasible one with another object shape: "
 KNOWN_FAILURES: dict[str, str] = {
+    "mesh_left_to_right": "planner: the time limit runs out sampling a mesh's grasp set (1,401 antipodal grasps for a 12-triangle box, each with IK and checks against the mesh)",
     "box_turned_right_to_left": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 622 of 720 right grasps at the handover IK in collision",
     "sphere_left_to_right": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 1876 of 3344 right grasps at the handover IK in collision",
     "capsule_right_to_left": INFEASIBLE_BUT_FEASIBLE + "time limit; 30 of 32 right grasps at the handover IK in collision",
@@ -165,11 +166,8 @@ KNOWN_FAILURES: dict[str, str] = {
     "cluttered_single_left": "planner returns infeasible (the same pick succeeds in cluttered_left_to_right; the goal is 2.5 cm from a clutter box, "
     "so this one is not proven feasible): left approach at the start in collision, no free home path",
     "can_lying_left_to_right": INFEASIBLE_BUT_FEASIBLE + "time limit; left carry to the handover: no path within the time limit",
-    "box_wider_than_the_stroke": "planner: the reason is 'every option was rejected: ' and the report is empty; it should say the object is wider than the stroke",
-    "sphere_wider_than_the_stroke": "planner: the reason is 'every option was rejected: ' and the report is empty; it should say the object is wider than the stroke",
 }
-# Planning a 12-triangle box mesh (antipodal grasps) ran over 5 minutes with a 2 s time limit, so it is not run.
-NOT_RUN: dict[str, str] = {"mesh_left_to_right": "planner: a mesh object's planning ran > 5 min past a 2 s time limit (mesh grasp sampling)"}
+NOT_RUN: dict[str, str] = {}
 
 #: Tasks whose planning has run out of time: their planning time is checked against the budget.
 TIME_LIMITED = ["box_left_to_right", "capsule_right_to_left", "can_lying_left_to_right"]

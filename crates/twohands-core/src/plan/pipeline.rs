@@ -116,6 +116,8 @@ struct Pipeline<'a, W: PlanningWorld> {
     sampling_validity: Option<SamplingValidity<W::Validity>>,
     /// Grasps found out of reach, per arm and object pose (see [`pose_key`]).
     unreachable_cache: std::collections::HashMap<(ArmId, [u64; 12]), std::collections::HashSet<usize>>,
+    /// Each arm's grasp set, made once.
+    grasp_sets_cache: [Option<std::sync::Arc<Vec<Grasp>>>; 2],
     /// SampleGrasps at the start and the goal, per arm: the same for every option tried.
     ends_cache: std::collections::HashMap<(ArmId, FixedEnd), Vec<GraspSolution>>,
 }
@@ -123,6 +125,9 @@ struct Pipeline<'a, W: PlanningWorld> {
 fn home(robot: &Robot, arm: ArmId) -> Vec<f64> {
     robot.arm_by_id(arm).home.clone()
 }
+
+/// Grasps sampled between two looks at the clock.
+const SAMPLING_CHUNK: usize = 16;
 
 /// A pose as a hashable key: its exact bits.
 fn pose_key(pose: &Frame) -> [u64; 12] {
@@ -187,6 +192,21 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         out
     }
 
+    /// The grasp set of `arm`'s gripper for `object`, made once per plan.
+    fn grasps_of(&mut self, arm: ArmId, object: &Primitive) -> Result<std::sync::Arc<Vec<Grasp>>> {
+        if let Some(grasps) = &self.grasp_sets_cache[arm.index()] {
+            return Ok(grasps.clone());
+        }
+        let grasps = std::sync::Arc::new(grasp_set(object, self.gripper(arm)?, &self.settings.grasps)?);
+        if grasps.is_empty() {
+            let gripper = self.gripper(arm)?;
+            let opening = gripper.opening()?;
+            self.report.count(&format!("{arm} grasps"), &format!("none fits the gripper (its stroke opens {opening:.3} m)"), 1);
+        }
+        self.grasp_sets_cache[arm.index()] = Some(grasps.clone());
+        Ok(grasps)
+    }
+
     fn seconds_left(&self) -> f64 {
         self.deadline.saturating_duration_since(Instant::now()).as_secs_f64()
     }
@@ -244,7 +264,15 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let known = self.unreachable_cache.entry(key).or_default();
         let reachable: Vec<Grasp> = grasps.iter().filter(|g| !known.contains(&g.id)).cloned().collect();
         rejections.no_ik = grasps.len() - reachable.len();
-        let found = sample_grasps(self.solvers[arm.index()], &reachable, pose, &home(self.robot, arm), &self.settings.sampling, &mut is_free, &mut rejections);
+        // In chunks, so that the time limit holds while a large set (a mesh's) is sampled.
+        let mut found = Vec::new();
+        for chunk in reachable.chunks(SAMPLING_CHUNK) {
+            if self.deadline <= Instant::now() {
+                self.report.count(stage, "time limit reached", 1);
+                break;
+            }
+            found.extend(sample_grasps(self.solvers[arm.index()], chunk, pose, &home(self.robot, arm), &self.settings.sampling, &mut is_free, &mut rejections));
+        }
         self.unreachable_cache.entry(key).or_default().extend(rejections.unreachable.iter().copied());
         if let Some(error) = error {
             return Err(error);
@@ -358,7 +386,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
 
     fn single_arm(&mut self, arm: ArmId, task: &TaskInput) -> Result<Option<MotionPlan>> {
         let gripper = self.gripper(arm)?;
-        let grasps = grasp_set(&task.object, gripper, &self.settings.grasps)?;
+        let grasps = self.grasps_of(arm, &task.object)?;
         let other = arm.other();
         let other_home = home(self.robot, other);
         let (start, goal) = (task.start, task.goal);
@@ -471,9 +499,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
     }
 
     fn handover(&mut self, first: ArmId, second: ArmId, handover: &Frame, task: &TaskInput) -> Result<Option<MotionPlan>> {
-        let (first_gripper, second_gripper) = (self.gripper(first)?, self.gripper(second)?);
-        let first_grasps = grasp_set(&task.object, first_gripper, &self.settings.grasps)?;
-        let second_grasps = grasp_set(&task.object, second_gripper, &self.settings.grasps)?;
+        let (first_grasps, second_grasps) = (self.grasps_of(first, &task.object)?, self.grasps_of(second, &task.object)?);
         let (start, goal, handover) = (task.start, task.goal, *handover);
         let (first_home, second_home) = (home(self.robot, first), home(self.robot, second));
         let at_start = move |_: &Grasp| ObjectState::Resting { pose: start, touchable_by: Some(first) };
@@ -733,6 +759,7 @@ pub fn plan_motion<W: PlanningWorld>(
         calls: 0,
         deadline: Instant::now() + std::time::Duration::from_secs_f64(settings.time_limit),
         ends_cache: Default::default(),
+        grasp_sets_cache: [None, None],
         sampling_validity: None,
         unreachable_cache: Default::default(),
     };
@@ -748,6 +775,16 @@ pub fn plan_motion<W: PlanningWorld>(
         if let Some(obstacle) = world.object_inside_obstacle(pose) {
             return Ok(infeasible(pipeline, format!("the object at the {what} pose lies inside obstacle '{obstacle}'")));
         }
+    }
+    let mut fitting = false;
+    for arm in ArmId::BOTH {
+        fitting |= !pipeline.grasps_of(arm, &task.object)?.is_empty();
+    }
+    if !fitting {
+        let openings = ArmId::BOTH.map(|arm| pipeline.gripper(arm).and_then(|g| g.opening()).unwrap_or(f64::NAN));
+        let reason =
+            format!("no grasp fits: the object is wider than both grippers' stroke (the left opens {:.3} m, the right {:.3} m)", openings[0], openings[1]);
+        return Ok(infeasible(pipeline, reason));
     }
     for &arm in &task.single_arm {
         if pipeline.out_of_time() {
