@@ -158,7 +158,7 @@ TASKS: dict[str, Task] = {
 # these stay strict, so a fixed one shows as XPASS and must be moved out).
 INFEASIBLE_BUT_FEASIBLE = "planner returns infeasible for a task like a feasible one with another object shape: "
 KNOWN_FAILURES: dict[str, str] = {
-    "mesh_left_to_right": "planner: the time limit runs out sampling a mesh's grasp set (1,401 antipodal grasps for a 12-triangle box, each with IK and checks against the mesh)",
+    "mesh_left_to_right": INFEASIBLE_BUT_FEASIBLE + "every option rejected (the box as a primitive plans); of 231 antipodal grasps, none pairs at the handover: 5,981 of 6,363 right grasps there IK in collision",
     "box_turned_right_to_left": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 622 of 720 right grasps at the handover IK in collision",
     "sphere_left_to_right": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 1876 of 3344 right grasps at the handover IK in collision",
     "capsule_right_to_left": INFEASIBLE_BUT_FEASIBLE + "time limit; 30 of 32 right grasps at the handover IK in collision",

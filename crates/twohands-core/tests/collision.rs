@@ -841,3 +841,27 @@ fn new_obstacles_keep_the_held_objects() {
     assert_eq!(checker.attached(ArmId::Right).map(|o| o.name.clone()), Some("ball".to_string()));
     assert!(checker.attached(ArmId::Left).is_none());
 }
+
+#[test]
+fn an_object_moved_to_another_grasp_is_the_object_fitted_there() {
+    let shape = Primitive::Cylinder { radius: 0.035, half_length: 0.14 };
+    let base = collision::AttachedObject::new("bottle", shape.clone(), Frame::from_translation([0.0, 0.0, 0.1]), 0.005).unwrap();
+    let at = Frame::from_xyz_rpy([0.02, -0.01, 0.12], [0.3, -1.2, 0.7]);
+    let moved = base.held_at(at);
+    let fitted = collision::AttachedObject::new("bottle", shape, at, 0.005).unwrap();
+    assert_eq!(moved.spheres.len(), fitted.spheres.len());
+    for (m, f) in moved.spheres.iter().zip(&fitted.spheres) {
+        assert!((m.centre - f.centre).norm() < 1e-9 && (m.radius - f.radius).abs() < 1e-12, "{m:?} vs {f:?}");
+    }
+    let (mp, fp) = (moved.parry.1, fitted.parry.1);
+    assert!((mp.translation - fp.translation).norm() < 1e-9 && (mp.rotation - fp.rotation).norm() < 1e-9);
+    assert!((moved.bound.centre - fitted.bound.centre).norm() < 1e-9);
+    // And the checker agrees on both, configuration by configuration.
+    let robot = shipped();
+    let plain = checker();
+    let (a, b) = (plain.holding(ArmId::Left, Arc::new(moved)), plain.holding(ArmId::Left, Arc::new(fitted)));
+    let (mut da, mut db) = (a.data(), b.data());
+    for q in mixed_configurations(&robot, 400, 5) {
+        assert_eq!(a.in_collision(&mut da, &q, CheckMode::Exact), b.in_collision(&mut db, &q, CheckMode::Exact));
+    }
+}

@@ -145,6 +145,23 @@ impl AttachedObject {
         })
     }
 
+    /// The same object held at `object_in_tcp` instead: its sphere cover moved, not fitted again
+    /// (a mesh's fit costs milliseconds; a planner holds one object at many grasps).
+    pub fn held_at(&self, object_in_tcp: Frame) -> AttachedObject {
+        let change = object_in_tcp.compose(&self.object_in_tcp.inverse());
+        let spheres: Vec<Sphere> = self.spheres.iter().map(|s| Sphere { centre: change.transform_point(&s.centre), radius: s.radius }).collect();
+        AttachedObject {
+            name: self.name.clone(),
+            bound: Sphere { centre: change.transform_point(&self.bound.centre), radius: self.bound.radius },
+            spheres,
+            sphere_error: self.sphere_error,
+            parry: (self.parry.0.clone(), change.compose(&self.parry.1)),
+            shape: self.shape.clone(),
+            object_in_tcp,
+            touchable_by_both_grippers: self.touchable_by_both_grippers,
+        }
+    }
+
     /// The object, touchable by both grippers (held in one hand while the other takes or
     /// releases it).
     pub fn shared_by_both_grippers(mut self) -> AttachedObject {

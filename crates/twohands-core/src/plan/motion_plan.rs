@@ -42,8 +42,8 @@ pub struct Segment {
     pub surroundings: Option<Surroundings>,
 }
 
-/// A hand holds the object rigidly from the end of segment `from_segment` (its jaws closed)
-/// until the start of segment `until_segment` (they open).
+/// A hand holds the object from segment `from_segment` (its jaws closing) through segment
+/// `until_segment` (they open); the arm is still during both.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HoldSpan {
     pub arm: ArmId,

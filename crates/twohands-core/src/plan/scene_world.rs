@@ -63,6 +63,8 @@ pub struct SceneWorld {
     object_name: String,
     object: Primitive,
     settings: SceneWorldSettings,
+    /// The object held at the TCP's origin, its sphere cover fitted once.
+    held_object: AttachedObject,
     resting_checkers_cache: RestingCheckersCache,
 }
 
@@ -72,7 +74,8 @@ impl SceneWorld {
         settings.validate()?;
         object.validate("object.shape")?;
         let checker = ArmId::BOTH.into_iter().fold(checker.clone(), |c, arm| c.without(arm));
-        Ok(SceneWorld { checker, object_name: object_name.to_string(), object, settings, resting_checkers_cache: Mutex::new(Vec::new()) })
+        let held_object = AttachedObject::new(object_name, object.clone(), Frame::IDENTITY, settings.object_max_error)?;
+        Ok(SceneWorld { checker, object_name: object_name.to_string(), object, settings, held_object, resting_checkers_cache: Mutex::new(Vec::new()) })
     }
 
     pub fn checker(&self) -> &CollisionChecker {
@@ -88,9 +91,9 @@ impl SceneWorld {
         Obstacle::new(&self.object_name, self.object.clone(), *pose)
     }
 
-    /// The object held by `arm` at `object_in_tcp`.
+    /// The object held at `object_in_tcp` (its sphere cover fitted once, then moved).
     pub fn held_object(&self, object_in_tcp: &Frame) -> Result<AttachedObject> {
-        AttachedObject::new(&self.object_name, self.object.clone(), *object_in_tcp, self.settings.object_max_error)
+        Ok(self.held_object.held_at(*object_in_tcp))
     }
 
     fn resting_checker(&self, pose: &Frame, touchable_by: Option<ArmId>) -> Result<CollisionChecker> {

@@ -222,8 +222,11 @@ pub fn time_motion_plan<W: PlanningWorld>(robot: &Robot, world: &W, plan: &Motio
         .iter()
         .map(|hold| HoldInterval {
             arm: hold.arm,
-            t_start: segment_times[hold.from_segment].1,
-            t_end: segment_times[hold.until_segment].0,
+            // From the start of the jaws' closing to the end of their opening: the arms are still
+            // meanwhile, so the object's pose is the same either way, and during the exchange the
+            // two holds overlap by the second hand's closing and the first hand's opening.
+            t_start: segment_times[hold.from_segment].0,
+            t_end: segment_times[hold.until_segment].1,
             object_in_tcp: hold.object_in_tcp,
         })
         .collect();
