@@ -243,3 +243,77 @@ class Trajectory:
 
 def time_parameterize(waypoints: F64, velocity_limits: F64, acceleration_limits: F64, max_deviation: float = 0.05,
                       path_step: float = 1e-3) -> Trajectory: ...
+
+# Planning (crates/twohands-py/src/planning.rs; docs/planning.md).
+class PlannerSettings:
+    def __init__(
+        self,
+        *,
+        seed: int = 0,
+        time_limit: Optional[float] = None,
+        criterion: Optional[str] = None,
+        vicinity_voxels: Optional[float] = None,
+        max_handover_candidates: Optional[int] = None,
+        max_grasp_attempts: Optional[int] = None,
+        lift_distance: Optional[float] = None,
+        birrt_range: Optional[float] = None,
+        shortcut_attempts: Optional[int] = None,
+        motion_step: Optional[float] = None,
+        max_deviation: Optional[float] = None,
+        sample_step: Optional[float] = None,
+    ) -> None: ...
+    seed: int
+    time_limit: float
+
+class UsedGrasp:
+    arm: str
+    at: str  # "start" or "handover"
+    tcp_in_object: F64  # (4, 4)
+    width: float
+    pregrasp_distance: float
+    retreat_distance: float
+    manipulability: tuple[float, float]  # where taken, where left
+
+class Hold:
+    arm: str
+    tcp_link: str
+    t_start: float
+    t_end: float
+    object_in_tcp: F64  # (4, 4)
+
+class HandoverOption:
+    pose: F64  # (4, 4)
+    manipulability: tuple[float, float]  # (left, right)
+    score: float
+
+class PlannedTask:
+    strategy: str
+    reason: str
+    map_strategy: str
+    map_reason: str
+    handover: Optional[tuple[F64, tuple[float, float]]]
+    handover_options: list[HandoverOption]
+    grasps: list[UsedGrasp]
+    joint_names: list[str]
+    times: F64
+    positions: F64  # (samples, joints)
+    holds: list[Hold]
+    segments: list[tuple[str, float, float]]
+    report: dict[str, dict[str, int]]
+    stage_seconds: list[tuple[str, float]]
+    total_seconds: float
+
+def plan_task(
+    checker: CollisionChecker,
+    left_ik: ArmIk,
+    right_ik: ArmIk,
+    reach_map: ReachMap,
+    object_name: str,
+    object_shape: tuple[str, list[float], Optional[tuple[NDArray[np.float64], NDArray[np.int64]]]],
+    start: list[float],
+    goal: list[float],
+    usable: tuple[int, int],
+    settings: PlannerSettings,
+    solver: str = "auto",
+    ik_settings: Optional[IkSettings] = None,
+) -> PlannedTask: ...
