@@ -98,6 +98,8 @@ class ArmQuery:
     goal: np.ndarray
     #: Both arms at the start (the other arm stays there).
     dual_start: np.ndarray
+    #: Every joint of the trajectory at the start, fingers included, by name.
+    joints: dict[str, float]
     #: None: the object rests at ``rest`` (4x4); else (arm, object_in_tcp 4x4).
     held: tuple[str, np.ndarray] | None
     rest: np.ndarray
@@ -118,7 +120,8 @@ def arm_queries(plan: Plan, robot: twohands.Robot) -> list[ArmQuery]:
             a, b = trajectory.at(segment.t_start)[:dof], trajectory.at(segment.t_end)[:dof]
             moving = slice(0, split) if arm == "left" else slice(split, dof)
             held = (holds[0].arm, holds[0].object_in_tcp.matrix()) if holds else None
-            queries.append(ArmQuery(arm, a[moving], b[moving], a, held, rest))
+            joints = dict(zip(trajectory.joint_names, trajectory.at(segment.t_start)))
+            queries.append(ArmQuery(arm, a[moving], b[moving], a, joints, held, rest))
         if what == "open":
             # The object rests where the hand that lets go put it (at the goal, or in the other hand).
             rest = plan.task.goal.matrix()
@@ -136,7 +139,8 @@ class PinCoalValidity:
         geometry = pin.buildGeomFromUrdf(self.model, urdf, pin.COLLISION)
         self.index = [self.model.idx_qs[self.model.getJointId(name)] for arm in ("left", "right") for name in robot.arms[arm].joint_names]
         self.q = pin.neutral(self.model)
-        self.q[self.index] = query.dual_start
+        for name, value in query.joints.items():
+            self.q[self.model.idx_qs[self.model.getJointId(name)]] = value
         allowed = set(checker.allowed_pairs())
         names = [self.model.frames[g.parentFrame].name for g in geometry.geometryObjects]
         robot_count = len(names)
