@@ -1,6 +1,6 @@
 """Results do not depend on the thread count (docs/architecture.md, "Threads").
 
-The reachability map's builder and the collision checker's ``ik_batch`` run on rayon's global
+The reachability map's builder, the collision checker's ``ik_batch`` and a plan (on that map) run on rayon's global
 pool, whose size is fixed when a process first uses it (``RAYON_NUM_THREADS``). So each count runs
 in a child process: 1, 2 and 5 threads and the default (all cores), and the results must be equal
 bit for bit. (``Arm.ik_batch`` and the batches that take ``threads`` are compared in-process, in
@@ -38,6 +38,10 @@ targets = left.fk_batch(left.random_configurations(120, seed=21))
 for solver in ("analytic", "numeric"):
     solutions, success = checker.ik_batch("left", targets, solver=solver)
     out[f"ik_{solver}"], out[f"ik_{solver}_success"] = solutions, success
+# A plan with that map (the planner itself is sequential; the map and the checker are not).
+plan = twohands.plan_task(twohands.Scene.default(), robot=robot, checker=checker, reach_map=reach_map)
+out["plan_strategy"] = np.array(plan.strategy)
+out["plan_positions"] = plan.trajectory.positions() if plan.trajectory is not None else np.zeros((0, 0))
 # The process's threads (Linux), to show that the pool had the size asked for.
 out["process_threads"] = np.array(len(os.listdir("/proc/self/task")) if os.path.isdir("/proc/self/task") else -1)
 np.savez(sys.argv[1], **out)
@@ -82,6 +86,11 @@ def test_collision_free_ik_batch_does_not_depend_on_the_thread_count(runs: dict)
     for solver in ("analytic", "numeric"):
         assert 20 < runs["1"][f"ik_{solver}_success"].sum() < 120
     assert_same(runs, "ik_")
+
+
+def test_plan_does_not_depend_on_the_thread_count(runs: dict) -> None:
+    assert str(runs["1"]["plan_strategy"]) != "infeasible"
+    assert_same(runs, "plan_")
 
 
 def test_children_ran_with_their_thread_counts(runs: dict) -> None:
