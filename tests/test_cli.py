@@ -7,8 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import yaml
 from typer.testing import CliRunner
 
+import twohands
 from twohands.cli import app
 
 runner = CliRunner()
@@ -17,7 +19,7 @@ runner = CliRunner()
 def test_help_lists_commands() -> None:
     result = runner.invoke(app, ["--help"])
     assert result.exit_code == 0
-    for command in ("robot", "demo"):
+    for command in ("robot", "plan", "demo"):
         assert command in result.output
 
 
@@ -34,11 +36,25 @@ def test_robot_summary_baxter(baxter_urdf: Path, baxter_config_path: Path) -> No
     assert "left_s0" in result.output and "right_w2" in result.output
 
 
-def test_demo_evaluates_the_fig1_task() -> None:
-    result = runner.invoke(app, ["demo"], env={"COLUMNS": "200"})
+def test_demo_plans_the_fig1_task_and_writes_the_plan(tmp_path: Path) -> None:
+    output = tmp_path / "fig1.json"
+    result = runner.invoke(app, ["demo", "-o", str(output)], env={"COLUMNS": "200"})
     assert result.exit_code == 0, result.output
     assert "handover_left_to_right" in result.output
-    assert "handover candidates" in result.output
+    assert "handover candidates" in result.output and "planning time" in result.output and "grasps" in result.output
+    plan = twohands.Plan.load(output)
+    assert plan.strategy == "handover_left_to_right" and plan.trajectory is not None and len(plan.holds) == 2
+
+
+def test_plan_command_writes_an_infeasible_plan_with_exit_status_1(tmp_path: Path) -> None:
+    data = twohands.Scene.default().model_dump(mode="json", exclude_none=True)
+    data["goal"]["position"] = [2.5, 0.0, 0.74]
+    scene = tmp_path / "far.yaml"
+    scene.write_text(yaml.safe_dump(data))
+    output = tmp_path / "far.json"
+    result = runner.invoke(app, ["plan", str(scene), "-o", str(output)], env={"COLUMNS": "200"})
+    assert result.exit_code == 1, result.output
+    assert "infeasible" in result.output and twohands.Plan.load(output).strategy == "infeasible"
 
 
 def test_reach_build_summarises() -> None:

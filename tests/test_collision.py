@@ -17,8 +17,10 @@ import twohands
 from twohands.collision import CollisionChecker
 
 BOTTLE = {"type": "cylinder", "radius": 0.035, "length": 0.28}
-# Held along the TCP axis, centred 10 cm out (z -4..+24 cm in the TCP frame): it runs through
-# the closed fingers (z -5..+2 cm) and stops 1 cm short of the palm, clear of the wrist's spheres.
+# Held along the TCP axis, centred 10 cm out (z -4..+24 cm in the TCP frame): it runs between
+# the open fingers (z -5..+2 cm) and stops 1 cm short of the palm, clear of the wrist's spheres.
+#: Wide enough that the open jaws sink into it: it touches its own gripper, which must not count.
+WIDE_CAN = {"type": "cylinder", "radius": 0.06, "length": 0.28}
 BOTTLE_IN_TCP = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0], [0, 0, 1.0, 0.10], [0, 0, 0, 1.0]])
 
 
@@ -107,13 +109,14 @@ def test_held_object_collides_with_the_other_arm_not_its_gripper(checker: Collis
     links = default_robot.link_poses(default_robot.full_configuration(left.home))
     tcp = left.fk(left.home)
     for finger in ("left_finger_1_link", "left_finger_2_link"):
-        # Each finger box (2 x 1.5 x 7 cm, from its link origin up) lies inside the bottle's radius over z -4..+2 cm.
+        # The jaws stand open: each finger box (2 x 1.5 x 7 cm, from its link origin up) is 5 cm off
+        # the TCP axis, inside the held can's radius (6 cm) over z -4..+2 cm.
         finger_in_tcp = np.linalg.solve(tcp, links[finger])
-        assert abs(finger_in_tcp[2, 3] + 0.05) < 1e-9 and np.allclose(finger_in_tcp[:2, 3], 0)
+        assert abs(finger_in_tcp[2, 3] + 0.05) < 1e-9 and np.isclose(abs(finger_in_tcp[1, 3]), 0.05) and abs(finger_in_tcp[0, 3]) < 1e-9
     configurations = random_dual(default_robot, 20_000, seed=31)
     try:
         free = ~checker.check_batch(configurations, "exact")
-        checker.attach("left", BOTTLE, BOTTLE_IN_TCP, name="bottle")
+        checker.attach("left", WIDE_CAN, BOTTLE_IN_TCP, name="bottle")
         with_bottle = checker.check_batch(configurations, "exact")
         hits = np.flatnonzero(free & with_bottle)
         chosen = None

@@ -20,8 +20,10 @@ runner = CliRunner()
 
 
 @pytest.fixture
-def seeds(monkeypatch: pytest.MonkeyPatch) -> dict[str, list[int]]:
-    """The seeds each random process was given, by process, while a command runs."""
+def seeds(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> dict[str, list[int]]:
+    """The seeds each random process was given, by process, while a command runs (in a
+    temporary folder: the demo writes its plan.json there)."""
+    monkeypatch.chdir(tmp_path)
     seen: dict[str, list[int]] = {"map": [], "configurations": [], "acm": []}
     for_robot = ReachabilityMap.for_robot
     random_configurations = Arm.random_configurations

@@ -32,4 +32,4 @@ def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = Scen
     console.rule(f"task evaluation from the map: {loaded_scene.object.name} from the start to the goal (scene {loaded_scene.name})")
     print_decision(evaluate_task(reach_map, loaded_scene.start.matrix(), loaded_scene.goal.matrix()), top=5)
     console.rule("plan: grasps (Algorithms 1 and 2), IK-BiRRT paths, timing")
-    plan_and_write(loaded_scene, seed, output)
+    plan_and_write(loaded_scene, seed, output, robot=robot, reach_map=reach_map)

@@ -11,7 +11,8 @@ from rich.table import Table
 from ..collision import CollisionChecker
 from ..plan import Plan
 from ..planner import plan_task
-from ..reach import ReachSettings
+from ..reach import ReachabilityMap, ReachSettings
+from ..robot import Robot
 from ..scene import Scene
 from .common import SceneSeedOption, console, load_map, run_seed
 
@@ -58,10 +59,10 @@ def print_plan(plan: Plan) -> None:
         console.print(report)
 
 
-def plan_and_write(scene: Scene, seed: int, output: Path) -> Plan:
+def plan_and_write(scene: Scene, seed: int, output: Path, robot: Optional[Robot] = None, reach_map: Optional[ReachabilityMap] = None) -> Plan:
     """Plans the scene (the map from the cache, else built with a progress bar), prints the summary and writes the plan."""
-    robot = scene.load_robot()
-    reach_map = load_map(robot, ReachSettings(seed=seed))
+    robot = robot or scene.load_robot()
+    reach_map = reach_map or load_map(robot, ReachSettings(seed=seed))
     with console.status("planning"):
         result = plan_task(scene, seed=seed, robot=robot, checker=CollisionChecker(robot, scene), reach_map=reach_map)
     print_plan(result)

@@ -84,18 +84,7 @@ pub fn collision_bodies(robot: &Robot, settings: &SphereModelSettings, load_mesh
     }
     let model = &robot.model;
     let mut reference = Vec::new();
-    let mut q_reference = robot.full_configuration(None, None)?;
-    // The jaws open: the widest the hand gets. A plan moves with them open and closes them only
-    // on the object, whose place they then share.
-    for arm in &robot.arms {
-        if let Some(gripper) = &arm.gripper {
-            for (&joint, &value) in arm.finger_joints.iter().zip(&gripper.open) {
-                if let Some(index) = model.joints[joint].q_index {
-                    q_reference[index] = value;
-                }
-            }
-        }
-    }
+    let q_reference = robot.full_configuration(None, None)?;
     model.link_poses(&q_reference, &mut reference)?;
     let mut bodies = Vec::new();
     for (link_id, link) in model.links.iter().enumerate() {

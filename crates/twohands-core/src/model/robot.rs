@@ -35,7 +35,8 @@ pub struct Robot {
     pub model: Model,
     pub config: RobotConfig,
     pub arms: [Arm; 2],
-    /// Values of the joints that no arm moves, indexed like the full configuration.
+    /// Values of the joints that no arm moves, indexed like the full configuration: the config's
+    /// `fixed_joints`, the fingers open, 0 for the rest.
     pub fixed_configuration: Vec<f64>,
     /// SHA-256 of the URDF text, the canonical config and the collision meshes' contents; keys
     /// every cache built from this robot.
@@ -114,6 +115,17 @@ impl Robot {
         for arm in [&left, &right] {
             if let Some(name) = arm.chain.joint_names.iter().find(|n| config.fixed_joints.contains_key(*n)) {
                 return Err(config_error(format!("fixed_joints.{name}"), format!("joint '{name}' belongs to the {} arm and cannot be fixed", arm.name)));
+            }
+        }
+        // The jaws stand open: the widest the hands get, and how a plan moves them (it closes
+        // them only on the object, whose place they then share).
+        for arm in [&left, &right] {
+            if let Some(gripper) = &arm.gripper {
+                for (&joint, &value) in arm.finger_joints.iter().zip(&gripper.open) {
+                    if let Some(index) = model.joints[joint].q_index {
+                        fixed_configuration[index] = value;
+                    }
+                }
             }
         }
         let hash = robot_hash(&model, urdf_text, &config)?;
