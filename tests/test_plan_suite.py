@@ -161,7 +161,6 @@ KNOWN_FAILURES: dict[str, str] = {
     "mesh_left_to_right": INFEASIBLE_BUT_FEASIBLE + "every option rejected (the box as a primitive plans); of 231 antipodal grasps, none pairs at the handover: 5,981 of 6,363 right grasps there IK in collision",
     "box_turned_right_to_left": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 622 of 720 right grasps at the handover IK in collision",
     "sphere_left_to_right": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 1876 of 3344 right grasps at the handover IK in collision",
-    "capsule_right_to_left": INFEASIBLE_BUT_FEASIBLE + "time limit; 30 of 32 right grasps at the handover IK in collision",
     "box_single_left": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 12 of 18 left grasps at the goal IK in collision, the place at the goal without IK along the line",
     "cluttered_single_left": "planner returns infeasible (the same pick succeeds in cluttered_left_to_right; the goal is 2.5 cm from a clutter box, "
     "so this one is not proven feasible): left approach at the start in collision, no free home path",
