@@ -1,5 +1,5 @@
 //! Borrowing numpy arrays as slices, without copies (and copying the few values of a single
-//! configuration where that is cheaper than the borrow).
+//! configuration where that is cheaper than the borrow); poses out as 4x4 arrays.
 
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -98,4 +98,12 @@ pub fn float_vector<'py>(value: &Bound<'py, PyAny>, field: &str, len: usize) -> 
 /// An array-like as float64 rows of `columns` values (see [`float_array`]).
 pub fn float_rows<'py>(value: &Bound<'py, PyAny>, field: &str, columns: usize) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
     float_array(value, field, columns)
+}
+
+/// A pose as a new 4x4 homogeneous transform.
+pub fn frame_array<'py>(py: Python<'py>, frame: &twohands_core::math::Frame) -> Bound<'py, numpy::PyArray2<f64>> {
+    use numpy::IntoPyArray;
+    let mut out = numpy::ndarray::Array2::zeros((4, 4));
+    frame.to_matrix_row_major(out.as_slice_mut().expect("fresh arrays are contiguous"));
+    out.into_pyarray(py)
 }

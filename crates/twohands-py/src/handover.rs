@@ -1,6 +1,6 @@
 //! Task evaluation and handover pose selection: `HandoverSettings` in, typed results out.
 
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use twohands_core::handover::{self, HandoverCriterion, HandoverSettings};
@@ -156,10 +156,8 @@ impl PyHandoverSelection {
             .candidates
             .iter()
             .map(|c| {
-                let mut matrix = numpy::ndarray::Array2::<f64>::zeros((4, 4));
-                c.pose.to_matrix_row_major(matrix.as_slice_mut().expect("contiguous"));
                 let candidate = PyHandoverCandidate {
-                    pose: matrix.into_pyarray(py).unbind(),
+                    pose: crate::arrays::frame_array(py, &c.pose).unbind(),
                     t: c.t,
                     distance: c.distance,
                     manipulability: c.manipulability,

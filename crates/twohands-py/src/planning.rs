@@ -11,6 +11,7 @@ use twohands_core::math::Frame;
 use twohands_core::plan::{self, PlannedTask, PlannerSettings, Task};
 use twohands_core::Error;
 
+use crate::arrays::frame_array;
 use crate::collision::{primitive, MeshArrays, PyCollisionChecker};
 use crate::counts::count;
 use crate::errors::{detached, guarded, to_py};
@@ -20,12 +21,6 @@ use twohands_py_boundary::boundary;
 
 /// A pose (4x4) and both arms' manipulability there (left, right).
 type PoseAndManipulability<'py> = (Bound<'py, PyArray2<f64>>, (f64, f64));
-
-fn frame_array<'py>(py: Python<'py>, frame: &Frame) -> Bound<'py, PyArray2<f64>> {
-    let mut out = Array2::zeros((4, 4));
-    frame.to_matrix_row_major(out.as_slice_mut().expect("fresh arrays are contiguous"));
-    out.into_pyarray(py)
-}
 
 fn positive(field: &str, value: f64) -> PyResult<f64> {
     if value.is_finite() && value > 0.0 {
@@ -159,7 +154,7 @@ impl PyUsedGrasp {
     }
 }
 
-/// An interval in which a hand holds the object rigidly.
+/// An interval in which a hand holds the object: from its jaws' closing to their opening.
 #[pyclass(name = "Hold", module = "twohands._core", frozen, get_all)]
 pub struct PyHold {
     arm: &'static str,

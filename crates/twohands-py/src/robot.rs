@@ -7,19 +7,12 @@ use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use twohands_core::kinematics::{self, ChainData};
-use twohands_core::math::Frame;
 use twohands_core::model::ArmChain;
 use twohands_core::model::{Robot, RobotConfig};
 
-use crate::arrays::{matrix, vector};
+use crate::arrays::{frame_array, matrix, vector};
 use crate::errors::{detached, guarded};
 use twohands_py_boundary::boundary;
-
-fn frame_to_array(frame: &Frame) -> Array2<f64> {
-    let mut out = Array2::zeros((4, 4));
-    frame.to_matrix_row_major(out.as_slice_mut().expect("fresh arrays are contiguous"));
-    out
-}
 
 #[pyclass(name = "Robot", module = "twohands._core", frozen)]
 pub struct PyRobot {
@@ -109,15 +102,8 @@ impl PyRobot {
         Ok(geometries
             .iter()
             .map(|g| {
-                let mut geometry = PyLinkGeometry {
-                    kind: "",
-                    origin: frame_to_array(&g.origin).into_pyarray(py).unbind(),
-                    size: None,
-                    radius: None,
-                    length: None,
-                    path: None,
-                    scale: None,
-                };
+                let mut geometry =
+                    PyLinkGeometry { kind: "", origin: frame_array(py, &g.origin).unbind(), size: None, radius: None, length: None, path: None, scale: None };
                 match &g.shape {
                     Shape::Box { size } => (geometry.kind, geometry.size) = ("box", Some(*size)),
                     Shape::Cylinder { radius, length } => (geometry.kind, geometry.radius, geometry.length) = ("cylinder", Some(*radius), Some(*length)),
@@ -210,7 +196,7 @@ impl PyArm {
             home: array(&arm.home),
             base_link: arm.base_link.clone(),
             tcp_link: arm.tcp_link.clone(),
-            base_pose: frame_to_array(&chain.base_pose).into_pyarray(py).unbind(),
+            base_pose: frame_array(py, &chain.base_pose).unbind(),
             link_names: chain.links.iter().map(|l| l.name.clone()).collect(),
             gripper_links: arm.gripper_links.iter().map(|&l| model.links[l].name.clone()).collect(),
             finger_joints: arm.finger_joints.iter().map(|&j| model.joints[j].name.clone()).collect(),
@@ -227,7 +213,7 @@ impl PyArm {
             kinematics::forward_kinematics(chain, &mut data, q);
             Ok(data.tcp)
         })?;
-        Ok(frame_to_array(&tcp).into_pyarray(py))
+        Ok(frame_array(py, &tcp))
     }
 
     fn jacobian<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
