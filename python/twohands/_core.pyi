@@ -261,6 +261,7 @@ class PlannerSettings:
         motion_step: Optional[float] = None,
         max_deviation: Optional[float] = None,
         sample_step: Optional[float] = None,
+        grasps: Optional[GraspSetSettings] = None,
     ) -> None: ...
     seed: int
     time_limit: float
@@ -317,3 +318,56 @@ def plan_task(
     solver: str = "auto",
     ik_settings: Optional[IkSettings] = None,
 ) -> PlannedTask: ...
+
+# Grasps (crates/twohands-py/src/grasp.rs; docs/planning.md).
+class GraspSetSettings:
+    def __init__(
+        self,
+        *,
+        side_headings: Optional[int] = None,
+        levels: Optional[int] = None,
+        end_rolls: Optional[int] = None,
+        sphere_directions: Optional[int] = None,
+        sphere_rolls: Optional[int] = None,
+        mesh_samples: Optional[int] = None,
+        mesh_rolls: Optional[int] = None,
+        friction_angle: Optional[float] = None,
+        clearance: Optional[float] = None,
+        palm_clearance: Optional[float] = None,
+        edge_margin: Optional[float] = None,
+        pregrasp_distance: Optional[float] = None,
+        retreat_distance: Optional[float] = None,
+    ) -> None: ...
+
+class GraspSet:
+    tcp_in_object: NDArray[np.float64]  # (N, 4, 4)
+    width: F64
+    pregrasp_distance: F64
+    retreat_distance: F64
+    def __len__(self) -> int: ...
+
+class RestingGrasps:
+    grasps: GraspSet
+    accepted: NDArray[np.int64]  # (K,) rows of grasps, best manipulability first
+    q: F64  # (K, dof)
+    manipulability: F64
+    no_ik: int
+    in_collision: int
+
+def grasp_set(
+    robot: Robot,
+    arm: str,
+    object_shape: tuple[str, list[float], Optional[tuple[NDArray[np.float64], NDArray[np.int64]]]],
+    settings: Optional[GraspSetSettings] = None,
+) -> GraspSet: ...
+def resting_grasps(
+    checker: CollisionChecker,
+    arm_ik: ArmIk,
+    arm: str,
+    object_name: str,
+    object_shape: tuple[str, list[float], Optional[tuple[NDArray[np.float64], NDArray[np.int64]]]],
+    pose: list[float],
+    settings: PlannerSettings,
+    solver: str = "auto",
+    ik_settings: Optional[IkSettings] = None,
+) -> RestingGrasps: ...

@@ -6,6 +6,7 @@ mod arrays;
 mod collision;
 mod counts;
 mod errors;
+mod grasp;
 mod handover;
 mod ik;
 mod locks;
@@ -33,6 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ik::register(m)?;
     trajectory::register(m)?;
     planning::register(m)?;
+    grasp::register(m)?;
     testing::register(m)?;
     Ok(())
 }

@@ -6,6 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use twohands_core::collision::{CheckMode, MotionCheck};
+use twohands_core::grasp::GraspSetSettings;
 use twohands_core::handover::HandoverCriterion;
 use twohands_core::math::Frame;
 use twohands_core::plan::{self, PlannedTask, PlannerSettings, Task};
@@ -15,6 +16,7 @@ use crate::arrays::frame_array;
 use crate::collision::{primitive, MeshArrays, PyCollisionChecker};
 use crate::counts::count;
 use crate::errors::{detached, guarded, to_py};
+use crate::grasp::PyGraspSetSettings;
 use crate::ik::{PyArmIk, PyIkSettings};
 use crate::reach::PyReachMap;
 use twohands_py_boundary::boundary;
@@ -34,7 +36,7 @@ fn positive(field: &str, value: f64) -> PyResult<f64> {
 #[pyclass(name = "PlannerSettings", module = "twohands._core", frozen)]
 #[derive(Clone)]
 pub struct PyPlannerSettings {
-    inner: PlannerSettings,
+    pub(crate) inner: PlannerSettings,
     seed: u64,
 }
 
@@ -45,7 +47,7 @@ impl PyPlannerSettings {
     #[new]
     #[pyo3(signature = (*, seed = 0, time_limit = None, criterion = None, vicinity_voxels = None, max_handover_candidates = None,
                         max_grasp_attempts = None, lift_distance = None, birrt_range = None, shortcut_attempts = None,
-                        motion_step = None, max_deviation = None, sample_step = None))]
+                        motion_step = None, max_deviation = None, sample_step = None, grasps = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         seed: i128,
@@ -60,6 +62,7 @@ impl PyPlannerSettings {
         motion_step: Option<f64>,
         max_deviation: Option<f64>,
         sample_step: Option<f64>,
+        grasps: Option<&PyGraspSetSettings>,
     ) -> PyResult<Self> {
         let seed = u64::try_from(seed).map_err(|_| to_py(Error::invalid("planner.seed", format!("must be an integer in 0..2^64, got {seed}"))))?;
         let mut s = PlannerSettings::default().seeded(seed);
@@ -95,6 +98,10 @@ impl PyPlannerSettings {
         }
         if let Some(v) = sample_step {
             s.timing.sample_step = positive("planner.sample_step", v)?;
+        }
+        if let Some(grasps) = grasps {
+            // Keep the plan's seed for mesh sampling.
+            s.pipeline.grasps = GraspSetSettings { seed: s.pipeline.grasps.seed, ..grasps.inner.clone() };
         }
         guarded(|| {
             s.world.validate()?;

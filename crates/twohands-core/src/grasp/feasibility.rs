@@ -8,8 +8,9 @@
 
 use super::candidate::Grasp;
 use crate::ik::{IkSolver, IkWorkspace};
-use crate::kinematics::{manipulability, ChainData};
+use crate::kinematics::{forward_kinematics, manipulability, ChainData};
 use crate::math::Frame;
+use nalgebra::Vector3;
 
 /// One grasp an arm can take: the arm's joint values and their manipulability.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,12 +47,29 @@ pub struct GraspSampling {
     /// hundreds along its self-motion, nearest the seed first, and a grasp whose first few dozen
     /// all collide is rarely worth the rest.
     pub max_checked_solutions: usize,
+    /// A solution whose joints all lie within this distance [m] of where they were in a solution
+    /// found colliding is passed over unchecked: the arm's links are where they were, so it
+    /// collides alike. The analytic solver offers every branch at the seed's swivel angle first
+    /// and the swivel angles nearest it next, which put the links in the same places; without
+    /// this the checked solutions crowd into a few degrees of the self-motion, and grasps that
+    /// are free elsewhere along it count as colliding.
+    pub min_posture_distance: f64,
 }
 
 impl Default for GraspSampling {
     fn default() -> Self {
-        Self { solutions_per_grasp: 3, max_checked_solutions: 16 }
+        Self { solutions_per_grasp: 3, max_checked_solutions: 16, min_posture_distance: 0.04 }
     }
+}
+
+/// The largest joint difference between `a` and `b`.
+fn max_joint_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+/// Whether the joint origins of `a` all lie within `distance` of those of `b` (points in order).
+fn same_posture(a: &[Vector3<f64>], b: &[Vector3<f64>], distance: f64) -> bool {
+    a.iter().zip(b).all(|(p, r)| (p - r).norm_squared() <= distance * distance)
 }
 
 /// SampleGrasps(A, T): for each grasp of `grasps`, the collision-free IK solution of highest
@@ -71,18 +89,32 @@ pub fn sample_grasps(
     let mut kinematics = ChainData::new(chain);
     let mut q_out = vec![0.0; chain.dof()];
     let mut out = Vec::new();
+    // Joint origins of the solutions found colliding, dof points each (kept across grasps).
+    let mut colliding: Vec<Vector3<f64>> = Vec::new();
+    let mut posture = vec![Vector3::zeros(); chain.dof()];
     for grasp in grasps {
         let target = grasp.tcp_pose(object_pose);
         let mut found: Vec<Vec<f64>> = Vec::new();
+        colliding.clear();
         let mut offered = 0usize;
         let wanted = sampling.solutions_per_grasp.max(1);
+        let dof = chain.dof();
         let mut accept = |q: &[f64]| {
-            if found.iter().any(|f| f.iter().zip(q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) < 1e-3) {
+            if found.iter().any(|f| max_joint_difference(f, q) < 1e-3) {
+                return false;
+            }
+            forward_kinematics(chain, &mut kinematics, q);
+            for (point, frame) in posture.iter_mut().zip(&kinematics.joint_frames) {
+                *point = frame.translation;
+            }
+            if colliding.chunks(dof).any(|c| same_posture(&posture, c, sampling.min_posture_distance)) {
                 return false;
             }
             offered += 1;
             if is_free(grasp, q) {
                 found.push(q.to_vec());
+            } else {
+                colliding.extend_from_slice(&posture);
             }
             // Accepting ends the search; what was found is in `found`.
             found.len() >= wanted || offered >= sampling.max_checked_solutions.max(1)

@@ -51,6 +51,11 @@ pub struct PipelineSettings {
     pub handover_turns: Vec<f64>,
     /// Grasps tried per stage before giving up on a candidate.
     pub max_grasp_attempts: usize,
+    /// Algorithm 1 takes the second arm's grasps by manipulability at the goal; with this, those
+    /// that approach the object from the side opposite the first hand's approach (in the object's
+    /// frame) come first, each half in that order: a hand coming from the same side as the other
+    /// nearly always meets it.
+    pub opposite_grasps_first: bool,
     /// Wall-clock limit of the whole plan [s]: each path search gets what is left.
     pub time_limit: f64,
 }
@@ -68,6 +73,7 @@ impl Default for PipelineSettings {
             handover_spacing: 0.06,
             handover_turns: [0.0, -90.0, 90.0, 180.0, -45.0, 45.0, -135.0, 135.0].iter().map(|d: &f64| d.to_radians()).collect(),
             max_grasp_attempts: 6,
+            opposite_grasps_first: true,
             time_limit: 10.0,
         }
     }
@@ -528,6 +534,11 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
                 p.sampled_at_end(second, FixedEnd::Goal, &second_grasps, PoseOfTask { pose: &goal, other_q: &first_home, object: &at_goal })
             })?;
             by_goal.sort_by(|a, b| b.manipulability.total_cmp(&a.manipulability).then(a.grasp.cmp(&b.grasp)));
+            if self.settings.opposite_grasps_first {
+                // Stable: by manipulability within each half.
+                let approach = first_grasp.approach();
+                by_goal.sort_by_key(|s| second_grasps[s.grasp].approach().dot(&approach) > 0.0);
+            }
             let mut attempts = 0;
             for at_goal_solution in by_goal {
                 if attempts >= self.settings.max_grasp_attempts || self.out_of_time() {
