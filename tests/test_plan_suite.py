@@ -25,8 +25,12 @@ from twohands.scene import Scene, SceneError
 from mesh_robots import box_mesh, write_mesh
 from plan_oracle import inspect_plan
 
-#: The planner's budget per task [s]: over twice what the default scene takes on a busy 2-core machine.
-TIME_LIMIT = 5.0
+#: The planner's budget per task [s]: far above what any task of the suite takes on a quiet 2-core
+#: machine (the slowest, the mesh handover, about 3 s), so that the outcome does not depend on the
+#: machine's load; the time limit itself is tested with a short one.
+TIME_LIMIT = 15.0
+#: The short budget of the time-limit test [s], and tasks that take longer than that.
+SHORT_TIME_LIMIT = 0.5
 #: A plan may overrun its budget by this share, plus a second, for the stage in flight to end.
 TIME_LIMIT_OVERRUN = 0.5
 TABLE_TOP = 0.72
@@ -157,20 +161,21 @@ TASKS: dict[str, Task] = {
 # Feasible tasks the planner currently fails, with what goes wrong (the planner is being improved:
 # these stay strict, so a fixed one shows as XPASS and must be moved out).
 INFEASIBLE_BUT_FEASIBLE = "planner returns infeasible for a task like a feasible one with another object shape: "
+#: Why a small object on a surface is hard for this gripper: its jaws are modelled open (10 cm)
+#: throughout, so on a table only grasps from above clear it, at the start and at the goal alike;
+#: both hands then hold the object from the same side in its frame, and meet at the handover.
+FROM_ABOVE_ONLY = "only grasps from above clear the table with the jaws open, so both hands come from the same side: "
 KNOWN_FAILURES: dict[str, str] = {
-    "mesh_left_to_right": INFEASIBLE_BUT_FEASIBLE + "every option rejected (the box as a primitive plans); of 231 antipodal grasps, none pairs at the handover: 5,981 of 6,363 right grasps there IK in collision",
-    "box_turned_right_to_left": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 622 of 720 right grasps at the handover IK in collision",
-    "sphere_left_to_right": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 1876 of 3344 right grasps at the handover IK in collision",
-    "box_single_left": INFEASIBLE_BUT_FEASIBLE + "every option rejected; 12 of 18 left grasps at the goal IK in collision, the place at the goal without IK along the line",
+    "sphere_left_to_right": INFEASIBLE_BUT_FEASIBLE + FROM_ABOVE_ONLY + "16 of 192 left grasps clear the table at the start; at the handover every second-arm grasp collides",
+    "can_lying_left_to_right": INFEASIBLE_BUT_FEASIBLE + FROM_ABOVE_ONLY + "6 of 104 left grasps clear the table at the start (all from above)",
+    "box_single_left": INFEASIBLE_BUT_FEASIBLE + "every option rejected: few grasps valid at both ends, and their approach and place lines collide or leave the IK",
     "cluttered_single_left": "planner returns infeasible (the same pick succeeds in cluttered_left_to_right; the goal is 2.5 cm from a clutter box, "
     "so this one is not proven feasible): left approach at the start in collision, no free home path",
-    "can_lying_left_to_right": INFEASIBLE_BUT_FEASIBLE + "time limit; left carry to the handover: no path within the time limit",
 }
 NOT_RUN: dict[str, str] = {}
 
-#: Tasks whose planning has run out of time: their planning time is checked against the budget.
-TIME_LIMITED = ["box_left_to_right", "capsule_right_to_left", "can_lying_left_to_right"]
-KNOWN_OVERRUNS: dict[str, str] = {}
+#: Tasks that take longer than SHORT_TIME_LIMIT: planned with it, they must end soon after it.
+TIME_LIMITED = ["capsule_right_to_left", "mesh_left_to_right"]
 
 FEASIBLE = [name for name, task in TASKS.items() if task.expected != INFEASIBLE]
 INFEASIBLE_TASKS = [name for name, task in TASKS.items() if task.expected == INFEASIBLE]
@@ -246,11 +251,15 @@ def test_infeasible_task_returns_infeasible_with_a_reason(planned, name: str) ->
         assert plan_.reason.strip() and sum(counts) > 0, f"{name}: reason {plan_.reason!r}, report {plan_.report}"
 
 
-@pytest.mark.parametrize("name", _marked(TIME_LIMITED, KNOWN_OVERRUNS))
-def test_planning_keeps_to_its_time_limit(planned, name: str) -> None:
-    """Tasks that run out of time (or come close) end soon after the budget, whatever they return."""
-    result = planned(name)
-    assert result.seconds <= TIME_LIMIT * (1 + TIME_LIMIT_OVERRUN) + 1.0, f"{name}: {result.seconds:.1f} s against a limit of {TIME_LIMIT} s; stages {result.plan.timing.stages}"
+@pytest.mark.parametrize("name", TIME_LIMITED)
+def test_planning_keeps_to_its_time_limit(default_robot: twohands.Robot, default_map: twohands.ReachabilityMap, mesh_dir: Path, name: str) -> None:
+    """Planned with a budget shorter than they need, tasks end soon after it, infeasible for lack of time."""
+    scene = TASKS[name].scene(mesh_dir)
+    begin = time.perf_counter()
+    result = plan(scene, robot=default_robot, reach_map=default_map, settings=PlannerSettings(seed=0, time_limit=SHORT_TIME_LIMIT))
+    seconds = time.perf_counter() - begin
+    assert result.strategy == "infeasible" and "time limit" in result.reason, f"{name}: {result.strategy} ({result.reason}) within {SHORT_TIME_LIMIT} s"
+    assert seconds <= SHORT_TIME_LIMIT * (1 + TIME_LIMIT_OVERRUN) + 1.0, f"{name}: {seconds:.1f} s against a limit of {SHORT_TIME_LIMIT} s; stages {result.timing.stages}"
 
 
 def test_same_seed_gives_the_same_plan(planned, default_robot: twohands.Robot, default_map: twohands.ReachabilityMap) -> None:

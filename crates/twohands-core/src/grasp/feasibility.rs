@@ -54,11 +54,14 @@ pub struct GraspSampling {
     /// this the checked solutions crowd into a few degrees of the self-motion, and grasps that
     /// are free elsewhere along it count as colliding.
     pub min_posture_distance: f64,
+    /// Solutions passed over before the grasp counts as colliding: once the self-motion's
+    /// distinct postures have been checked, the solver's finer scan offers only their neighbours.
+    pub max_skipped_solutions: usize,
 }
 
 impl Default for GraspSampling {
     fn default() -> Self {
-        Self { solutions_per_grasp: 3, max_checked_solutions: 16, min_posture_distance: 0.04 }
+        Self { solutions_per_grasp: 3, max_checked_solutions: 16, min_posture_distance: 0.04, max_skipped_solutions: 128 }
     }
 }
 
@@ -97,6 +100,7 @@ pub fn sample_grasps(
         let mut found: Vec<Vec<f64>> = Vec::new();
         colliding.clear();
         let mut offered = 0usize;
+        let mut skipped = 0usize;
         let wanted = sampling.solutions_per_grasp.max(1);
         let dof = chain.dof();
         let mut accept = |q: &[f64]| {
@@ -108,7 +112,9 @@ pub fn sample_grasps(
                 *point = frame.translation;
             }
             if colliding.chunks(dof).any(|c| same_posture(&posture, c, sampling.min_posture_distance)) {
-                return false;
+                skipped += 1;
+                // Ending the search is accepting; what was found is in `found`.
+                return skipped >= sampling.max_skipped_solutions;
             }
             offered += 1;
             if is_free(grasp, q) {
