@@ -2,20 +2,26 @@
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from pathlib import Path
 from typing import Optional
+
+import typer
 
 from ..reach import ReachSettings
 from ..task import evaluate_task
 from .common import SceneOption, SceneSeedOption, console, load_map, load_scene, run_seed
 from .plan import OutputOption, plan_and_write
 from .robot import robot_tables
+from .simulate import simulate_and_print
 from .task import print_decision
 
+SimulateOption = typer.Option(True, "--simulate/--no-simulate", help="End by executing the plan in MuJoCo (needs the sim extra).")
 
-def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = SceneOption, output: Path = OutputOption) -> None:
-    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart) and write plan.json."""
+
+def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = SceneOption, output: Path = OutputOption, simulate: bool = SimulateOption) -> None:
+    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart), write plan.json and simulate it."""
     loaded_scene = load_scene(scene)
     seed = run_seed(loaded_scene, seed)
     robot = loaded_scene.load_robot()
@@ -32,4 +38,10 @@ def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = Scen
     console.rule(f"task evaluation from the map: {loaded_scene.object.name} from the start to the goal (scene {loaded_scene.name})")
     print_decision(evaluate_task(reach_map, loaded_scene.start.matrix(), loaded_scene.goal.matrix()), top=5)
     console.rule("plan: grasps (Algorithms 1 and 2), IK-BiRRT paths, timing")
-    plan_and_write(loaded_scene, seed, output, robot=robot, reach_map=reach_map)
+    result = plan_and_write(loaded_scene, seed, output, robot=robot, reach_map=reach_map)
+    if simulate and result.feasible:
+        console.rule("simulation: the plan executed in MuJoCo")
+        if importlib.util.find_spec("mujoco") is None:
+            console.print("[yellow]simulation skipped: mujoco is not installed (the sim extra: uv sync --extra sim)[/]")
+        else:
+            simulate_and_print(result)

@@ -1,0 +1,285 @@
+"""The MJCF model of a plan's world: the robot from its URDF, the scene's obstacles, the object as a
+free body, and a position servo on every joint of the plan's trajectory. docs/simulation.md."""
+
+from __future__ import annotations
+
+import hashlib
+import xml.etree.ElementTree as ElementTree
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..cache import cache_dir
+from ..collision import CollisionChecker, load_mesh
+from ..scene import Scene
+from .settings import SimSettings
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from ..plan import Plan
+    from ..robot import Robot
+
+#: What a geom is, for the contact report (``SimModel.geom_kind``).
+OBJECT, OBSTACLE, FLOOR, GRIPPER, ARM_LINK, ROBOT_BODY = range(6)
+#: ``SimModel.geom_arm``: the arm a gripper or arm geom belongs to.
+NO_ARM, LEFT, RIGHT = range(3)
+ARM_CODES = {"left": LEFT, "right": RIGHT}
+#: MuJoCo loads these mesh formats itself; others are converted through trimesh.
+MUJOCO_MESH_SUFFIXES = {".stl", ".obj", ".msh"}
+#: The robot's collision geoms go to this group, which renders hide by default (its visuals are group 1).
+COLLISION_GROUP = 3
+OBJECT_RGBA = (0.95, 0.45, 0.1, 1.0)
+OBSTACLE_RGBA = (0.62, 0.5, 0.38, 1.0)
+
+
+@dataclass(frozen=True)
+class SimModel:
+    """A compiled MuJoCo model of a plan's world, with the indices the simulation and the renders need."""
+
+    model: "mujoco.MjModel"
+    #: The MJCF text of the model (``twohands simulate --mjcf``).
+    xml: str
+    #: The plan's trajectory joints, in its column order.
+    joint_names: tuple[str, ...]
+    #: Per trajectory column: the joint's qpos address, dof address and servo (actuator id).
+    qpos_index: NDArray[np.int64]
+    dof_index: NDArray[np.int64]
+    actuator_index: NDArray[np.int64]
+    #: Trajectory columns of each arm's joints and of its fingers.
+    arm_columns: dict[str, NDArray[np.int64]]
+    finger_columns: dict[str, NDArray[np.int64]]
+    #: The object's body id and the qpos address of its free joint (position, then quaternion w, x, y, z).
+    object_body: int
+    object_qpos: int
+    #: Body id of each arm's TCP link.
+    tcp_body: dict[str, int]
+    #: Per geom: what it is (OBJECT, OBSTACLE, ...), its arm (NO_ARM, LEFT, RIGHT) and a name for reports
+    #: (the link's, the obstacle's, the object's, "floor").
+    geom_kind: NDArray[np.int64]
+    geom_arm: NDArray[np.int64]
+    geom_label: tuple[str, ...]
+    #: The object's shape, as in the scene (for the verdict's symmetries).
+    object_shape: dict
+
+
+def quat_wxyz(quaternion_xyzw) -> list[float]:
+    x, y, z, w = quaternion_xyzw
+    return [float(w), float(x), float(y), float(z)]
+
+
+def _robot_for(plan: "Plan", scene: Scene, robot: Optional["Robot"]) -> "Robot":
+    robot = robot or scene.load_robot()
+    if robot.name != plan.robot.name:
+        raise ValueError(f"robot: the plan was made for robot {plan.robot.name!r}, the scene loads {robot.name!r}")
+    return robot
+
+
+def _mujoco_mesh_file(path: Path) -> Path:
+    """``path`` itself when MuJoCo reads its format, else an STL copy in the cache (through trimesh)."""
+    if path.suffix.lower() in MUJOCO_MESH_SUFFIXES:
+        return path
+    import trimesh
+
+    vertices, faces = load_mesh(str(path))
+    key = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    converted = cache_dir() / "meshes" / f"{path.stem}-{key}.stl"
+    if not converted.exists():
+        converted.parent.mkdir(parents=True, exist_ok=True)
+        trimesh.Trimesh(vertices, faces, process=False).export(converted)
+    return converted
+
+
+def mujoco_urdf(robot: "Robot") -> str:
+    """The robot's URDF as MuJoCo imports it: visuals kept, every link its own body, mesh paths
+    resolved (as the core resolves them: relative to the URDF, package://) and converted where needed."""
+    tree = ElementTree.parse(robot.urdf_path)
+    root = tree.getroot()
+    for link in root.findall("link"):
+        for kind in ("visual", "collision"):
+            resolved = [g.path for g in robot.link_geometry(link.get("name"), kind) if g.type == "mesh"]
+            elements = [element for element in link.findall(f"{kind}/geometry/mesh")]
+            for element, path in zip(elements, resolved):
+                element.set("filename", str(_mujoco_mesh_file(Path(path))))
+    extension = ElementTree.Element("mujoco")
+    ElementTree.SubElement(extension, "compiler", {"discardvisual": "false", "fusestatic": "false", "strippath": "false"})
+    root.insert(0, extension)
+    return ElementTree.tostring(root, encoding="unicode")
+
+
+_ALLOWED_PAIRS: dict[str, tuple[tuple[str, str], ...]] = {}
+
+
+def allowed_pairs(robot: "Robot") -> tuple[tuple[str, str], ...]:
+    """The link pairs the planner's collision model leaves unchecked (its ACM), once per robot
+    and process: building the checker takes seconds even from its cache."""
+    if robot.hash not in _ALLOWED_PAIRS:
+        _ALLOWED_PAIRS[robot.hash] = tuple(CollisionChecker(robot).allowed_pairs())
+    return _ALLOWED_PAIRS[robot.hash]
+
+
+def _add_shape(spec: "mujoco.MjSpec", parent: "mujoco.MjsBody", name: str, shape: dict, base_dir: Optional[str]) -> "mujoco.MjsGeom":
+    """A geom of a scene shape (docs/scene-format.md) on ``parent``, at the parent's origin."""
+    import mujoco
+
+    kind = shape["type"]
+    geom = parent.add_geom(name=name)
+    if kind == "box":
+        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_BOX, [s / 2 for s in shape["size"]]
+    elif kind in ("cylinder", "capsule"):
+        geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER if kind == "cylinder" else mujoco.mjtGeom.mjGEOM_CAPSULE
+        geom.size = [shape["radius"], shape["length"] / 2, 0.0]
+    elif kind == "sphere":
+        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_SPHERE, [shape["radius"], 0.0, 0.0]
+    elif kind == "mesh":
+        path = Path(shape["path"])
+        if not path.is_absolute() and base_dir is not None:
+            path = Path(base_dir) / path
+        vertices, faces = load_mesh(str(path))
+        scale = np.asarray(shape.get("scale", (1.0, 1.0, 1.0)))
+        if np.prod(scale) < 0:  # a mirror: keep the triangles facing out
+            faces = faces[:, ::-1]
+        mesh = spec.add_mesh(name=f"{name}_mesh")
+        mesh.uservert = (vertices * scale).ravel().tolist()
+        mesh.userface = np.asarray(faces, dtype=np.int32).ravel().tolist()
+        geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, mesh.name
+    else:
+        raise ValueError(f"shape.type: unknown shape type {kind!r}")
+    return geom
+
+
+def _add_environment(spec: "mujoco.MjSpec", settings: SimSettings) -> None:
+    """Lights, sky and floor: what makes a render readable."""
+    import mujoco
+
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.92, 0.94, 0.97], rgb2=[0.6, 0.68, 0.78], width=256, height=256)
+    spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.82, 0.82, 0.8], rgb2=[0.74, 0.74, 0.72], width=256, height=256)
+    material = spec.add_material(name="floor")
+    material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
+    material.texrepeat = [8, 8]
+    material.reflectance = 0.05
+    spec.worldbody.add_light(name="key", pos=[1.5, 1.0, 3.0], dir=[-0.45, -0.3, -0.85], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.7, 0.7, 0.7], castshadow=True)
+    spec.worldbody.add_light(name="fill", pos=[1.5, -1.5, 2.0], dir=[-0.5, 0.5, -0.7], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.3, 0.3, 0.3], castshadow=False)
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]
+    spec.visual.global_.offwidth = 1920
+    spec.visual.global_.offheight = 1080
+    if settings.contact.floor:
+        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3.0, 3.0, 0.05], material="floor")
+
+
+def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: Optional["Robot"] = None) -> SimModel:
+    """The plan's world in MuJoCo: the robot (its URDF, the planner's allowed collisions excluded),
+    the scene's obstacles, the object (a free body at ``task.start``) and the servos."""
+    import mujoco
+
+    if plan.trajectory is None:
+        raise ValueError(f"plan: infeasible ({plan.reason}): it has no trajectory to simulate")
+    scene = Scene.from_dict(plan.scene)
+    robot = _robot_for(plan, scene, robot)
+    spec = mujoco.MjSpec.from_string(mujoco_urdf(robot))
+    spec.option.timestep = settings.timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if settings.contact.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
+    spec.option.impratio = settings.contact.impratio
+    spec.option.noslip_iterations = settings.contact.noslip_iterations
+    _add_environment(spec, settings)
+
+    gripper_links = {link for arm in robot.arms.values() for link in arm.gripper_links}
+    contact = settings.contact
+    for body in spec.bodies:
+        if body.name == "world":
+            continue
+        body.gravcomp = 1.0 if settings.actuators.gravity_compensation else 0.0
+        for geom in body.geoms:
+            if geom.contype == 0 and geom.conaffinity == 0:
+                continue  # a visual
+            geom.group = COLLISION_GROUP
+            if body.name in gripper_links:
+                geom.friction, geom.condim = list(contact.finger_friction), contact.condim
+                geom.solref, geom.solimp = list(contact.solref), list(contact.solimp)
+    # The planner does not check these link pairs (adjacent or never touching): neither does the simulation.
+    for first, second in allowed_pairs(robot):
+        spec.add_exclude(bodyname1=first, bodyname2=second)
+
+    for obstacle in scene.obstacles:
+        geom = _add_shape(spec, spec.worldbody, obstacle.name, obstacle.shape.model_dump(), scene.base_dir)
+        geom.pos, geom.quat, geom.rgba = list(obstacle.pose.position), quat_wxyz(obstacle.pose.orientation), list(OBSTACLE_RGBA)
+
+    start = plan.task.start
+    body = spec.worldbody.add_body(name=scene.object.name, pos=list(start.position), quat=quat_wxyz(start.quaternion))
+    body.add_freejoint(name=f"{scene.object.name}_free")
+    geom = _add_shape(spec, body, scene.object.name, scene.object.shape.model_dump(), scene.base_dir)
+    geom.mass, geom.rgba = settings.object.mass, list(OBJECT_RGBA)
+    geom.friction, geom.condim = list(settings.object.friction), contact.condim
+    geom.solref, geom.solimp = list(contact.solref), list(contact.solimp)
+
+    joint_names = tuple(plan.trajectory.joint_names)
+    finger_joints = {name for arm in robot.arms.values() for name in arm.finger_joints}
+    actuators = settings.actuators
+    for name in joint_names:
+        joint = spec.joint(name)
+        if joint is None:
+            raise ValueError(f"trajectory.joint_names: joint {name!r} is not in the robot's URDF ({robot.urdf_path})")
+        servo = spec.add_actuator(name=f"{name}_servo", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        if name in finger_joints:
+            servo.set_to_position(kp=actuators.finger_kp, kv=actuators.finger_kv)
+            servo.forcelimited, servo.forcerange = True, [-actuators.finger_force, actuators.finger_force]
+        else:
+            servo.set_to_position(kp=actuators.arm_kp, kv=actuators.arm_kv)
+            joint.armature = actuators.arm_armature
+
+    model = spec.compile()
+    columns = {name: index for index, name in enumerate(joint_names)}
+
+    def columns_of(names: list[str], what: str) -> NDArray[np.int64]:
+        missing = [name for name in names if name not in columns]
+        if missing:
+            raise ValueError(f"trajectory.joint_names: the {what} joints {missing} are missing")
+        return np.array([columns[name] for name in names], dtype=np.int64)
+
+    kinds, arms, labels = _geom_roles(model, robot, scene.object.name)
+    object_body = model.body(scene.object.name).id
+    return SimModel(
+        model=model,
+        xml=spec.to_xml(),
+        joint_names=joint_names,
+        qpos_index=np.array([model.joint(name).qposadr[0] for name in joint_names], dtype=np.int64),
+        dof_index=np.array([model.joint(name).dofadr[0] for name in joint_names], dtype=np.int64),
+        actuator_index=np.array([model.actuator(f"{name}_servo").id for name in joint_names], dtype=np.int64),
+        arm_columns={side: columns_of(arm.joint_names, f"{side} arm's") for side, arm in robot.arms.items()},
+        finger_columns={side: columns_of(arm.finger_joints, f"{side} finger") for side, arm in robot.arms.items()},
+        object_body=object_body,
+        object_qpos=int(model.jnt_qposadr[model.body_jntadr[object_body]]),
+        tcp_body={side: model.body(arm.tcp_link).id for side, arm in robot.arms.items()},
+        geom_kind=kinds,
+        geom_arm=arms,
+        geom_label=labels,
+        object_shape=scene.object.shape.model_dump(),
+    )
+
+
+def _geom_roles(model: "mujoco.MjModel", robot: "Robot", object_name: str) -> tuple[NDArray[np.int64], NDArray[np.int64], tuple[str, ...]]:
+    gripper = {link: ARM_CODES[side] for side, arm in robot.arms.items() for link in arm.gripper_links}
+    arm_links = {link: ARM_CODES[side] for side, arm in robot.arms.items() for link in arm.link_names}
+    kinds, arms, labels = [], [], []
+    for geom in range(model.ngeom):
+        body = model.body(int(model.geom_bodyid[geom])).name
+        name = model.geom(geom).name
+        if body == object_name:
+            kind, arm, label = OBJECT, NO_ARM, object_name
+        elif model.geom_bodyid[geom] == 0:
+            kind, arm, label = (FLOOR, NO_ARM, "floor") if name == "floor" else (OBSTACLE, NO_ARM, name)
+        elif body in gripper:
+            kind, arm, label = GRIPPER, gripper[body], body
+        elif body in arm_links:
+            kind, arm, label = ARM_LINK, arm_links[body], body
+        else:
+            kind, arm, label = ROBOT_BODY, NO_ARM, body
+        kinds.append(kind)
+        arms.append(arm)
+        labels.append(label)
+    return np.array(kinds, dtype=np.int64), np.array(arms, dtype=np.int64), tuple(labels)

@@ -1,0 +1,258 @@
+"""A plan executed in MuJoCo: the servos follow the timed trajectory, the fingers squeeze the object,
+and the run is watched for drops, slips and contacts the plan did not expect. docs/simulation.md."""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING, Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .model import GRIPPER, LEFT, OBJECT, OBSTACLE, SimModel, build_sim_model
+from .outcome import ContactEvent, Event, Recording, SimResult, pose_errors, verdict
+from .settings import SimSettings
+
+if TYPE_CHECKING:
+    from ..plan import Hold, Plan
+    from ..robot import Robot
+
+ARMS = ("left", "right")
+
+
+def body_pose(data, body: int) -> NDArray[np.float64]:
+    pose = np.eye(4)
+    pose[:3, :3] = data.xmat[body].reshape(3, 3)
+    pose[:3, 3] = data.xpos[body]
+    return pose
+
+
+def _close_end(plan: "Plan", hold: "Hold") -> float:
+    """When the hold's jaws have closed (the end of its "close" motion)."""
+    ends = [s.t_end for s in plan.segments if s.name == f"{hold.arm}: close" and hold.t_start - 1e-9 <= s.t_start <= hold.t_end]
+    return min(ends, default=hold.t_start)
+
+
+def _open_start(plan: "Plan", hold: "Hold") -> float:
+    starts = [s.t_start for s in plan.segments if s.name == f"{hold.arm}: open" and hold.t_start <= s.t_end <= hold.t_end + 1e-9]
+    return max(starts, default=hold.t_end)
+
+
+def references(plan: "Plan", sim: SimModel, times: NDArray[np.float64], settings: SimSettings) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The servos' targets at ``times`` (ascending; past the trajectory's end it holds still): the
+    trajectory interpolated (positions, and velocities as the slope between steps), each finger
+    pushed ``squeeze`` past the plan's value in proportion to how far the jaws have closed in a hold."""
+    trajectory = plan.trajectory
+    positions = trajectory.at(np.clip(times, trajectory.time[0], trajectory.time[-1])).reshape(len(times), -1)
+    velocities = np.gradient(positions, times, axis=0) if len(times) > 1 else np.zeros_like(positions)
+    squeeze = settings.actuators.squeeze
+    for hold in plan.holds:
+        columns = sim.finger_columns[hold.arm]
+        inside = (times >= hold.t_start) & (times <= hold.t_end)
+        if not inside.any() or squeeze == 0:
+            continue
+        fingers = positions[np.ix_(inside, columns)]
+        opened, closed = fingers.max(axis=0), fingers.min(axis=0)
+        travel = np.where(opened - closed > 1e-9, opened - closed, 1.0)
+        closure = np.clip((opened - fingers) / travel, 0.0, 1.0)
+        positions[np.ix_(inside, columns)] = fingers - squeeze * closure
+    return positions, velocities
+
+
+#: What a pair of geoms in contact is, for the report (``_Contacts``).
+TOUCH_LEFT, TOUCH_RIGHT, ON_SUPPORT, UNEXPECTED, IGNORED = range(5)
+
+
+class _Contacts:
+    """Aggregates the contacts that the plan did not expect, by the pair of names. Called at every
+    step with a handful of contacts: plain Python over them beats numpy's per-call overhead."""
+
+    def __init__(self, sim: SimModel) -> None:
+        self.sim = sim
+        self.kinds: dict[tuple[int, int], int] = {}
+        self.events: dict[tuple[str, str], list] = {}
+
+    def _kind(self, pair: tuple[int, int]) -> int:
+        sim = self.sim
+        first, second = pair
+        labels = sorted((sim.geom_label[first], sim.geom_label[second]))
+        if labels[0] == labels[1]:
+            return IGNORED
+        kinds = (int(sim.geom_kind[first]), int(sim.geom_kind[second]))
+        if OBJECT in kinds:
+            other = second if kinds[0] == OBJECT else first
+            if sim.geom_kind[other] == GRIPPER:
+                return TOUCH_LEFT if sim.geom_arm[other] == LEFT else TOUCH_RIGHT
+            if sim.geom_kind[other] == OBSTACLE:
+                return ON_SUPPORT
+        return UNEXPECTED
+
+    def record(self, data, t: float, left_may_touch: bool, right_may_touch: bool, resting: bool) -> None:
+        count = data.ncon
+        if count == 0:
+            return
+        geoms = data.contact.geom[:count].tolist()
+        depths = None
+        seen = set()
+        for index, (first, second) in enumerate(geoms):
+            pair = (first, second)
+            kind = self.kinds.get(pair)
+            if kind is None:
+                kind = self.kinds[pair] = self._kind(pair)
+            if kind == IGNORED or (kind == TOUCH_LEFT and left_may_touch) or (kind == TOUCH_RIGHT and right_may_touch) or (kind == ON_SUPPORT and resting):
+                continue
+            if depths is None:
+                depths = data.contact.dist[:count].tolist()
+            names = tuple(sorted((self.sim.geom_label[first], self.sim.geom_label[second])))
+            depth = max(0.0, -depths[index])
+            event = self.events.get(names)
+            if event is None:
+                self.events[names] = [t, t, 1, depth]
+            else:
+                if names not in seen:  # one step counts once, however many contact points
+                    event[2] += 1
+                event[1], event[3] = t, max(event[3], depth)
+            seen.add(names)
+
+    def report(self) -> list[ContactEvent]:
+        return sorted(
+            (ContactEvent(a, b, float(t0), float(t1), steps, depth) for (a, b), (t0, t1, steps, depth) in self.events.items()),
+            key=lambda event: event.t_first,
+        )
+
+
+def simulate(plan: "Plan", settings: SimSettings = SimSettings(), robot: Optional["Robot"] = None, frame_rate: Optional[float] = None) -> SimResult:
+    """Executes ``plan`` in MuJoCo and measures where the object ends. ``frame_rate`` (frames per
+    simulated second) records the states for a render (``SimResult.recording``)."""
+    sim = build_sim_model(plan, settings, robot)
+    return run(plan, sim, settings, frame_rate)
+
+
+def run(plan: "Plan", sim: SimModel, settings: SimSettings = SimSettings(), frame_rate: Optional[float] = None) -> SimResult:
+    """Executes ``plan`` on an already built model (see :func:`simulate`)."""
+    import mujoco
+
+    model = sim.model
+    data = mujoco.MjData(model)
+    trajectory = plan.trajectory
+    dt = model.opt.timestep
+    t0 = trajectory.time[0]
+    steps = int(np.ceil((trajectory.duration + settings.settle_time) / dt))
+    times = t0 + dt * np.arange(1, steps + 1)
+    q_ref, qd_ref = references(plan, sim, times, settings)
+    # A position servo with damping kv drives kp (q* - q) - kv q̇; aiming it at q* + (kv/kp) q̇* makes
+    # it kp (q* - q) + kv (q̇* - q̇): the plan's velocity fed forward, no lag.
+    ratio = model.actuator_gainprm[sim.actuator_index, 0]
+    kv = -model.actuator_biasprm[sim.actuator_index, 2]
+    controls = np.zeros((steps, model.nu))
+    controls[:, sim.actuator_index] = q_ref + qd_ref * (kv / ratio)
+
+    data.qpos[sim.qpos_index] = trajectory.at(t0)
+    mujoco.mj_forward(model, data)
+
+    verdicts = settings.verdict
+    slack = verdicts.hold_slack
+    windows = {arm: [(h.t_start - slack, h.t_end + slack) for h in plan.holds if h.arm == arm] for arm in ARMS}
+    firm = [(hold, _close_end(plan, hold), _open_start(plan, hold)) for hold in plan.holds]
+    first_pickup = min((h.t_start for h in plan.holds), default=np.inf)
+    rests = [plan.task.start.matrix()[:3, 3], plan.task.goal.matrix()[:3, 3]]
+    start_position = rests[0]
+    arm_columns = np.concatenate([sim.arm_columns[arm] for arm in ARMS])
+    arm_qpos = sim.qpos_index[arm_columns]
+
+    contacts = _Contacts(sim)
+    events: list[Event] = []
+    slips = {id(hold): 0.0 for hold in plan.holds}
+    planned_in_tcp = {id(hold): np.asarray(hold.object_in_tcp.position) for hold in plan.holds}
+    dropped: set[int] = set()
+    lost_since: dict[int, float] = {}
+    disturbed = False
+    max_error, max_joint, max_time = 0.0, "", t0
+    resting = True
+    frame_every = None if frame_rate is None else max(1, int(round(1.0 / (frame_rate * dt))))
+    frames_t, frames_q = [t0], [data.qpos.copy()]
+    may_touch = {arm: np.zeros(steps, dtype=bool) for arm in ARMS}
+    for arm in ARMS:
+        for a, b in windows[arm]:
+            may_touch[arm] |= (times >= a) & (times <= b)
+    left_may_touch, right_may_touch = may_touch["left"].tolist(), may_touch["right"].tolist()
+
+    step_times = times.tolist()
+    begin = time.perf_counter()
+    for k in range(steps):
+        data.ctrl[:] = controls[k]
+        mujoco.mj_step(model, data)
+        t = step_times[k]
+        contacts.record(data, t, left_may_touch[k], right_may_touch[k], resting)
+        if frame_every is not None and (k + 1) % frame_every == 0:
+            frames_t.append(t)
+            frames_q.append(data.qpos.copy())
+        if (k + 1) % settings.monitor_every:
+            continue
+        position = data.xpos[sim.object_body]
+        resting = any(np.linalg.norm(position - rest) <= verdicts.rest_tolerance for rest in rests)
+        errors = np.abs(data.qpos[arm_qpos] - q_ref[k, arm_columns])
+        worst = int(np.argmax(errors))
+        if errors[worst] > max_error:
+            max_error, max_joint, max_time = float(errors[worst]), sim.joint_names[arm_columns[worst]], float(t)
+        if not disturbed and t < first_pickup and np.linalg.norm(position - start_position) > verdicts.disturbed_tolerance:
+            disturbed = True
+            events.append(Event("disturbed", float(t), f"the object moved {np.linalg.norm(position - start_position) * 100:.1f} cm from its start before the pickup"))
+        for hold, closed, opening in firm:
+            if not closed <= t <= opening or id(hold) in dropped:
+                continue
+            tcp = sim.tcp_body[hold.arm]
+            in_tcp = data.xmat[tcp].reshape(3, 3).T @ (position - data.xpos[tcp])
+            slip = float(np.linalg.norm(in_tcp - planned_in_tcp[id(hold)]))
+            if slip > verdicts.slip_tolerance and slips[id(hold)] <= verdicts.slip_tolerance:
+                events.append(Event("slipped", float(t), f"the object slipped {slip * 100:.1f} cm from its place in the {hold.arm} hand"))
+            slips[id(hold)] = max(slips[id(hold)], slip)
+            if _touches(data, sim, hold.arm):
+                lost_since.pop(id(hold), None)
+            else:
+                since = lost_since.setdefault(id(hold), float(t))
+                if t - since >= 0.05:
+                    dropped.add(id(hold))
+                    events.append(Event("dropped", since, f"the {hold.arm} hand lost the object (no finger contact) {slip * 100:.1f} cm from its place in the hand"))
+    wall = time.perf_counter() - begin
+
+    final = body_pose(data, sim.object_body)
+    position_error, angle_error, axis_error = pose_errors(final, plan.task.goal.matrix(), sim.object_shape)
+    events.sort(key=lambda event: event.t)
+    arrived, upright, reason = verdict(position_error, angle_error, axis_error, events, verdicts)
+    sim_time = steps * dt
+    if frame_every is not None and frames_t[-1] != times[-1]:
+        frames_t.append(times[-1])
+        frames_q.append(data.qpos.copy())
+    return SimResult(
+        arrived=arrived,
+        reason=reason,
+        final_pose=final,
+        position_error=position_error,
+        angle_error_deg=angle_error,
+        upright_error_deg=axis_error,
+        upright=upright,
+        max_tracking_error=max_error,
+        max_tracking_joint=max_joint,
+        max_tracking_time=max_time,
+        max_slip=max(slips.values(), default=0.0),
+        events=events,
+        unexpected_contacts=contacts.report(),
+        sim_time=sim_time,
+        wall_time=wall,
+        real_time_factor=sim_time / wall if wall > 0 else float("inf"),
+        recording=None if frame_every is None else Recording(np.asarray(frames_t), np.asarray(frames_q)),
+    )
+
+
+def _touches(data, sim: SimModel, arm: str) -> bool:
+    """Whether the object touches ``arm``'s gripper now."""
+    count = data.ncon
+    if count == 0:
+        return False
+    geoms = np.asarray(data.contact.geom[:count])
+    kinds, arms = sim.geom_kind[geoms], sim.geom_arm[geoms]
+    code = 1 if arm == "left" else 2
+    gripper = (kinds == GRIPPER) & (arms == code)
+    return bool(np.any((kinds[:, 0] == OBJECT) & gripper[:, 1] | (kinds[:, 1] == OBJECT) & gripper[:, 0]))
+
