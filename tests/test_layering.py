@@ -21,6 +21,8 @@ PYTHON_LAYERS = [
     {"task", "grasp", "plan", "trajectory"},
     {"planner"},
     {"plots"},
+    {"sim"},
+    {"render"},
     {"cli"},
 ]
 CORE_LAYERS = [

@@ -3,6 +3,8 @@ say truthfully why not."""
 
 from __future__ import annotations
 
+import importlib.util
+
 import numpy as np
 import pytest
 
@@ -15,7 +17,11 @@ from twohands.sim.run import body_pose
 
 from sim_plans import planned
 
-pytest.importorskip("mujoco")
+# Not importorskip: importing mujoco at collection would fix its GL backend before the render tests detect one.
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="needs the sim extra (mujoco)")
+#: The plans whose report is checked for its truth run at a coarser step (a quicker test; at 4 ms the
+#: default plan's bottle is placed 1 cm off, docs/simulation.md): the report must be true at any step.
+COARSE = SimSettings(timestep=0.004)
 
 #: Plan-suite tasks of every strategy and several shapes (tests/test_plan_suite.py builds them).
 SUITE = ["bottle_right_to_left", "bottle_single_left", "bottle_single_right", "capsule_single_left", "can_single_right_to_cart"]
@@ -61,11 +67,12 @@ def test_an_open_hand_does_not_carry_the_bottle_and_the_report_says_so(default_p
     """Fingers that never close: the bottle stays behind, and the verdict says it did not arrive and why."""
     trajectory = default_plan.trajectory
     positions = np.asarray(trajectory.position)
-    sim = build_sim_model(default_plan)
+    settings = COARSE.model_copy(update={"actuators": COARSE.actuators.model_copy(update={"squeeze": 0.0})})
+    sim = build_sim_model(default_plan, settings)
     for columns in sim.finger_columns.values():
         positions[:, columns] = positions[0, columns]
     sabotaged = default_plan.model_copy(update={"trajectory": trajectory.model_copy(update={"position": positions.tolist()})})
-    result = run(sabotaged, sim, SimSettings(actuators=SimSettings().actuators.model_copy(update={"squeeze": 0.0})))
+    result = run(sabotaged, sim, settings)
     assert not result.arrived
     assert "did not arrive" in result.reason and "position error" in result.reason
     assert any(event.kind in ("dropped", "slipped") for event in result.events), result.events
@@ -81,8 +88,8 @@ def test_suite_plans_arrive_or_say_truthfully_why_not(default_robot: twohands.Ro
 
     plan = planned(name, default_robot, default_map)
     assert plan.trajectory is not None, f"{name}: {plan.reason}"
-    sim = build_sim_model(plan)
-    result = run(plan, sim, frame_rate=2.0)
+    sim = build_sim_model(plan, COARSE)
+    result = run(plan, sim, COARSE, frame_rate=1.0)
     print(f"\n{name}: {result.reason}; slip {result.max_slip * 100:.1f} cm, tracking {result.max_tracking_error:.4f} rad, contacts {result.unexpected_contacts}")
     # The pose it reports is the simulation's last state, and its errors are those of that pose.
     data = mujoco.MjData(sim.model)

@@ -14,7 +14,8 @@ AnimationOption = typer.Option(None, "--output", "-o", help="Animation file: .gi
 FramesOption = typer.Option(None, "--frames", help="Folder for PNG keyframes: the start and the end of each of the plan's segments.")
 WidthOption = typer.Option(640, "--width", help="Image width in pixels.")
 HeightOption = typer.Option(480, "--height", help="Image height in pixels.")
-FpsOption = typer.Option(10.0, "--fps", help="Animation frames per second of plan time.")
+FpsOption = typer.Option(10.0, "--fps", help="Animation frames per second.")
+SpeedOption = typer.Option(1.0, "--speed", help="How many times faster than real time the animation plays.")
 AzimuthOption = typer.Option(None, "--azimuth", help="Camera azimuth about world z [deg] (default 115: at the robot's right, a little in front).")
 ElevationOption = typer.Option(None, "--elevation", help="Camera elevation [deg], negative looks down (default -35).")
 DistanceOption = typer.Option(None, "--distance", help="Camera distance from the look-at point [m] (default: the robot, start and goal fit).")
@@ -22,7 +23,7 @@ LookatOption = typer.Option(None, "--lookat", help="Camera look-at point 'x,y,z'
 BackendOption = typer.Option("auto", "--backend", help="auto (EGL, else OSMesa, else fallback), egl, osmesa or fallback (no GL).")
 
 
-def render_settings(width: int, height: int, fps: float, azimuth: Optional[float], elevation: Optional[float], distance: Optional[float], lookat: Optional[str], backend: str):
+def render_settings(width: int, height: int, fps: float, speed: float, azimuth: Optional[float], elevation: Optional[float], distance: Optional[float], lookat: Optional[str], backend: str):
     from ..render import CameraSettings, RenderSettings
 
     camera: dict = {}
@@ -38,7 +39,7 @@ def render_settings(width: int, height: int, fps: float, azimuth: Optional[float
         if value is not None:
             camera[name] = value
     try:
-        return RenderSettings(width=width, height=height, fps=fps, camera=CameraSettings(**camera), backend=backend)
+        return RenderSettings(width=width, height=height, fps=fps, speed=speed, camera=CameraSettings(**camera), backend=backend)
     except ValueError as error:  # pydantic names the field and the value
         raise typer.BadParameter(str(error)) from None
 
@@ -58,6 +59,7 @@ def render_command(
     width: int = WidthOption,
     height: int = HeightOption,
     fps: float = FpsOption,
+    speed: float = SpeedOption,
     azimuth: Optional[float] = AzimuthOption,
     elevation: Optional[float] = ElevationOption,
     distance: Optional[float] = DistanceOption,
@@ -69,7 +71,7 @@ def render_command(
 
     if output is None and frames is None:
         output = Path("plan.gif")
-    settings = render_settings(width, height, fps, azimuth, elevation, distance, lookat, backend)
+    settings = render_settings(width, height, fps, speed, azimuth, elevation, distance, lookat, backend)
     loaded = Plan.load(plan)
     if loaded.trajectory is None:
         raise typer.BadParameter(f"the plan is infeasible ({loaded.reason}): nothing to render", param_hint="PLAN")

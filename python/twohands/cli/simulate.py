@@ -10,7 +10,7 @@ from rich.table import Table
 
 from ..plan import Plan
 from .common import console
-from .render import BackendOption, HeightOption, WidthOption, print_render, render_settings
+from .render import BackendOption, HeightOption, SpeedOption, WidthOption, print_render, render_settings
 
 ViewOption = typer.Option(False, "--view", help="Also render the simulation (to --video).")
 VideoOption = typer.Option(Path("simulation.gif"), "--video", help="Where --view writes the simulation's animation (.gif, or .mp4 with ffmpeg).")
@@ -56,7 +56,7 @@ def simulate_and_print(plan: Plan, view: bool = False, video: Path = Path("simul
     settings = SimSettings()
     with console.status("simulating"):
         sim = build_sim_model(plan, settings)
-        result = run(plan, sim, settings, frame_rate=render.fps if view else None)
+        result = run(plan, sim, settings, frame_rate=render.fps / render.speed if view else None)
     if mjcf is not None:
         mjcf.write_text(sim.xml)
         console.print(f"MJCF model written to [bold]{mjcf}[/]")
@@ -73,6 +73,7 @@ def simulate_command(
     video: Path = VideoOption,
     width: int = WidthOption,
     height: int = HeightOption,
+    speed: float = SpeedOption,
     backend: str = BackendOption,
     mjcf: Optional[Path] = MjcfOption,
 ) -> None:
@@ -80,6 +81,6 @@ def simulate_command(
     loaded = Plan.load(plan)
     if loaded.trajectory is None:
         raise typer.BadParameter(f"the plan is infeasible ({loaded.reason}): nothing to simulate", param_hint="PLAN")
-    result = simulate_and_print(loaded, view, video, render_settings(width, height, 10.0, None, None, None, None, backend), mjcf)
+    result = simulate_and_print(loaded, view, video, render_settings(width, height, 10.0, speed, None, None, None, None, backend), mjcf)
     if not result.arrived:
         raise typer.Exit(1)

@@ -83,9 +83,9 @@ def render_plan(
     animation, keyframes = None, []
     if output is not None:
         if recording is None:
-            states = plan_states(plan, sim, np.linspace(start, end, max(2, int(round((end - start) * settings.fps)) + 1)))
+            states = plan_states(plan, sim, np.linspace(start, end, max(2, int(round((end - start) * settings.fps / settings.speed)) + 1)))
         else:
-            times = np.arange(recording.time[0], recording.time[-1] + 1e-9, 1.0 / settings.fps)
+            times = np.arange(recording.time[0], recording.time[-1] + 1e-9, settings.speed / settings.fps)
             states = recording.qpos[np.searchsorted(recording.time, times).clip(0, len(recording.time) - 1)]
         frames, backend, ms = render_frames(sim, states, camera, settings)
         animation = write_animation(frames, Path(output), settings.fps)

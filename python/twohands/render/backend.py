@@ -59,25 +59,30 @@ def _gl_works(backend: str) -> bool:
     return probe.returncode == 0
 
 
-@lru_cache(maxsize=None)
 def detect_backend(requested: str = "auto") -> str:
     """The backend to use: ``requested`` unless "auto"; then ``TWOHANDS_RENDER_BACKEND``; then the
     first GL backend that renders (tried in a child process), else "fallback". Once mujoco is
     imported its GL backend is fixed: then only that one (``MUJOCO_GL``) is tried."""
-    forced = os.environ.get(ENVIRONMENT, "").strip().lower() if requested == "auto" else requested
-    if forced and forced != "auto":
-        if forced not in BACKENDS:
-            raise ValueError(f"{ENVIRONMENT}: expected one of {list(BACKENDS)}, got {forced!r}")
-        candidates = () if forced == "fallback" else (forced,)
-    elif "mujoco" in sys.modules:
-        current = os.environ.get("MUJOCO_GL", "").strip().lower()
-        candidates = (current,) if current in GL_BACKENDS else ()
+    choice = requested if requested != "auto" else (os.environ.get(ENVIRONMENT, "").strip().lower() or "auto")
+    if choice not in ("auto",) + BACKENDS:
+        where = "backend" if requested != "auto" else ENVIRONMENT
+        raise ValueError(f"{where}: expected one of {['auto', *BACKENDS]}, got {choice!r}")
+    return _detected(choice)
+
+
+@lru_cache(maxsize=None)
+def _detected(choice: str) -> str:
+    if choice == "fallback":
+        return "fallback"
+    current = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if "mujoco" in sys.modules:
+        # mujoco has taken its GL backend already (MUJOCO_GL at its import; unset: GLFW, which needs a display).
+        candidates = (current,) if current in GL_BACKENDS and choice in ("auto", current) else ()
+    elif choice != "auto":
+        candidates = (choice,)
     else:
-        current = os.environ.get("MUJOCO_GL", "").strip().lower()
         candidates = (current,) if current in GL_BACKENDS else GL_BACKENDS
     for candidate in candidates:
-        if "mujoco" in sys.modules and os.environ.get("MUJOCO_GL", "").strip().lower() != candidate:
-            continue  # mujoco has taken another GL backend already
         if _gl_works(candidate):
             os.environ["MUJOCO_GL"] = candidate
             os.environ.setdefault("PYOPENGL_PLATFORM", candidate)

@@ -38,8 +38,9 @@ class RenderSettings(BaseModel):
 
     width: PositiveInt = 640
     height: PositiveInt = 480
-    #: Frames per second of the plan's (or simulation's) time in an animation.
+    #: Frames per second of an animation, and how many times faster than real time it plays.
     fps: PositiveFloat = 10.0
+    speed: PositiveFloat = 1.0
     camera: CameraSettings = CameraSettings()
     #: "auto": MuJoCo's renderer on EGL, else OSMesa, else the fallback that needs no GL
     #: (the environment variable TWOHANDS_RENDER_BACKEND overrides "auto").

@@ -216,6 +216,7 @@ def run(plan: "Plan", sim: SimModel, settings: SimSettings = SimSettings(), fram
                     events.append(Event("dropped", since, f"the {hold.arm} hand lost the object (no finger contact) {slip * 100:.1f} cm from its place in the hand"))
     wall = time.perf_counter() - begin
 
+    mujoco.mj_kinematics(model, data)  # a step leaves the poses of its start
     final = body_pose(data, sim.object_body)
     position_error, angle_error, axis_error = pose_errors(final, plan.task.goal.matrix(), sim.object_shape)
     events.sort(key=lambda event: event.t)
