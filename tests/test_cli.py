@@ -42,6 +42,8 @@ def test_demo_plans_the_fig1_task_and_writes_the_plan(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     assert "handover_left_to_right" in result.output
     assert "handover candidates" in result.output and "planning time" in result.output and "grasps" in result.output
+    # It ends by executing the plan in MuJoCo and saying whether the bottle arrived.
+    assert "simulation" in result.output and "arrived: " in result.output and "position error to the goal" in result.output
     plan = twohands.Plan.load(output)
     assert plan.strategy == "handover_left_to_right" and plan.trajectory is not None and len(plan.holds) == 2
 

@@ -98,7 +98,7 @@ def test_the_render_command_writes_a_gif_and_a_keyframe_per_segment(default_plan
     path = tmp_path / "plan.json"
     default_plan.save(path)
     gif, frames = tmp_path / "plan.gif", tmp_path / "frames"
-    result = CliRunner().invoke(app, ["render", str(path), "-o", str(gif), "--frames", str(frames), "--width", "96", "--height", "72", "--fps", "1", "--speed", "5"])
+    result = CliRunner().invoke(app, ["render", str(path), "-o", str(gif), "--frames", str(frames), "--width", "96", "--height", "72", "--fps", "1", "--speed", "20"])
     assert result.exit_code == 0, result.output
     assert "backend" in result.output and str(gif) in result.output.replace("\n", "")
     animation = iio.imread(gif)
@@ -108,12 +108,17 @@ def test_the_render_command_writes_a_gif_and_a_keyframe_per_segment(default_plan
     assert iio.imread(keyframes[0]).shape[:2] == (72, 96)
 
 
-def test_mp4_without_ffmpeg_is_a_clear_error(tmp_path, monkeypatch) -> None:
+def test_mp4_without_ffmpeg_is_a_clear_error(default_plan: Plan, tmp_path, monkeypatch) -> None:
     monkeypatch.setattr("shutil.which", lambda name: None)
     with pytest.raises(FfmpegMissing, match="ffmpeg"):
         check_output(tmp_path / "out.mp4")
     with pytest.raises(ValueError, match="output"):
         check_output(tmp_path / "out.avi")
+    # The commands refuse it before simulating or rendering anything.
+    path = default_plan.save(tmp_path / "plan.json")
+    for command in (["simulate", str(path), "--view", "--video"], ["render", str(path), "-o"]):
+        result = CliRunner().invoke(app, [*command, str(tmp_path / "out.mp4")])
+        assert isinstance(result.exception, FfmpegMissing) and "ffmpeg" in str(result.exception), result.output
 
 
 def test_the_backend_can_be_forced(monkeypatch) -> None:

@@ -36,7 +36,7 @@ def default_plan(default_robot: twohands.Robot, default_map: twohands.Reachabili
 
 @pytest.fixture(scope="module")
 def default_result(default_plan: Plan):
-    return simulate(default_plan, frame_rate=5.0)
+    return simulate(default_plan)
 
 
 def test_the_default_plan_delivers_the_bottle_upright(default_plan: Plan, default_result) -> None:

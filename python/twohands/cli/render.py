@@ -20,10 +20,11 @@ AzimuthOption = typer.Option(None, "--azimuth", help="Camera azimuth about world
 ElevationOption = typer.Option(None, "--elevation", help="Camera elevation [deg], negative looks down (default -35).")
 DistanceOption = typer.Option(None, "--distance", help="Camera distance from the look-at point [m] (default: the robot, start and goal fit).")
 LookatOption = typer.Option(None, "--lookat", help="Camera look-at point 'x,y,z' [m] (default: the middle of the robot, start and goal).")
+QualityOption = typer.Option("fast", "--quality", help="fast, or best: shadows and antialiasing (MuJoCo's renderer; 5-8x slower without a GPU).")
 BackendOption = typer.Option("auto", "--backend", help="auto (EGL, else OSMesa, else fallback), egl, osmesa or fallback (no GL).")
 
 
-def render_settings(width: int, height: int, fps: float, speed: float, azimuth: Optional[float], elevation: Optional[float], distance: Optional[float], lookat: Optional[str], backend: str):
+def render_settings(width: int, height: int, fps: float, speed: float, azimuth: Optional[float], elevation: Optional[float], distance: Optional[float], lookat: Optional[str], backend: str, quality: str = "fast"):
     from ..render import CameraSettings, RenderSettings
 
     camera: dict = {}
@@ -39,7 +40,7 @@ def render_settings(width: int, height: int, fps: float, speed: float, azimuth: 
         if value is not None:
             camera[name] = value
     try:
-        return RenderSettings(width=width, height=height, fps=fps, speed=speed, camera=CameraSettings(**camera), backend=backend)
+        return RenderSettings(width=width, height=height, fps=fps, speed=speed, camera=CameraSettings(**camera), backend=backend, quality=quality)
     except ValueError as error:  # pydantic names the field and the value
         raise typer.BadParameter(str(error)) from None
 
@@ -65,13 +66,14 @@ def render_command(
     distance: Optional[float] = DistanceOption,
     lookat: Optional[str] = LookatOption,
     backend: str = BackendOption,
+    quality: str = QualityOption,
 ) -> None:
     """Render a plan headless: the robot, the obstacles and the object carried as the plan holds it."""
     from ..render import render_plan
 
     if output is None and frames is None:
         output = Path("plan.gif")
-    settings = render_settings(width, height, fps, speed, azimuth, elevation, distance, lookat, backend)
+    settings = render_settings(width, height, fps, speed, azimuth, elevation, distance, lookat, backend, quality)
     loaded = Plan.load(plan)
     if loaded.trajectory is None:
         raise typer.BadParameter(f"the plan is infeasible ({loaded.reason}): nothing to render", param_hint="PLAN")

@@ -47,7 +47,7 @@ def keyframe_times(plan: "Plan") -> tuple[list[float], list[str]]:
 
 def render_frames(sim: "SimModel", states: NDArray[np.float64], camera: CameraSettings, settings: RenderSettings) -> tuple[list[NDArray[np.uint8]], str, float]:
     """(frames, backend, ms per frame) of the model at each row of ``states``."""
-    renderer = open_renderer(sim, camera, settings.width, settings.height, settings.backend)
+    renderer = open_renderer(sim, camera, settings.width, settings.height, settings.backend, settings.quality)
     try:
         begin = time.perf_counter()
         frames = [renderer.render(qpos) for qpos in states]

@@ -93,11 +93,18 @@ def _detected(choice: str) -> str:
 class MujocoFrameRenderer:
     """MuJoCo's own renderer (shadows, lights, the floor's texture), off screen."""
 
-    def __init__(self, sim: "SimModel", camera: CameraSettings, width: int, height: int, backend: str) -> None:
+    def __init__(self, sim: "SimModel", camera: CameraSettings, width: int, height: int, backend: str, quality: str = "fast") -> None:
         import mujoco
 
         self.backend = backend
         self.sim = sim
+        best = quality == "best"
+        # Shadows and multisampling cost most of a frame in software GL; they are set before the context is made.
+        sim.model.vis.quality.offsamples = 4 if best else 0
+        sim.model.vis.quality.shadowsize = 2048
+        sim.model.light_castshadow[:] = False
+        if best:
+            sim.model.light_castshadow[sim.model.light("key").id] = True
         self.data = mujoco.MjData(sim.model)
         self.renderer = mujoco.Renderer(sim.model, height=height, width=width)
         self.camera = mujoco.MjvCamera()
@@ -122,11 +129,11 @@ class MujocoFrameRenderer:
         self.renderer.close()
 
 
-def open_renderer(sim: "SimModel", camera: CameraSettings, width: int, height: int, backend: str = "auto") -> FrameRenderer:
+def open_renderer(sim: "SimModel", camera: CameraSettings, width: int, height: int, backend: str = "auto", quality: str = "fast") -> FrameRenderer:
     """A renderer of ``sim``'s model on the detected (or requested) backend; close it when done."""
     chosen = detect_backend(backend)
     if chosen == "fallback":
         from .fallback import PainterRenderer
 
         return PainterRenderer(sim, camera, width, height)
-    return MujocoFrameRenderer(sim, camera, width, height, chosen)
+    return MujocoFrameRenderer(sim, camera, width, height, chosen, quality)

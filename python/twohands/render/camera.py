@@ -42,6 +42,9 @@ class RenderSettings(BaseModel):
     fps: PositiveFloat = 10.0
     speed: PositiveFloat = 1.0
     camera: CameraSettings = CameraSettings()
+    #: MuJoCo's renderer only: "fast" (no shadows, no multisampling: about 60 ms per 640x480 frame
+    #: on a CPU through Mesa) or "best" (the key light's shadows, 4x multisampling: 5 to 8 times slower).
+    quality: Literal["fast", "best"] = "fast"
     #: "auto": MuJoCo's renderer on EGL, else OSMesa, else the fallback that needs no GL
     #: (the environment variable TWOHANDS_RENDER_BACKEND overrides "auto").
     backend: Literal["auto", "egl", "osmesa", "fallback"] = "auto"

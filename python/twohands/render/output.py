@@ -14,8 +14,9 @@ from numpy.typing import NDArray
 VIDEO_SUFFIXES = (".gif", ".mp4")
 
 
-class FfmpegMissing(RuntimeError):
-    """MP4 output needs the ffmpeg program."""
+class FfmpegMissing(ValueError):
+    """An MP4 was asked for where the ffmpeg program is missing (a ValueError: the command line
+    prints it in one line, as other unusable input)."""
 
 
 def check_output(path: Path) -> None:
