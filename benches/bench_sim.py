@@ -1,7 +1,7 @@
 """Plans of the planner's benchmark suite executed in MuJoCo: how many deliver the object, and how fast
 the simulation runs against real time.
 
-Run: uv run --extra dev --extra sim python benches/bench_sim.py [--tasks 200] [--seed 0]
+Run: uv run --extra dev --extra sim python benches/bench_sim.py [--tasks 200] [--seed 0] [--timestep 0.002]
 
 The suite is bench_plan.py's seeded generator (``random_tasks``): bottles and boxes from a table to a
 cart by a handover either way, or moved on the table by one arm. Each task is planned (seed 0), and
@@ -45,14 +45,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--quick", action="store_true", help="Two tasks: checks that the benchmark runs.")
+    parser.add_argument("--quick", action="store_true", help="Three tasks (one of them plans): checks that the benchmark runs.")
+    parser.add_argument("--timestep", type=float, default=SimSettings().timestep, help="MuJoCo's timestep [s].")
     args = parser.parse_args()
     if args.quick:
-        args.tasks = 2
+        args.tasks, args.timestep = 3, 0.004
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, twohands {twohands.__version__}")
     robot = twohands.Robot.default()
     reach_map = ReachabilityMap.for_robot(robot, ReachSettings(seed=0), progress=False)
-    settings = SimSettings()
+    settings = SimSettings(timestep=args.timestep)
     checkers: dict[str, CollisionChecker] = {}
     rows = []
     for kind, data in random_tasks(args.tasks, args.seed):

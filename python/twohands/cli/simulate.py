@@ -20,7 +20,7 @@ MjcfOption = typer.Option(None, "--mjcf", help="Also write the MuJoCo model (MJC
 def print_outcome(result) -> None:
     """The verdict first, then the figures and the contacts the plan did not expect."""
     colour = "green" if result.arrived else "red"
-    console.print(f"[bold {colour}]{'arrived' if result.arrived else 'did not arrive'}[/]: {result.reason}")
+    console.print(f"[bold {colour}]{result.reason}[/]")
     table = Table(title="simulation")
     table.add_column("measure")
     table.add_column("value", justify="right")
