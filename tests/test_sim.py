@@ -110,3 +110,32 @@ def test_suite_plans_arrive_or_say_truthfully_why_not(default_robot: twohands.Ro
         assert plan.trajectory.time[0] <= event.t <= plan.trajectory.time[-1] + SimSettings().settle_time
     for contact in result.unexpected_contacts:
         assert contact.steps >= 1 and contact.t_first <= contact.t_last
+
+
+def _turn(axis: int, degrees: float) -> np.ndarray:
+    c, s = np.cos(np.radians(degrees)), np.sin(np.radians(degrees))
+    i, j = [k for k in range(3) if k != axis]
+    pose = np.eye(4)
+    pose[i, i], pose[i, j], pose[j, i], pose[j, j] = c, -s, s, c
+    return pose
+
+
+@pytest.mark.parametrize(
+    ("shape", "pose", "angle", "axis"),
+    [
+        ({"type": "cylinder"}, _turn(2, 70.0), 0.0, 0.0),  # a turn about its own axis is no error
+        ({"type": "cylinder"}, _turn(0, 30.0), 30.0, 30.0),
+        ({"type": "sphere"}, _turn(0, 50.0), 0.0, 0.0),
+        ({"type": "box"}, _turn(2, 180.0), 0.0, 0.0),  # a box's half turn gives the same pose
+        ({"type": "box"}, _turn(2, 30.0), 30.0, 0.0),
+        ({"type": "mesh"}, _turn(2, 180.0), 180.0, 0.0),
+    ],
+)
+def test_pose_errors_count_only_what_the_shape_tells_apart(shape: dict, pose: np.ndarray, angle: float, axis: float) -> None:
+    goal = np.eye(4)
+    goal[:3, 3] = (0.1, 0.2, 0.3)
+    pose = pose.copy()
+    pose[:3, 3] = (0.1, 0.2, 0.33)
+    position, angle_error, axis_error = pose_errors(pose, goal, shape)
+    assert position == pytest.approx(0.03)
+    assert angle_error == pytest.approx(angle, abs=1e-6) and axis_error == pytest.approx(axis, abs=1e-6)
