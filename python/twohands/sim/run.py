@@ -128,6 +128,59 @@ def simulate(plan: "Plan", settings: SimSettings = SimSettings(), robot: Optiona
     return run(plan, sim, settings, frame_rate)
 
 
+class _Watch:
+    """What is checked every ``monitor_every`` steps: tracking, a disturbed object before its
+    pickup, and, while each hold is firm (jaws closed, not yet opening), slips and drops."""
+
+    def __init__(self, plan: "Plan", sim: SimModel, q_ref: NDArray[np.float64], settings: SimSettings) -> None:
+        self.sim, self.q_ref, self.verdicts = sim, q_ref, settings.verdict
+        self.firm = [(hold, _close_end(plan, hold), _open_start(plan, hold), np.asarray(hold.object_in_tcp.position)) for hold in plan.holds]
+        self.first_pickup = min((h.t_start for h in plan.holds), default=np.inf)
+        self.rests = [plan.task.start.matrix()[:3, 3], plan.task.goal.matrix()[:3, 3]]
+        self.arm_columns = np.concatenate([sim.arm_columns[arm] for arm in ARMS])
+        self.arm_qpos = sim.qpos_index[self.arm_columns]
+        self.events: list[Event] = []
+        self.slips = [0.0] * len(self.firm)
+        self.lost_since: dict[int, float] = {}
+        self.dropped: set[int] = set()
+        self.disturbed = False
+        #: Whether the object rests within ``rest_tolerance`` of its start or goal (it may touch its support).
+        self.resting = True
+        self.max_error, self.max_joint, self.max_time = 0.0, "", float(plan.trajectory.time[0])
+
+    def observe(self, data, k: int, t: float) -> None:
+        verdicts = self.verdicts
+        position = data.xpos[self.sim.object_body]
+        self.resting = any(np.linalg.norm(position - rest) <= verdicts.rest_tolerance for rest in self.rests)
+        errors = np.abs(data.qpos[self.arm_qpos] - self.q_ref[k, self.arm_columns])
+        worst = int(np.argmax(errors))
+        if errors[worst] > self.max_error:
+            self.max_error, self.max_joint, self.max_time = float(errors[worst]), self.sim.joint_names[self.arm_columns[worst]], t
+        moved = float(np.linalg.norm(position - self.rests[0]))
+        if not self.disturbed and t < self.first_pickup and moved > verdicts.disturbed_tolerance:
+            self.disturbed = True
+            self.events.append(Event("disturbed", t, f"the object moved {moved * 100:.1f} cm from its start before the pickup"))
+        for index, (hold, closed, opening, planned) in enumerate(self.firm):
+            if not closed <= t <= opening or index in self.dropped:
+                continue
+            tcp = self.sim.tcp_body[hold.arm]
+            slip = float(np.linalg.norm(data.xmat[tcp].reshape(3, 3).T @ (position - data.xpos[tcp]) - planned))
+            if slip > verdicts.slip_tolerance >= self.slips[index]:
+                self.events.append(Event("slipped", t, f"the object slipped {slip * 100:.1f} cm from its place in the {hold.arm} hand"))
+            self.slips[index] = max(self.slips[index], slip)
+            if _touches(data, self.sim, hold.arm):
+                self.lost_since.pop(index, None)
+                continue
+            since = self.lost_since.setdefault(index, t)
+            if t - since >= DROP_TIME:
+                self.dropped.add(index)
+                self.events.append(Event("dropped", since, f"the {hold.arm} hand lost the object (no finger contact) {slip * 100:.1f} cm from its place in the hand"))
+
+
+#: No contact with the holding fingers this long [s] during a firm hold is a drop.
+DROP_TIME = 0.05
+
+
 def run(plan: "Plan", sim: SimModel, settings: SimSettings = SimSettings(), frame_rate: Optional[float] = None) -> SimResult:
     """Executes ``plan`` on an already built model (see :func:`simulate`)."""
     import mujoco
@@ -146,36 +199,19 @@ def run(plan: "Plan", sim: SimModel, settings: SimSettings = SimSettings(), fram
     kv = -model.actuator_biasprm[sim.actuator_index, 2]
     controls = np.zeros((steps, model.nu))
     controls[:, sim.actuator_index] = q_ref + qd_ref * (kv / ratio)
-
     data.qpos[sim.qpos_index] = trajectory.at(t0)
     mujoco.mj_forward(model, data)
 
-    verdicts = settings.verdict
-    slack = verdicts.hold_slack
-    windows = {arm: [(h.t_start - slack, h.t_end + slack) for h in plan.holds if h.arm == arm] for arm in ARMS}
-    firm = [(hold, _close_end(plan, hold), _open_start(plan, hold)) for hold in plan.holds]
-    first_pickup = min((h.t_start for h in plan.holds), default=np.inf)
-    rests = [plan.task.start.matrix()[:3, 3], plan.task.goal.matrix()[:3, 3]]
-    start_position = rests[0]
-    arm_columns = np.concatenate([sim.arm_columns[arm] for arm in ARMS])
-    arm_qpos = sim.qpos_index[arm_columns]
-
+    # When each hand may touch the object: its holds, widened by the jaws' slack.
+    slack = settings.verdict.hold_slack
+    may_touch = {arm: np.zeros(steps, dtype=bool) for arm in ARMS}
+    for hold in plan.holds:
+        may_touch[hold.arm] |= (times >= hold.t_start - slack) & (times <= hold.t_end + slack)
+    left_may_touch, right_may_touch = may_touch["left"].tolist(), may_touch["right"].tolist()
     contacts = _Contacts(sim)
-    events: list[Event] = []
-    slips = {id(hold): 0.0 for hold in plan.holds}
-    planned_in_tcp = {id(hold): np.asarray(hold.object_in_tcp.position) for hold in plan.holds}
-    dropped: set[int] = set()
-    lost_since: dict[int, float] = {}
-    disturbed = False
-    max_error, max_joint, max_time = 0.0, "", t0
-    resting = True
+    watch = _Watch(plan, sim, q_ref, settings)
     frame_every = None if frame_rate is None else max(1, int(round(1.0 / (frame_rate * dt))))
     frames_t, frames_q = [t0], [data.qpos.copy()]
-    may_touch = {arm: np.zeros(steps, dtype=bool) for arm in ARMS}
-    for arm in ARMS:
-        for a, b in windows[arm]:
-            may_touch[arm] |= (times >= a) & (times <= b)
-    left_may_touch, right_may_touch = may_touch["left"].tolist(), may_touch["right"].tolist()
 
     step_times = times.tolist()
     begin = time.perf_counter()
@@ -183,47 +219,22 @@ def run(plan: "Plan", sim: SimModel, settings: SimSettings = SimSettings(), fram
         data.ctrl[:] = controls[k]
         mujoco.mj_step(model, data)
         t = step_times[k]
-        contacts.record(data, t, left_may_touch[k], right_may_touch[k], resting)
+        contacts.record(data, t, left_may_touch[k], right_may_touch[k], watch.resting)
         if frame_every is not None and (k + 1) % frame_every == 0:
             frames_t.append(t)
             frames_q.append(data.qpos.copy())
-        if (k + 1) % settings.monitor_every:
-            continue
-        position = data.xpos[sim.object_body]
-        resting = any(np.linalg.norm(position - rest) <= verdicts.rest_tolerance for rest in rests)
-        errors = np.abs(data.qpos[arm_qpos] - q_ref[k, arm_columns])
-        worst = int(np.argmax(errors))
-        if errors[worst] > max_error:
-            max_error, max_joint, max_time = float(errors[worst]), sim.joint_names[arm_columns[worst]], float(t)
-        if not disturbed and t < first_pickup and np.linalg.norm(position - start_position) > verdicts.disturbed_tolerance:
-            disturbed = True
-            events.append(Event("disturbed", float(t), f"the object moved {np.linalg.norm(position - start_position) * 100:.1f} cm from its start before the pickup"))
-        for hold, closed, opening in firm:
-            if not closed <= t <= opening or id(hold) in dropped:
-                continue
-            tcp = sim.tcp_body[hold.arm]
-            in_tcp = data.xmat[tcp].reshape(3, 3).T @ (position - data.xpos[tcp])
-            slip = float(np.linalg.norm(in_tcp - planned_in_tcp[id(hold)]))
-            if slip > verdicts.slip_tolerance and slips[id(hold)] <= verdicts.slip_tolerance:
-                events.append(Event("slipped", float(t), f"the object slipped {slip * 100:.1f} cm from its place in the {hold.arm} hand"))
-            slips[id(hold)] = max(slips[id(hold)], slip)
-            if _touches(data, sim, hold.arm):
-                lost_since.pop(id(hold), None)
-            else:
-                since = lost_since.setdefault(id(hold), float(t))
-                if t - since >= 0.05:
-                    dropped.add(id(hold))
-                    events.append(Event("dropped", since, f"the {hold.arm} hand lost the object (no finger contact) {slip * 100:.1f} cm from its place in the hand"))
+        if (k + 1) % settings.monitor_every == 0:
+            watch.observe(data, k, t)
     wall = time.perf_counter() - begin
 
     mujoco.mj_kinematics(model, data)  # a step leaves the poses of its start
     final = body_pose(data, sim.object_body)
     position_error, angle_error, axis_error = pose_errors(final, plan.task.goal.matrix(), sim.object_shape)
-    events.sort(key=lambda event: event.t)
-    arrived, upright, reason = verdict(position_error, angle_error, axis_error, events, verdicts)
+    events = sorted(watch.events, key=lambda event: event.t)
+    arrived, upright, reason = verdict(position_error, angle_error, axis_error, events, settings.verdict)
     sim_time = steps * dt
-    if frame_every is not None and frames_t[-1] != times[-1]:
-        frames_t.append(times[-1])
+    if frame_every is not None and frames_t[-1] != step_times[-1]:
+        frames_t.append(step_times[-1])
         frames_q.append(data.qpos.copy())
     return SimResult(
         arrived=arrived,
@@ -233,10 +244,10 @@ def run(plan: "Plan", sim: SimModel, settings: SimSettings = SimSettings(), fram
         angle_error_deg=angle_error,
         upright_error_deg=axis_error,
         upright=upright,
-        max_tracking_error=max_error,
-        max_tracking_joint=max_joint,
-        max_tracking_time=max_time,
-        max_slip=max(slips.values(), default=0.0),
+        max_tracking_error=watch.max_error,
+        max_tracking_joint=watch.max_joint,
+        max_tracking_time=watch.max_time,
+        max_slip=max(watch.slips, default=0.0),
         events=events,
         unexpected_contacts=contacts.report(),
         sim_time=sim_time,
