@@ -4,6 +4,7 @@ say truthfully why not."""
 from __future__ import annotations
 
 import importlib.util
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -139,3 +140,23 @@ def test_pose_errors_count_only_what_the_shape_tells_apart(shape: dict, pose: np
     position, angle_error, axis_error = pose_errors(pose, goal, shape)
     assert position == pytest.approx(0.03)
     assert angle_error == pytest.approx(angle, abs=1e-6) and axis_error == pytest.approx(axis, abs=1e-6)
+
+
+def test_the_urdf_import_finds_relative_meshes_and_converts_formats_mujoco_cannot_read(tmp_path) -> None:
+    """Mesh paths relative to the URDF resolve as the core resolves them; a PLY goes through trimesh."""
+    import mujoco
+    import trimesh
+
+    from twohands.sim.model import mujoco_urdf
+
+    from mesh_robots import box_mesh, mesh_geometry, two_arm_urdf, write_mesh, write_robot
+
+    (tmp_path / "meshes").mkdir()
+    write_mesh(tmp_path / "meshes" / "upper.stl", *box_mesh((0.3, 0.05, 0.05)))
+    trimesh.Trimesh(*box_mesh((0.2, 0.3, 0.5))).export(tmp_path / "meshes" / "torso.ply")
+    upper = mesh_geometry(Path("meshes/upper.stl"))
+    robot = write_robot(tmp_path, two_arm_urdf(mesh_geometry(Path("meshes/torso.ply")), upper, upper))
+    model = mujoco.MjSpec.from_string(mujoco_urdf(robot)).compile()
+    assert model.nmesh == 2, model.nmesh
+    extents = sorted(np.ptp(model.mesh_vert[model.mesh_vertadr[m] : model.mesh_vertadr[m] + model.mesh_vertnum[m]], axis=0).max() for m in range(model.nmesh))
+    assert extents == pytest.approx([0.3, 0.5])
