@@ -71,7 +71,8 @@ def main() -> None:
         result = run(plan, sim, settings)
         rows.append((kind, scene, plan, (result, built)))
         verdict = "" if result.arrived else f"FAILED ({failure_kind(result)}): "
-        print(f"  {scene.name} {kind:<14} {plan.strategy:<24} {verdict}{result.reason[:160]}", flush=True)
+        contacts = "; ".join(f"{c.first}-{c.second} {c.t_first:.2f}-{c.t_last:.2f} s ({c.steps} steps, {1000 * c.max_depth:.2f} mm)" for c in result.unexpected_contacts)
+        print(f"  {scene.name} {kind:<14} {plan.strategy:<24} {verdict}{result.reason[:160]}" + (f"; unexpected contacts: {contacts}" if contacts else ""), flush=True)
     simulated = [r for r in rows if r[3] is not None]
     arrived = [r for r in simulated if r[3][0].arrived]
     print(f"\nsimulation suite: {len(rows)} random tasks (seed {args.seed}), {len(simulated)} planned and simulated, {len(arrived)} arrived", end="")
