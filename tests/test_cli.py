@@ -19,7 +19,7 @@ runner = CliRunner()
 def test_help_lists_commands() -> None:
     result = runner.invoke(app, ["--help"])
     assert result.exit_code == 0
-    for command in ("robot", "plan", "demo"):
+    for command in ("robot", "plan", "demo", "simulate", "render"):
         assert command in result.output
 
 
