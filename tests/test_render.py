@@ -129,3 +129,18 @@ def test_the_backend_can_be_forced(monkeypatch) -> None:
         detect_backend()
     with pytest.raises(ValueError, match="backend"):
         detect_backend("vulkan")
+
+
+def test_without_a_working_gl_backend_the_fallback_is_used(monkeypatch) -> None:
+    from twohands.render import backend
+
+    tried = []
+    monkeypatch.setattr(backend, "_gl_works", lambda name: tried.append(name) or False)
+    monkeypatch.delenv("TWOHANDS_RENDER_BACKEND", raising=False)
+    backend._detected.cache_clear()
+    try:
+        assert detect_backend() == "fallback"
+        assert detect_backend("egl") == "fallback"
+        assert tried and set(tried) <= set(backend.GL_BACKENDS)
+    finally:
+        backend._detected.cache_clear()
