@@ -5,14 +5,15 @@
 //! Time-optimal path following rounds the path's corners (by up to `max_deviation`), so the timed
 //! motion is not the checked polyline: each timed segment is checked again, sample to sample, in
 //! the surroundings it was planned in, and timed with smaller blends (down to none: a stop at
-//! every corner) where that check fails.
+//! every corner) where that check fails. Only steps that touch a blend are checked: two samples on
+//! the same straight piece of the timed path lie on the polyline, whose motions the planner checked.
 
 use super::motion_plan::{Motion, MotionPlan, Support, Surroundings};
 use super::world::{ObjectState, PlanningWorld};
 use crate::math::Frame;
 use crate::model::{ArmId, Robot};
 use crate::planning::MotionValidity;
-use crate::trajectory::{time_parameterize, JointLimits, TimeOptimalSettings};
+use crate::trajectory::{time_parameterize, JointLimits, SegmentShape, TimeOptimalSettings};
 use crate::{Error, Result};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -101,12 +102,14 @@ fn limits(robot: &Robot, settings: &TimingSettings) -> Result<JointLimits> {
     JointLimits::new(velocity, acceleration)
 }
 
-/// Checks the timed samples `rows` (full timeline vectors) of an arm motion in its surroundings.
+/// Checks the timed samples `rows` (full timeline vectors) of an arm motion in its surroundings,
+/// the steps between samples that `on_polyline` marks left out.
 fn timed_motion_is_valid<W: PlanningWorld>(
     world: &W,
     arm: ArmId,
     arm_range: &std::ops::Range<usize>,
     rows: &[Vec<f64>],
+    on_polyline: &[bool],
     around: &Surroundings,
 ) -> Result<bool> {
     let validity = world.validity(arm, &around.other_q, &around.object)?;
@@ -114,6 +117,9 @@ fn timed_motion_is_valid<W: PlanningWorld>(
     let arm_q = |row: &Vec<f64>| row[arm_range.clone()].to_vec();
     let steps = rows.len().saturating_sub(1);
     for (i, pair) in rows.windows(2).enumerate() {
+        if on_polyline[i] {
+            continue;
+        }
         let (a, b) = (arm_q(&pair[0]), arm_q(&pair[1]));
         // A support's step is checked with the object resting there, as it was planned.
         let resting = match around.support {
@@ -196,7 +202,13 @@ pub fn time_motion_plan<W: PlanningWorld>(robot: &Robot, world: &W, plan: &Motio
             let samples = timed.sample_uniform(settings.sample_step)?;
             let rows: Vec<Vec<f64>> = samples.positions.chunks(layout.joints).map(|r| r.to_vec()).collect();
             let checked = match (arm, &segment.surroundings) {
-                (Some(arm), Some(around)) if deviation > 0.0 => timed_motion_is_valid(world, arm, &layout.arms[arm.index()], &rows, around)?,
+                (Some(arm), Some(around)) if deviation > 0.0 => {
+                    // A step whose two samples lie on one straight piece of the path.
+                    let pieces: Vec<usize> = samples.times.iter().map(|&t| timed.path_state_at(t).3).collect();
+                    let straight = |piece: usize| timed.path().segments().get(piece).is_some_and(|p| p.shape == SegmentShape::Line);
+                    let on_polyline: Vec<bool> = pieces.windows(2).map(|w| w[0] == w[1] && straight(w[0])).collect();
+                    timed_motion_is_valid(world, arm, &layout.arms[arm.index()], &rows, &on_polyline, around)?
+                }
                 _ => true,
             };
             if checked {
