@@ -21,6 +21,8 @@ PYTHON_LAYERS = [
     {"task", "grasp", "plan", "trajectory"},
     {"planner"},
     {"plots"},
+    {"sim"},
+    {"render", "viz"},
     {"cli"},
 ]
 CORE_LAYERS = [
@@ -113,3 +115,9 @@ def test_the_core_check_sees_wrong_arrows(tmp_path: Path) -> None:
     (tmp_path / "model" / "chain.rs").write_text("use crate::kinematics::ChainData;\nuse crate::model::Robot;\nuse crate::{Error, Result};\n")
     (tmp_path / "reach.rs").write_text("use crate::ik::IkSolver;\nuse crate::collision::CollisionChecker;\n")
     assert core_wrong_arrows(tmp_path) == ["model/chain.rs uses crate::kinematics", "reach.rs uses crate::ik"]
+
+
+def test_the_viewer_imports_no_simulation() -> None:
+    """`viz` sits above `sim` by layer, yet shows the plan file alone: it imports neither `sim` nor `render`."""
+    imported = set().union(*(python_imports(path, PACKAGE) for path in (PACKAGE / "viz").rglob("*.py")))
+    assert "plan" in imported and not imported & {"sim", "render"}

@@ -303,6 +303,9 @@ class PlannedTask:
     stage_seconds: list[tuple[str, float]]
     total_seconds: float
 
+def grasp_set(
+    robot: Robot, arm: str, object_shape: tuple[str, list[float], Optional[tuple[NDArray[np.float64], NDArray[np.int64]]]]
+) -> list[tuple[int, F64, float]]: ...  # (id, tcp_in_object (4, 4), width), the planner's grasp set
 def plan_task(
     checker: CollisionChecker,
     left_ik: ArmIk,

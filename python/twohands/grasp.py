@@ -1,13 +1,34 @@
-"""Grasp poses of the object, as TCP poses in the world frame.
-
-For now only horizontal side grasps, the inputs the demo checks with collision-free IK before grasp
-sampling exists (paper Algorithms 1 and 2); grasp sampling will grow here.
-"""
+"""Grasps of the object: the planner's grasp sets (in the object frame) and horizontal side grasps
+(TCP poses in the world frame)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Optional
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .collision import _shape_arguments
+from .robot import Robot
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """One grasp of a grasp set: the TCP pose in the object frame with the jaws closed on it."""
+
+    #: Index in its grasp set (the planner intersects sets at two poses by id).
+    id: int
+    tcp_in_object: NDArray[np.float64]
+    #: The object's width between the jaws [m].
+    width: float
+
+
+def grasp_set(robot: Robot, arm: str, shape: dict, base_dir: Optional[str] = None) -> list[Grasp]:
+    """The grasp set the planner samples (Algorithm 2) for ``arm``'s gripper on an object of
+    ``shape`` (a scene shape, as a dict; a relative mesh path is read from ``base_dir``)."""
+    return [Grasp(id, tcp, width) for id, tcp, width in _core.grasp_set(robot._core, arm, _shape_arguments(shape, base_dir))]
 
 
 def side_grasp_pose(position: ArrayLike, heading: float) -> NDArray[np.float64]:

@@ -6,6 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use twohands_core::collision::{CheckMode, MotionCheck};
+use twohands_core::grasp::{self, GraspSetSettings};
 use twohands_core::handover::HandoverCriterion;
 use twohands_core::math::Frame;
 use twohands_core::plan::{self, PlannedTask, PlannerSettings, Task};
@@ -17,6 +18,7 @@ use crate::counts::count;
 use crate::errors::{detached, guarded, to_py};
 use crate::ik::{PyArmIk, PyIkSettings};
 use crate::reach::PyReachMap;
+use crate::robot::PyRobot;
 use twohands_py_boundary::boundary;
 
 /// A pose (4x4) and both arms' manipulability there (left, right).
@@ -368,6 +370,29 @@ pub fn plan_task(
     Ok(PyPlannedTask { inner, tcp_links })
 }
 
+/// The grasp set that the planner samples for `arm`'s gripper on `object_shape` (the default
+/// grasp-set settings, as `plan_task` uses): one `(id, tcp_in_object (4x4), width)` per grasp, in
+/// the object's frame.
+#[boundary]
+#[pyfunction]
+pub fn grasp_set<'py>(
+    py: Python<'py>,
+    robot: &PyRobot,
+    arm: &str,
+    object_shape: (String, Vec<f64>, Option<MeshArrays<'_>>),
+) -> PyResult<Vec<(usize, Bound<'py, PyArray2<f64>>, f64)>> {
+    let (kind, params, mesh) = object_shape;
+    let object = primitive(&kind, &params, mesh, "object.shape")?;
+    let grasps = guarded(|| {
+        let chain = robot.inner.arm(arm)?;
+        let gripper = chain.gripper.as_ref().ok_or_else(|| {
+            Error::invalid(format!("arms.{arm}.gripper"), "grasp sets need the arm's gripper (links and finger_joints) in the robot config")
+        })?;
+        grasp::grasp_set(&object, gripper, &GraspSetSettings::default())
+    })?;
+    Ok(grasps.iter().map(|g| (g.id, frame_array(py, &g.tcp_in_object), g.width)).collect())
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPlannerSettings>()?;
     m.add_class::<PyPlannedTask>()?;
@@ -375,5 +400,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyHold>()?;
     m.add_class::<PyHandoverOption>()?;
     m.add_function(wrap_pyfunction!(plan_task, m)?)?;
+    m.add_function(wrap_pyfunction!(grasp_set, m)?)?;
     Ok(())
 }

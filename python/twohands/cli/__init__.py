@@ -5,7 +5,7 @@ from __future__ import annotations
 import typer
 
 from .._core import TwohandsError
-from . import collision, demo, plan, reach, robot, task
+from . import collision, demo, plan, reach, robot, task, view
 from .common import console
 
 app = typer.Typer(help="Bimanual handover planning for fixed dual-arm robots.", no_args_is_help=True, add_completion=False)
@@ -18,6 +18,7 @@ app.command("collision")(collision.report_collision_model)
 app.command("task")(task.evaluate)
 app.command("plan")(plan.plan_command)
 app.command("demo")(demo.run_demo)
+app.command("view")(view.view_command)
 
 
 def main() -> None:

@@ -6,16 +6,26 @@ import time
 from pathlib import Path
 from typing import Optional
 
+import typer
+
 from ..reach import ReachSettings
 from ..task import evaluate_task
 from .common import SceneOption, SceneSeedOption, console, load_map, load_scene, run_seed
 from .plan import OutputOption, plan_and_write
 from .robot import robot_tables
 from .task import print_decision
+from .view import HostOption, PortOption, serve
 
 
-def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = SceneOption, output: Path = OutputOption) -> None:
-    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart) and write plan.json."""
+def run_demo(
+    seed: Optional[int] = SceneSeedOption,
+    scene: Optional[Path] = SceneOption,
+    output: Path = OutputOption,
+    view: bool = typer.Option(False, "--view", help="Then show the plan in the browser (docs/viewer.md)."),
+    host: str = HostOption,
+    port: Optional[int] = PortOption,
+) -> None:
+    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart), write plan.json; --view shows it."""
     loaded_scene = load_scene(scene)
     seed = run_seed(loaded_scene, seed)
     robot = loaded_scene.load_robot()
@@ -32,4 +42,7 @@ def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = Scen
     console.rule(f"task evaluation from the map: {loaded_scene.object.name} from the start to the goal (scene {loaded_scene.name})")
     print_decision(evaluate_task(reach_map, loaded_scene.start.matrix(), loaded_scene.goal.matrix()), top=5)
     console.rule("plan: grasps (Algorithms 1 and 2), IK-BiRRT paths, timing")
-    plan_and_write(loaded_scene, seed, output, robot=robot, reach_map=reach_map)
+    planned = plan_and_write(loaded_scene, seed, output, robot=robot, reach_map=reach_map)
+    if view:
+        console.rule("viewer")
+        serve(planned, host, port, robot=robot, reach_map=reach_map)
