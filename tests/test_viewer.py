@@ -163,7 +163,8 @@ def test_a_segment_frame_runs_along_the_segment() -> None:
 # ---- the server -------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def viewer(task: ViewedTask, default_map: twohands.ReachabilityMap):
-    running = start_viewer(task, ViewerSettings(), reach_map=default_map)
+    # Software WebGL takes many seconds over an environment map; the lights alone are what the test needs.
+    running = start_viewer(task, ViewerSettings(environment_map=False), reach_map=default_map)
     yield running
     running.stop()
 
@@ -284,12 +285,19 @@ def browser():
 
 
 def test_the_page_shows_the_robot_in_headless_chromium(browser, viewer: Viewer) -> None:
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
     viewer.time.value = viewer.time.min
     page = browser.new_page(viewport={"width": WIDTH, "height": HEIGHT})
     try:
         page.goto(viewer.url)
         page.wait_for_selector("canvas", timeout=20_000)
-        page.wait_for_function("() => window.performance.now() > 1500")
+        # viser's notice of software rendering covers the top left corner: closed, where it shows.
+        notice = page.locator(".mantine-Notification-closeButton").first
+        try:
+            notice.click(timeout=3000)
+        except PlaywrightTimeout:
+            pass
         with_robot = screenshot(page)
         viewer.toggles["robot"].value = False
         without_robot = screenshot(page)

@@ -14,7 +14,7 @@ from .common import SceneOption, SceneSeedOption, console, load_map, load_scene,
 from .plan import OutputOption, plan_and_write
 from .robot import robot_tables
 from .task import print_decision
-from .view import HostOption, PortOption, serve
+from .view import EnvironmentOption, HostOption, PortOption, serve, viewer_settings
 
 
 def run_demo(
@@ -24,6 +24,7 @@ def run_demo(
     view: bool = typer.Option(False, "--view", help="Then show the plan in the browser (docs/viewer.md)."),
     host: str = HostOption,
     port: Optional[int] = PortOption,
+    environment_map: bool = EnvironmentOption,
 ) -> None:
     """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart), write plan.json; --view shows it."""
     loaded_scene = load_scene(scene)
@@ -45,4 +46,4 @@ def run_demo(
     planned = plan_and_write(loaded_scene, seed, output, robot=robot, reach_map=reach_map)
     if view:
         console.rule("viewer")
-        serve(planned, host, port, robot=robot, reach_map=reach_map)
+        serve(viewer_settings(host, port, environment_map), planned, robot=robot, reach_map=reach_map)

@@ -33,9 +33,9 @@ PORT_RANGE = 20
 #: Frames a second of the player.
 PLAYER_RATE = 30.0
 SPEEDS = ("0.25", "0.5", "1", "2", "4")
-#: The initial view: from the front right, above the table, the whole robot and both supports in sight.
-CAMERA_POSITION = (2.4, -0.9, 1.6)
-CAMERA_LOOK_AT = (0.2, -0.1, 0.8)
+#: The initial view: from the front, above the supports, the robot and the scene left of the GUI panel.
+CAMERA_POSITION = (2.9, -0.2, 1.9)
+CAMERA_LOOK_AT = (0.2, 0.45, 0.6)
 #: Vertical field of view [rad].
 CAMERA_FOV = float(np.radians(50.0))
 
@@ -53,6 +53,9 @@ class ViewerSettings:
     host: str = DEFAULT_HOST
     #: None: DEFAULT_PORT, or the next free port after it.
     port: Optional[int] = None
+    #: Light by an environment map (image-based lighting) besides the lights. A browser without a
+    #: GPU (software WebGL) spends many seconds preparing it, so that it may be turned off.
+    environment_map: bool = True
 
 
 @dataclass(frozen=True)
@@ -129,10 +132,14 @@ class Viewer:
         self.timeline = PlanTimeline(task.plan, task.robot) if task.plan is not None else None
         self._reach_map = reach_map
         self._map_lock = threading.Lock()
-        self.port = free_port(settings.host, settings.port)
         self.host = settings.host
-        self.server = viser.ViserServer(host=settings.host, port=self.port, label="twohands", verbose=False)
+        self.server = viser.ViserServer(host=settings.host, port=free_port(settings.host, settings.port), label="twohands", verbose=False)
+        self.port = self.server.get_port()
         self.server.scene.set_up_direction("+z")
+        if not settings.environment_map:
+            self.server.scene.configure_environment_map(None)
+            # What the environment map gave: light from every side, brighter from above.
+            self.server.scene.add_light_hemisphere("/sky", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=2.0)
         self.server.initial_camera.position = CAMERA_POSITION
         self.server.initial_camera.look_at = CAMERA_LOOK_AT
         self.server.initial_camera.fov = CAMERA_FOV
