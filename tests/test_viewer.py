@@ -226,6 +226,19 @@ def test_a_scene_views_before_planning(default_robot: twohands.Robot, default_ma
         running.stop()
 
 
+def test_an_infeasible_plan_views_with_the_robot_at_home(plan: twohands.Plan, default_robot: twohands.Robot) -> None:
+    infeasible = plan.model_copy(update={"strategy": "infeasible", "trajectory": None, "holds": [], "segments": [], "grasps": [], "handover": None})
+    running = start_viewer(ViewedTask.from_plan(infeasible, default_robot), ViewerSettings(environment_map=False))
+    try:
+        assert running.time is None
+        np.testing.assert_allclose(running._object.position, plan.task.start.position, atol=1e-6)
+        home = default_robot.link_poses()
+        link = next(iter(running._links))
+        np.testing.assert_allclose(running._links[link].position, home[link][:3, 3], atol=1e-6)
+    finally:
+        running.stop()
+
+
 def test_view_command_serves_the_plan_file(tmp_path: Path, plan: twohands.Plan, monkeypatch: pytest.MonkeyPatch) -> None:
     from typer.testing import CliRunner
 
@@ -237,6 +250,10 @@ def test_view_command_serves_the_plan_file(tmp_path: Path, plan: twohands.Plan, 
     assert served and served[0] in result.output.replace("\n", "")
     result = CliRunner().invoke(app, ["view", str(tmp_path / "missing.json")])
     assert result.exit_code != 0
+    # `demo --view` plans, writes the plan, then serves it.
+    result = CliRunner().invoke(app, ["demo", "--view", "--no-environment-map", "-o", str(tmp_path / "demo.json")])
+    assert result.exit_code == 0, result.output
+    assert len(served) == 2 and (tmp_path / "demo.json").is_file()
 
 
 # ---- in the browser ---------------------------------------------------------------------------
