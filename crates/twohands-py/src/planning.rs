@@ -385,9 +385,10 @@ pub fn grasp_set<'py>(
     let object = primitive(&kind, &params, mesh, "object.shape")?;
     let grasps = guarded(|| {
         let chain = robot.inner.arm(arm)?;
-        let gripper = chain.gripper.as_ref().ok_or_else(|| {
-            Error::invalid(format!("arms.{arm}.gripper"), "grasp sets need the arm's gripper (links and finger_joints) in the robot config")
-        })?;
+        let gripper = chain
+            .gripper
+            .as_ref()
+            .ok_or_else(|| Error::invalid(format!("arms.{arm}.gripper"), "grasp sets need the arm's gripper (links and finger_joints) in the robot config"))?;
         grasp::grasp_set(&object, gripper, &GraspSetSettings::default())
     })?;
     Ok(grasps.iter().map(|g| (g.id, frame_array(py, &g.tcp_in_object), g.width)).collect())
