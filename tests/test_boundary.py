@@ -100,6 +100,8 @@ def arguments(instances: dict) -> tuple[dict, dict]:
         "plan_task.object_name": "object",
         "plan_task.object_shape": ("sphere", [0.05], None),
         "plan_task.usable": (0, 0),
+        "grasp_set.arm": "left",
+        "grasp_set.object_shape": ("sphere", [0.05], None),
         **{f"ReachMap.{m}.arm": "left" for m in ("rejected_samples", "counts", "manipulability", "directions", "reachable_voxels", "reachability_change", "query")},
     }
     return by_name, by_entry

@@ -152,6 +152,14 @@ def test_the_plans_grasps_are_in_the_grasp_set_and_where_the_hands_take_the_obje
     assert glyphs.shape == (5 * len(accepted.widths), 2, 3)
 
 
+def test_grasp_sets_name_what_they_lack(default_robot: twohands.Robot, baxter: twohands.Robot) -> None:
+    with pytest.raises(twohands.TwohandsError, match="arms.right.gripper"):
+        grasp_set(baxter, "right", {"type": "sphere", "radius": 0.03})
+    with pytest.raises(twohands.TwohandsError, match="middle"):
+        grasp_set(default_robot, "middle", {"type": "sphere", "radius": 0.03})
+    assert grasp_set(default_robot, "left", {"type": "sphere", "radius": 0.5}) == [], "wider than the jaws open"
+
+
 def test_a_segment_frame_runs_along_the_segment() -> None:
     start, goal = np.array([0.5, 0.5, 0.9]), np.array([0.1, -0.7, 0.7])
     pose = overlays.segment_frame(start, goal)
