@@ -132,6 +132,7 @@ class Viewer:
         self.timeline = PlanTimeline(task.plan, task.robot) if task.plan is not None else None
         self._reach_map = reach_map
         self._map_lock = threading.Lock()
+        self._handover_view: Optional[overlays.HandoverView] = None
         self.host = settings.host
         self.server = viser.ViserServer(host=settings.host, port=free_port(settings.host, settings.port), label="twohands", verbose=False)
         self.port = self.server.get_port()
@@ -215,7 +216,9 @@ class Viewer:
                 handle.position, handle.wxyz = poses[link][:3, 3], wxyz(poses[link])
             self._object.position, self._object.wxyz = object_pose[:3, 3], wxyz(object_pose)
         if self.timeline is not None and self.segment is not None:
-            self.segment.content = "**Motion:** " + (" · ".join(self.timeline.segments(t)) or "—")
+            text = "**Motion:** " + (" · ".join(self.timeline.segments(t)) or "—")
+            if self.segment.content != text:
+                self.segment.content = text
 
     # ---- panels ---------------------------------------------------------------------------
     def _add_panels(self) -> None:
@@ -269,6 +272,12 @@ class Viewer:
                 self._reach_map = ReachabilityMap.for_robot(self.task.robot, ReachSettings(seed=seed), progress=False)
             return self._reach_map
 
+    def handover_view(self) -> overlays.HandoverView:
+        """The handover candidates of the task and the chosen pose, ranked once."""
+        if self._handover_view is None:
+            self._handover_view = overlays.handover_view(self.reach_map(), self.task.scene, self.task.plan)
+        return self._handover_view
+
     def _show_map(self, layer: str) -> None:
         for name in overlays.MAP_LAYERS:
             if f"map {name}" in self._drawn:
@@ -290,7 +299,7 @@ class Viewer:
 
     def _draw_handover(self) -> Any:
         scene = self.server.scene
-        view = overlays.handover_view(self.reach_map(), self.task.scene, self.task.plan)
+        view = self.handover_view()
         root = scene.add_frame("/handover", show_axes=False)
         candidates = view.selection.candidates
         if candidates:
@@ -310,7 +319,7 @@ class Viewer:
         start, goal = places["start"][:3, 3], places["goal"][:3, 3]
         root = scene.add_frame("/vicinity", show_axes=False)
         scene.add_line_segments("/vicinity/line", np.array([[start, goal]]), LINE_COLOUR, thickness=0.008)
-        radius = overlays.handover_view(self.reach_map(), self.task.scene, self.task.plan).selection.vicinity
+        radius = self.handover_view().selection.vicinity
         pose = overlays.segment_frame(start, goal)
         vertices, triangles = shape_mesh("capsule", {"radius": radius, "length": float(np.linalg.norm(goal - start))})
         scene.add_mesh_simple("/vicinity/tube", vertices, triangles, color=LINE_COLOUR, opacity=0.15, position=pose[:3, 3], wxyz=wxyz(pose))
