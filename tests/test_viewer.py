@@ -214,7 +214,7 @@ def test_a_taken_port_is_refused_and_a_free_one_is_found() -> None:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        with pytest.raises(twohands.SceneError, match=f"port: {port} is in use"):
+        with pytest.raises(twohands.TwohandsError, match=f"port: {port} is in use"):
             free_port("127.0.0.1", port)
     assert free_port("127.0.0.1", None) > 0
 

@@ -17,6 +17,7 @@ from typing import Any, Callable, Optional, Union
 import numpy as np
 from numpy.typing import NDArray
 
+from .._core import TwohandsError
 from ..plan import Plan
 from ..poses import matrix_to_quaternion
 from ..reach import ReachabilityMap, ReachSettings
@@ -104,9 +105,9 @@ def free_port(host: str, port: Optional[int]) -> int:
 
     if port is not None:
         if not 0 < port < 65536:
-            raise SceneError(f"port: must be in 1..65535, got {port}")
+            raise TwohandsError(f"port: must be in 1..65535, got {port}")
         if not free(port):
-            raise SceneError(f"port: {port} is in use on {host}; give another, or leave it out to take a free one")
+            raise TwohandsError(f"port: {port} is in use on {host}; give another, or leave it out to take a free one")
         return port
     for candidate in range(DEFAULT_PORT, DEFAULT_PORT + PORT_RANGE):
         if free(candidate):
