@@ -23,6 +23,8 @@ use twohands_py_boundary::boundary;
 
 /// A pose (4x4) and both arms' manipulability there (left, right).
 type PoseAndManipulability<'py> = (Bound<'py, PyArray2<f64>>, (f64, f64));
+/// One grasp of a grasp set: its id, the TCP pose in the object frame (4x4) and the width.
+type GraspRow<'py> = (usize, Bound<'py, PyArray2<f64>>, f64);
 
 fn positive(field: &str, value: f64) -> PyResult<f64> {
     if value.is_finite() && value > 0.0 {
@@ -375,12 +377,7 @@ pub fn plan_task(
 /// the object's frame.
 #[boundary]
 #[pyfunction]
-pub fn grasp_set<'py>(
-    py: Python<'py>,
-    robot: &PyRobot,
-    arm: &str,
-    object_shape: (String, Vec<f64>, Option<MeshArrays<'_>>),
-) -> PyResult<Vec<(usize, Bound<'py, PyArray2<f64>>, f64)>> {
+pub fn grasp_set<'py>(py: Python<'py>, robot: &PyRobot, arm: &str, object_shape: (String, Vec<f64>, Option<MeshArrays<'_>>)) -> PyResult<Vec<GraspRow<'py>>> {
     let (kind, params, mesh) = object_shape;
     let object = primitive(&kind, &params, mesh, "object.shape")?;
     let grasps = guarded(|| {
