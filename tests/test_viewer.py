@@ -318,9 +318,8 @@ def test_the_page_shows_the_robot_in_headless_chromium(browser, viewer: Viewer) 
         page.goto(viewer.url)
         page.wait_for_selector("canvas", timeout=20_000)
         # viser's notice of software rendering covers the top left corner: closed, where it shows.
-        notice = page.locator(".mantine-Notification-closeButton").first
         try:
-            notice.click(timeout=3000)
+            page.locator(".mantine-Notification-closeButton").first.click(timeout=3000, force=True)
         except PlaywrightTimeout:
             pass
         with_robot = screenshot(page)
@@ -340,11 +339,12 @@ def test_the_page_shows_the_robot_in_headless_chromium(browser, viewer: Viewer) 
     assert changed.mean() > 0.01, "hiding the robot changes the picture"
     assert (np.abs(again - with_robot).sum(axis=2) > 30).mean() < 0.002, "showing it again restores the picture"
     # The robot is where the camera sees it: near the projection of each link's origin, hiding it changes pixels.
-    poses = viewer.task.robot.link_poses(viewer.timeline.configuration(viewer.timeline.start_time))
-    pixels = projected(np.array([poses[link][:3, 3] for link in viewer._links]))
+    robot = viewer.task.robot
+    poses = robot.link_poses(viewer.timeline.configuration(viewer.timeline.start_time))
+    pixels = projected(np.array([poses[link][:3, 3] for link in robot.link_names if robot.link_geometry(link, "visual")]))
     inside = pixels[(pixels[:, 0] > 5) & (pixels[:, 0] < WIDTH - PANEL_WIDTH) & (pixels[:, 1] > 5) & (pixels[:, 1] < HEIGHT - 5)]
     assert len(inside) > 5, "the camera sees the robot's links"
     near = [changed[int(y) - 4 : int(y) + 5, int(x) - 4 : int(x) + 5].any() for x, y in inside]
     assert np.mean(near) > 0.8, f"hiding the robot changed the pixels at {np.mean(near):.0%} of its links' projections"
-    # Far from the robot (the top-left corner: sky), nothing changed.
-    assert not changed[:40, :40].any()
+    # Far from the robot (the sky at the left edge, below where the notice would be), nothing changed.
+    assert not changed[160:200, :40].any()
