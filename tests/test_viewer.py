@@ -278,21 +278,28 @@ def projected(points: np.ndarray) -> np.ndarray:
     return np.column_stack([0.5 * WIDTH + focal * (relative @ right) / depth, 0.5 * HEIGHT - focal * (relative @ up) / depth])
 
 
-def screenshot(page) -> np.ndarray:
-    """The page as RGB once two screenshots in a row agree (the scene has settled)."""
+def settled_screenshot(page, ready, what: str, keep: Path) -> np.ndarray:
+    """The page as RGB once ``ready(image)`` holds and two screenshots in a row agree (the scene
+    has arrived and settled); else an error naming ``what``, the last picture kept at ``keep``."""
     import io
 
     from PIL import Image
 
     previous = None
-    deadline = time.monotonic() + 20.0
+    deadline = time.monotonic() + 30.0
     while time.monotonic() < deadline:
-        image = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB"), dtype=np.int16)
-        if previous is not None and np.array_equal(image, previous):
+        png = page.screenshot()
+        image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+        if previous is not None and np.array_equal(image, previous) and ready(image):
             return image
         previous = image
-        time.sleep(0.3)
-    raise AssertionError("the page kept changing for 20 s")
+        time.sleep(0.2)
+    keep.write_bytes(png)
+    raise AssertionError(f"within 30 s the page did not settle showing {what}; its last picture: {keep}")
+
+
+def changed_pixels(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.abs(a - b).sum(axis=2) > 30
 
 
 @pytest.fixture(scope="module")
@@ -309,10 +316,23 @@ def browser():
         launched.close()
 
 
-def test_the_page_shows_the_robot_in_headless_chromium(browser, viewer: Viewer) -> None:
+def test_the_page_shows_the_robot_in_headless_chromium(browser, viewer: Viewer, tmp_path: Path) -> None:
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
     viewer.time.value = viewer.time.min
+    robot = viewer.task.robot
+    poses = robot.link_poses(viewer.timeline.configuration(viewer.timeline.start_time))
+    pixels = projected(np.array([poses[link][:3, 3] for link in robot.link_names if robot.link_geometry(link, "visual")]))
+    inside = pixels[(pixels[:, 0] > 5) & (pixels[:, 0] < WIDTH - PANEL_WIDTH) & (pixels[:, 1] > 5) & (pixels[:, 1] < HEIGHT - 5)]
+    assert len(inside) > 5, "the camera sees the robot's links"
+
+    def at_links(mask: np.ndarray) -> float:
+        """The share of the links' projections with a pixel of ``mask`` around them."""
+        return float(np.mean([mask[int(y) - 4 : int(y) + 5, int(x) - 4 : int(x) + 5].any() for x, y in inside]))
+
+    def sky_at_links(image: np.ndarray) -> np.ndarray:
+        return ~changed_pixels(image, np.broadcast_to(image[180, 20], image.shape))
+
     page = browser.new_page(viewport={"width": WIDTH, "height": HEIGHT})
     try:
         page.goto(viewer.url)
@@ -322,29 +342,22 @@ def test_the_page_shows_the_robot_in_headless_chromium(browser, viewer: Viewer) 
             page.locator(".mantine-Notification-closeButton").first.click(timeout=3000, force=True)
         except PlaywrightTimeout:
             pass
-        with_robot = screenshot(page)
+        # The scene has arrived when something other than sky lies at the links' projections.
+        with_robot = settled_screenshot(page, lambda image: at_links(~sky_at_links(image)) > 0.8, "the scene", tmp_path / "scene.png")
         viewer.toggles["robot"].value = False
-        without_robot = screenshot(page)
+        without_robot = settled_screenshot(page, lambda image: changed_pixels(image, with_robot).mean() > 0.01, "the robot hidden", tmp_path / "hidden.png")
         viewer.toggles["robot"].value = True
-        again = screenshot(page)
+        settled_screenshot(page, lambda image: changed_pixels(image, with_robot).mean() < 0.002, "the robot shown again", tmp_path / "again.png")
         if os.environ.get("TWOHANDS_VIEWER_SCREENSHOT"):
             for name in ("handover", "vicinity"):
                 viewer.toggles[name].value = True
             viewer.time.value = viewer.time.min + 0.45 * (viewer.time.max - viewer.time.min)
-            screenshot(page)
+            time.sleep(2.0)
             page.screenshot(path=os.environ["TWOHANDS_VIEWER_SCREENSHOT"])
     finally:
         page.close()
-    changed = np.abs(with_robot - without_robot).sum(axis=2) > 30
-    assert changed.mean() > 0.01, "hiding the robot changes the picture"
-    assert (np.abs(again - with_robot).sum(axis=2) > 30).mean() < 0.002, "showing it again restores the picture"
     # The robot is where the camera sees it: near the projection of each link's origin, hiding it changes pixels.
-    robot = viewer.task.robot
-    poses = robot.link_poses(viewer.timeline.configuration(viewer.timeline.start_time))
-    pixels = projected(np.array([poses[link][:3, 3] for link in robot.link_names if robot.link_geometry(link, "visual")]))
-    inside = pixels[(pixels[:, 0] > 5) & (pixels[:, 0] < WIDTH - PANEL_WIDTH) & (pixels[:, 1] > 5) & (pixels[:, 1] < HEIGHT - 5)]
-    assert len(inside) > 5, "the camera sees the robot's links"
-    near = [changed[int(y) - 4 : int(y) + 5, int(x) - 4 : int(x) + 5].any() for x, y in inside]
-    assert np.mean(near) > 0.8, f"hiding the robot changed the pixels at {np.mean(near):.0%} of its links' projections"
+    changed = changed_pixels(with_robot, without_robot)
+    assert at_links(changed) > 0.8, f"hiding the robot changed the pixels at {at_links(changed):.0%} of its links' projections"
     # Far from the robot (the sky at the left edge, below where the notice would be), nothing changed.
     assert not changed[160:200, :40].any()
