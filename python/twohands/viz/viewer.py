@@ -210,8 +210,7 @@ class Viewer:
         """Puts the robot and the object where the plan has them at ``t``."""
         q = self.timeline.configuration(t) if self.timeline else self.task.robot.full_configuration()
         poses = self.task.robot.link_poses(q)
-        start = self.task.plan.task.start.matrix() if self.task.plan else self.task.scene.start.matrix()
-        object_pose = self.timeline.object_pose(t) if self.timeline else start
+        object_pose = self.timeline.object_pose(t) if self.timeline else self.task.scene.start.matrix()
         with self.server.atomic():
             for link, handle in self._links.items():
                 handle.position, handle.wxyz = poses[link][:3, 3], wxyz(poses[link])
