@@ -100,6 +100,14 @@ def arguments(instances: dict) -> tuple[dict, dict]:
         "plan_task.object_name": "object",
         "plan_task.object_shape": ("sphere", [0.05], None),
         "plan_task.usable": (0, 0),
+        "grasp_set.arm": "left",
+        "grasp_set.object_shape": ("sphere", [0.05], None),
+        "resting_grasps.checker": instances["CollisionChecker"],
+        "resting_grasps.object_name": "object",
+        "resting_grasps.object_shape": ("sphere", [0.03], None),
+        "resting_grasps.pose": np.eye(4).ravel().tolist(),
+        "resting_grasps.arm": "left",
+        "resting_grasps.settings": _core.PlannerSettings(),
         **{f"ReachMap.{m}.arm": "left" for m in ("rejected_samples", "counts", "manipulability", "directions", "reachable_voxels", "reachability_change", "query")},
     }
     return by_name, by_entry

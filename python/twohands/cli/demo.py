@@ -16,12 +16,22 @@ from .plan import OutputOption, plan_and_write
 from .robot import robot_tables
 from .simulate import simulate_and_print
 from .task import print_decision
+from .view import EnvironmentOption, HostOption, PortOption, serve, viewer_settings
 
 SimulateOption = typer.Option(True, "--simulate/--no-simulate", help="End by executing the plan in MuJoCo (needs the sim extra).")
 
 
-def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = SceneOption, output: Path = OutputOption, simulate: bool = SimulateOption) -> None:
-    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart), write plan.json and simulate it."""
+def run_demo(
+    seed: Optional[int] = SceneSeedOption,
+    scene: Optional[Path] = SceneOption,
+    output: Path = OutputOption,
+    simulate: bool = SimulateOption,
+    view: bool = typer.Option(False, "--view", help="Then show the plan in the browser (docs/viewer.md)."),
+    host: str = HostOption,
+    port: Optional[int] = PortOption,
+    environment_map: bool = EnvironmentOption,
+) -> None:
+    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart), write plan.json and simulate it; --view shows it."""
     loaded_scene = load_scene(scene)
     seed = run_seed(loaded_scene, seed)
     robot = loaded_scene.load_robot()
@@ -45,3 +55,6 @@ def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = Scen
             console.print("[yellow]simulation skipped: mujoco is not installed (the sim extra: uv sync --extra sim)[/]")
         else:
             simulate_and_print(result)
+    if view:
+        console.rule("viewer")
+        serve(viewer_settings(host, port, environment_map), result, robot=robot, reach_map=reach_map)
