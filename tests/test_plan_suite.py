@@ -168,7 +168,6 @@ FROM_ABOVE_ONLY = "only grasps from above clear the table with the jaws open, so
 KNOWN_FAILURES: dict[str, str] = {
     "sphere_left_to_right": INFEASIBLE_BUT_FEASIBLE + FROM_ABOVE_ONLY + "16 of 192 left grasps clear the table at the start; at the handover every second-arm grasp collides",
     "can_lying_left_to_right": INFEASIBLE_BUT_FEASIBLE + FROM_ABOVE_ONLY + "6 of 104 left grasps clear the table at the start (all from above)",
-    "box_single_left": INFEASIBLE_BUT_FEASIBLE + "every option rejected: few grasps valid at both ends, and their approach and place lines collide or leave the IK",
     "cluttered_single_left": "planner returns infeasible (the same pick succeeds in cluttered_left_to_right; the goal is 2.5 cm from a clutter box, "
     "so this one is not proven feasible): left approach at the start in collision, no free home path",
 }

@@ -39,6 +39,15 @@ impl GraspRejections {
     }
 }
 
+/// Which of a grasp's collision-free IK solutions it keeps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolutionChoice {
+    /// The one nearest the seed (the arm's home, where its paths start and end): shorter paths.
+    NearestSeed,
+    /// The one of highest manipulability.
+    Manipulability,
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct GraspSampling {
     /// Distinct collision-free IK solutions gathered per grasp before the best is kept.
@@ -57,11 +66,20 @@ pub struct GraspSampling {
     /// Solutions passed over before the grasp counts as colliding: once the self-motion's
     /// distinct postures have been checked, the solver's finer scan offers only their neighbours.
     pub max_skipped_solutions: usize,
+    /// Which of the solutions found a grasp keeps; the grasps are ranked by the kept solution's
+    /// manipulability either way (Algorithm 2).
+    pub solution_choice: SolutionChoice,
 }
 
 impl Default for GraspSampling {
     fn default() -> Self {
-        Self { solutions_per_grasp: 3, max_checked_solutions: 16, min_posture_distance: 0.04, max_skipped_solutions: 128 }
+        Self {
+            solutions_per_grasp: 3,
+            max_checked_solutions: 16,
+            min_posture_distance: 0.04,
+            max_skipped_solutions: 128,
+            solution_choice: SolutionChoice::NearestSeed,
+        }
     }
 }
 
@@ -137,8 +155,12 @@ pub fn sample_grasps(
             }
             continue;
         }
-        let best = found.into_iter().map(|q| (manipulability(chain, &mut kinematics, &q), q)).max_by(|a, b| a.0.total_cmp(&b.0)).expect("found is not empty");
-        out.push(GraspSolution { grasp: grasp.id, q: best.1, manipulability: best.0 });
+        let score = |q: &[f64], kinematics: &mut ChainData| match sampling.solution_choice {
+            SolutionChoice::NearestSeed => -max_joint_difference(q, seed),
+            SolutionChoice::Manipulability => manipulability(chain, kinematics, q),
+        };
+        let best = found.into_iter().map(|q| (score(&q, &mut kinematics), q)).max_by(|a, b| a.0.total_cmp(&b.0)).expect("found is not empty").1;
+        out.push(GraspSolution { grasp: grasp.id, manipulability: manipulability(chain, &mut kinematics, &best), q: best });
     }
     out
 }

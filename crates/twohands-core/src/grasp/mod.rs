@@ -8,5 +8,5 @@ mod feasibility;
 mod sets;
 
 pub use candidate::Grasp;
-pub use feasibility::{intersect_by_goal_manipulability, sample_grasps, GraspPair, GraspRejections, GraspSampling, GraspSolution};
+pub use feasibility::{intersect_by_goal_manipulability, sample_grasps, GraspPair, GraspRejections, GraspSampling, GraspSolution, SolutionChoice};
 pub use sets::{grasp_set, GraspSetSettings};
