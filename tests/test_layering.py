@@ -15,7 +15,7 @@ CORE = ROOT / "crates" / "twohands-core" / "src"
 PYTHON_LAYERS = [
     {"_core", "_arrays", "cache", "poses"},
     {"robot"},
-    {"scene"},
+    {"scene", "robot_init"},
     {"collision"},
     {"reach"},
     {"task", "grasp", "plan", "trajectory"},

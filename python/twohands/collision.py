@@ -80,7 +80,8 @@ class CollisionChecker(_core.CollisionChecker):
     ``check_motions``, ``check_batch``, ``collisions``, ``min_distance``, ...) are the core's own
     methods, which take any array-like ``q`` (converted, or refused naming the field) and use
     :attr:`mode` where a call names none; this class adds what needs Python (mesh files, the
-    cache, scene models, IK seeds)."""
+    cache, scene models, IK seeds). ``srdf`` (default: the robot config's ``srdf``, if any): an
+    SRDF whose disabled collision pairs join the ACM."""
 
     def __new__(
         cls,
@@ -106,6 +107,7 @@ class CollisionChecker(_core.CollisionChecker):
             for geometry in robot.link_geometry(link, "collision"):
                 if geometry.type == "mesh":
                     meshes[geometry.path] = load_mesh(str(geometry.path))
+        srdf = robot.srdf_path if srdf is None else srdf
         disabled = [] if srdf is None else _srdf_pairs(Path(srdf), robot)
         # The robot hash covers the URDF, the config and the mesh files; the SRDF joins the key by content.
         srdf_key = "" if srdf is None else "-srdf" + hashlib.sha256(Path(srdf).read_bytes()).hexdigest()[:16]

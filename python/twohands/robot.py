@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import warnings
 from importlib import resources
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -38,13 +38,90 @@ def ik_settings(settings: IkSettings | None = None, **overrides: Any) -> IkSetti
 SEED_SLACK = 1e-9
 
 
+def shipped_robots() -> list[str]:
+    """Names of the robots shipped with the package (the registry: ``robots/<name>/robot.yaml``)."""
+    folder = Path(str(resources.files("twohands") / "robots"))
+    return sorted(p.name for p in folder.iterdir() if (p / "robot.yaml").is_file())
+
+
 def shipped_robot_dir(name: str = DEFAULT_ROBOT) -> Path:
-    """Folder of a robot shipped with the package (URDF and robot.yaml)."""
+    """Folder of a robot shipped with the package (robot.yaml, and the URDF unless a pip package has it)."""
     folder = Path(str(resources.files("twohands") / "robots" / name))
     if not (folder / "robot.yaml").is_file():
-        available = sorted(p.name for p in folder.parent.iterdir() if (p / "robot.yaml").is_file())
-        raise ValueError(f"robot: no shipped robot named {name!r} (shipped: {', '.join(available)})")
+        raise ValueError(f"robot: no shipped robot named {name!r} (shipped: {', '.join(shipped_robots())})")
     return folder
+
+
+def installed_file(package: str, path: str, field: str, origin: str) -> Path:
+    """The file of pip package ``package`` whose installed path ends with ``path`` (the config's
+    ``{package: ..., path: ...}`` form; ``field`` and ``origin`` name it in errors)."""
+    from importlib import metadata
+
+    try:
+        distribution = metadata.distribution(package)
+    except metadata.PackageNotFoundError:
+        raise _core.RobotConfigError(
+            f"invalid robot config {origin}: {field}.package: the pip package {package!r} is not installed; "
+            f"install it (pip install {package}; the shipped robots need it: pip install 'twohands[robots]')"
+        ) from None
+    wanted = PurePosixPath(path).parts
+    for file in distribution.files or ():
+        if file.parts[-len(wanted) :] == wanted:
+            found = Path(str(distribution.locate_file(file)))
+            if found.is_file():
+                return found
+    raise _core.RobotConfigError(f"invalid robot config {origin}: {field}.path: {path!r} is not a file of {package} {distribution.version}")
+
+
+def config_file(source: object, field: str, config_dir: Path, origin: str) -> Path:
+    """A file the config names: a path (relative to the config's folder) or ``{package, path}``."""
+    if isinstance(source, str):
+        return config_dir / source
+    if isinstance(source, Mapping) and set(source) == {"package", "path"} and all(isinstance(v, str) for v in source.values()):
+        return installed_file(source["package"], source["path"], field, origin)
+    raise _core.RobotConfigError(f"invalid robot config {origin}: {field}: expected a path or {{package: NAME, path: PATH}}, got {source!r}")
+
+
+def srdf_group_states(path: Path) -> dict[str, dict[str, float]]:
+    """The SRDF's named states (``<group_state>``): joint values by state name."""
+    import xml.etree.ElementTree as ElementTree
+
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError as error:
+        raise _core.TwohandsError(f"srdf {path}: not valid XML: {error}") from None
+    # Some SRDFs (example-robot-data's Baxter) write joints as "<robot name>/<joint>".
+    prefix = f"{root.get('name', '')}/"
+    states: dict[str, dict[str, float]] = {}
+    for state in root.iter("group_state"):
+        values = states.setdefault(state.get("name", ""), {})
+        for joint in state.iter("joint"):
+            name = joint.get("name", "")
+            values[name.removeprefix(prefix)] = float(joint.get("value", "nan"))
+    return states
+
+
+def _home_from_state(data: dict, srdf: Path | None, origin: str, arm_joints: Mapping[str, Sequence[str]]) -> dict:
+    """The config with each arm's ``home_state`` replaced by that SRDF state's values of the arm's joints."""
+    states = None
+    resolved = {**data, "arms": {name: dict(arm) for name, arm in data["arms"].items()}}
+    for name, arm in resolved["arms"].items():
+        state = arm.pop("home_state", None)
+        if state is None:
+            continue
+        field = f"arms.{name}.home_state"
+        if srdf is None:
+            raise _core.RobotConfigError(f"invalid robot config {origin}: {field}: names an SRDF state, but the config has no 'srdf'")
+        if "home" in arm:
+            raise _core.RobotConfigError(f"invalid robot config {origin}: {field}: give either 'home' or 'home_state', not both")
+        states = srdf_group_states(srdf) if states is None else states
+        if state not in states:
+            raise _core.RobotConfigError(f"invalid robot config {origin}: {field}: {srdf} has no group_state {state!r} (it has {sorted(states)})")
+        missing = [joint for joint in arm_joints[name] if joint not in states[state]]
+        if missing:
+            raise _core.RobotConfigError(f"invalid robot config {origin}: {field}: state {state!r} gives no value for joints {missing}")
+        arm["home"] = [states[state][joint] for joint in arm_joints[name]]
+    return resolved
 
 
 class Arm:
@@ -213,9 +290,11 @@ class Arm:
 class Robot:
     """A fixed dual-arm robot: a URDF plus a config naming its two arms."""
 
-    def __init__(self, core_robot: _core.Robot, config_path: Path | None = None) -> None:
+    def __init__(self, core_robot: _core.Robot, config_path: Path | None = None, srdf_path: Path | None = None) -> None:
         self._core = core_robot
         self.config_path = config_path
+        #: The config's SRDF (its disabled pairs join the collision model's ACM), or None.
+        self.srdf_path = srdf_path
         self.arms: dict[str, Arm] = {name: Arm(core_robot.arm(name), core_robot) for name in ("left", "right")}
 
     @classmethod
@@ -225,19 +304,26 @@ class Robot:
 
     @classmethod
     def shipped(cls, name: str) -> "Robot":
+        """A robot of the package's registry (:func:`shipped_robots`): ``dual_lwa4d``, ``baxter``, ``pr2``.
+        Baxter and PR2 come from the ``example-robot-data`` pip package (``twohands[robots]``)."""
         folder = shipped_robot_dir(name)
         return cls.from_config(folder / "robot.yaml")
 
+    @staticmethod
+    def registry() -> list[str]:
+        """Names of the shipped robots, for :meth:`shipped` and ``--robot``."""
+        return shipped_robots()
+
     @classmethod
     def from_config(cls, config: str | os.PathLike[str], package_dirs: Sequence[str | os.PathLike[str]] = ()) -> "Robot":
-        """Loads a robot config whose ``urdf`` key points at the URDF (relative to the config)."""
+        """Loads a robot config whose ``urdf`` key names the URDF: a path relative to the config, or
+        ``{package: NAME, path: PATH}``, a file of an installed pip package (docs/robot-config.md)."""
         config_path = Path(config)
-        text = config_path.read_text()
-        data = yaml.safe_load(text)
+        data = yaml.safe_load(config_path.read_text())
         urdf = data.get("urdf") if isinstance(data, dict) else None
         if not urdf:
             raise _core.RobotConfigError(f"invalid robot config {config_path}: urdf: missing; give the URDF path or use Robot.from_urdf")
-        return cls.from_urdf(config_path.parent / urdf, config_path, package_dirs)
+        return cls.from_urdf(config_file(urdf, "urdf", config_path.parent, str(config_path)), config_path, package_dirs)
 
     @classmethod
     def from_urdf(
@@ -246,14 +332,29 @@ class Robot:
         config: str | os.PathLike[str] | Mapping[str, Any],
         package_dirs: Sequence[str | os.PathLike[str]] = (),
     ) -> "Robot":
-        """Loads a URDF with a robot config, given as a YAML file or as a dict."""
+        """Loads a URDF with a robot config, given as a YAML file or as a dict (whose relative paths
+        are taken from the current folder)."""
         if isinstance(config, Mapping):
             text, origin, config_path = yaml.safe_dump(dict(config), sort_keys=False), "<dict>", None
         else:
             config_path = Path(config)
             text, origin = config_path.read_text(), str(config_path)
-        core = _core.Robot.load(str(urdf), text, origin, [str(p) for p in package_dirs])
-        return cls(core, config_path)
+        data = yaml.safe_load(text)
+        srdf = None
+        if isinstance(data, dict) and data.get("srdf") is not None:
+            srdf = config_file(data["srdf"], "srdf", Path(".") if config_path is None else config_path.parent, origin)
+            if not srdf.is_file():
+                raise FileNotFoundError(f"robot config {origin}: srdf: no file {srdf}")
+        dirs = [str(p) for p in package_dirs]
+        arms = data.get("arms") if isinstance(data, dict) else None
+        if isinstance(arms, dict) and any(isinstance(arm, dict) and "home_state" in arm for arm in arms.values()):
+            # The arms' joints come from the model: load it once without the states to learn them.
+            bare = {**data, "arms": {name: {k: v for k, v in arm.items() if k != "home_state"} for name, arm in arms.items()}}
+            first = _core.Robot.load(str(urdf), yaml.safe_dump(bare, sort_keys=False), origin, dirs)
+            joints = {name: first.arm(name).info().joint_names for name in ("left", "right") if name in arms}
+            text = yaml.safe_dump(_home_from_state(data, srdf, origin, joints), sort_keys=False)
+        core = _core.Robot.load(str(urdf), text, origin, dirs)
+        return cls(core, config_path, srdf)
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, arms={list(self.arms)}, urdf={str(self.urdf_path)!r})"

@@ -17,6 +17,8 @@ from .poses import normalized_quaternion, pose_matrix
 from .robot import Robot
 
 DEFAULT_SCENE = "fig1_bottle_to_cart"
+#: The shipped scene each shipped robot is demonstrated on (``twohands demo --robot NAME``).
+ROBOT_SCENES = {"dual_lwa4d": DEFAULT_SCENE, "baxter": "baxter_box_handover", "pr2": "pr2_box_handover"}
 
 
 class SceneError(TwohandsError):
@@ -170,6 +172,17 @@ class Scene(_Strict):
     def default(cls) -> "Scene":
         """The paper's Fig. 1 task: a bottle on a table at the robot's front-left, to a cart at its right."""
         return cls.shipped(DEFAULT_SCENE)
+
+    @classmethod
+    def for_robot(cls, robot: str) -> "Scene":
+        """The shipped scene of a shipped robot (``ROBOT_SCENES``)."""
+        if robot not in ROBOT_SCENES:
+            raise SceneError(f"robot: no shipped scene for robot {robot!r} (scenes exist for {', '.join(sorted(ROBOT_SCENES))})")
+        return cls.shipped(ROBOT_SCENES[robot])
+
+    def with_robot(self, robot: str) -> "Scene":
+        """This scene with the shipped robot ``robot`` in place of its own."""
+        return self.model_copy(update={"robot": RobotSource(shipped=robot)})
 
     @classmethod
     def shipped(cls, name: str) -> "Scene":

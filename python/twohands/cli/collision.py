@@ -12,17 +12,18 @@ from rich.table import Table
 
 from ..collision import CollisionChecker
 from ..plots import write_sphere_model_plot
-from .common import ConfigOption, UrdfOption, console, load_robot
+from .common import ConfigOption, RobotOption, UrdfOption, console, load_robot
 
 
 def report_collision_model(
     config: Optional[Path] = ConfigOption,
     urdf: Optional[Path] = UrdfOption,
+    robot_name: Optional[str] = RobotOption,
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Also write spheres.png, the sphere model at home."),
     srdf: Optional[Path] = typer.Option(None, help="SRDF whose disable_collisions pairs are added to the ACM."),
 ) -> None:
     """Build (or load) the collision model and report its spheres, errors and allowed-collision matrix."""
-    robot = load_robot(config, urdf)
+    robot = load_robot(config, urdf, robot_name)
     start = time.perf_counter()
     checker = CollisionChecker(robot, srdf=srdf)
     table = Table(title=f"Collision model of {robot.name} ({checker.sphere_count} spheres, ready in {time.perf_counter() - start:.2f} s)")

@@ -8,15 +8,17 @@ from typing import Optional
 
 from ..reach import ReachSettings
 from ..task import evaluate_task
-from .common import SceneOption, SceneSeedOption, console, load_map, load_scene, run_seed
+from .common import SceneOption, SceneRobotOption, SceneSeedOption, console, load_map, load_scene, run_seed
 from .plan import OutputOption, plan_and_write
 from .robot import robot_tables
 from .task import print_decision
 
 
-def run_demo(seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = SceneOption, output: Path = OutputOption) -> None:
-    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart) and write plan.json."""
-    loaded_scene = load_scene(scene)
+def run_demo(
+    seed: Optional[int] = SceneSeedOption, scene: Optional[Path] = SceneOption, output: Path = OutputOption, robot_name: Optional[str] = SceneRobotOption
+) -> None:
+    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart), or a shipped robot's scene, and write plan.json."""
+    loaded_scene = load_scene(scene, robot_name)
     seed = run_seed(loaded_scene, seed)
     robot = loaded_scene.load_robot()
     for table in robot_tables(robot, seed):

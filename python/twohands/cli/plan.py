@@ -14,7 +14,7 @@ from ..planner import plan_task
 from ..reach import ReachabilityMap, ReachSettings
 from ..robot import Robot
 from ..scene import Scene
-from .common import SceneSeedOption, console, load_map, run_seed
+from .common import SceneRobotOption, SceneSeedOption, console, load_map, load_scene, run_seed
 
 OutputOption = typer.Option(Path("plan.json"), "--output", "-o", help="Where to write the plan (twohands-plan/1 JSON).")
 
@@ -75,9 +75,10 @@ def plan_command(
     scene: Path = typer.Argument(..., help="Scene file (YAML, docs/scene-format.md)."),
     output: Path = OutputOption,
     seed: Optional[int] = SceneSeedOption,
+    robot_name: Optional[str] = SceneRobotOption,
 ) -> None:
     """Plan a scene's task: one arm or a handover, grasps, collision-free paths and their timing."""
-    loaded = Scene.from_yaml(scene)
+    loaded = load_scene(scene, robot_name)
     result = plan_and_write(loaded, run_seed(loaded, seed), output)
     if not result.feasible:
         raise typer.Exit(1)

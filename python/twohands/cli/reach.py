@@ -14,8 +14,10 @@ from ..reach import ReachabilityMap
 from .common import (
     ConfigOption,
     ResolutionOption,
+    RobotOption,
     SamplesOption,
     SceneOption,
+    SceneRobotOption,
     SceneSeedOption,
     SeedOption,
     UrdfOption,
@@ -34,10 +36,11 @@ def build_map(
     seed: Optional[int] = SeedOption,
     config: Optional[Path] = ConfigOption,
     urdf: Optional[Path] = UrdfOption,
+    robot_name: Optional[str] = RobotOption,
     check_convergence: bool = typer.Option(True, help="Also build with half the samples and report the change."),
 ) -> None:
     """Build the reachability map (and cache it), then summarise it."""
-    robot = load_robot(config, urdf)
+    robot = load_robot(config, urdf, robot_name)
     settings = reach_settings(resolution, samples, run_seed(None, seed))
     reach_map = ReachabilityMap.build(robot, settings, progress=True)
     path = reach_map.save(ReachabilityMap.cache_path(robot, settings))
@@ -66,9 +69,10 @@ def show_map(
     resolution: Optional[float] = ResolutionOption,
     seed: Optional[int] = SceneSeedOption,
     scene: Optional[Path] = SceneOption,
+    robot_name: Optional[str] = SceneRobotOption,
 ) -> None:
     """Write PNG slices and projections of the map, with the robot and the scene drawn in."""
-    loaded_scene = load_scene(scene)
+    loaded_scene = load_scene(scene, robot_name)
     robot = loaded_scene.load_robot()
     reach_map = load_map(robot, reach_settings(resolution, samples, run_seed(loaded_scene, seed)))
     for path in write_reach_plots(reach_map, robot, out, loaded_scene):

@@ -1,4 +1,4 @@
-"""``twohands robot``: a summary of the loaded robot."""
+"""``twohands robot``: a summary of the loaded robot; ``twohands robot init``: a proposed config from a URDF."""
 
 from __future__ import annotations
 
@@ -6,10 +6,12 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
+import typer
 from rich.table import Table
 
 from ..robot import Arm, Robot
-from .common import ConfigOption, SeedOption, UrdfOption, console, load_robot, run_seed
+from ..robot_init import propose_config
+from .common import ConfigOption, RobotOption, SeedOption, UrdfOption, console, load_robot, run_seed
 
 #: Random configurations per arm behind the reach column.
 REACH_SAMPLES = 20_000
@@ -57,9 +59,31 @@ def robot_tables(robot: Robot, seed: int) -> list[Table]:
     return tables
 
 
-def show_robot(config: Optional[Path] = ConfigOption, urdf: Optional[Path] = UrdfOption, seed: Optional[int] = SeedOption) -> None:
-    """Print a summary of the loaded robot: arms, joints, limits and reach."""
-    loaded = load_robot(config, urdf)
+def show_robot(
+    context: typer.Context,
+    config: Optional[Path] = ConfigOption,
+    urdf: Optional[Path] = UrdfOption,
+    robot: Optional[str] = RobotOption,
+    seed: Optional[int] = SeedOption,
+) -> None:
+    """Print a summary of the loaded robot: arms, joints, limits and reach (or run a subcommand: init)."""
+    if context.invoked_subcommand is not None:
+        return
+    loaded = load_robot(config, urdf, robot)
     for table in robot_tables(loaded, run_seed(None, seed)):
         console.print(table)
     console.print(f"robot hash {loaded.hash[:16]}…  ({len(loaded.link_names)} links, {len(loaded.joint_names)} movable joints)")
+
+
+def init_config(
+    urdf: Path = typer.Argument(..., help="The robot's URDF.", exists=True, dir_okay=False),
+    srdf: Optional[Path] = typer.Option(None, "--srdf", help="Its SRDF (MoveIt's): arm groups, end effectors, disabled pairs, named states.", exists=True, dir_okay=False),
+    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Write the config here (default: print it)."),
+) -> None:
+    """Propose a robot config for a URDF: the two arm chains, their TCPs, grippers and finger joints, commented where unsure."""
+    text = propose_config(urdf, srdf, output)
+    if output is None:
+        typer.echo(text, nl=False)
+        return
+    output.write_text(text)
+    console.print(f"config written to [bold]{output}[/]; check the lines marked GUESS, CHECK and NEEDED, then: twohands robot --config {output}")

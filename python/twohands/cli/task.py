@@ -11,7 +11,7 @@ from rich.table import Table
 
 from ..poses import parse_pose
 from ..task import HandoverSettings, TaskDecision, evaluate_task
-from .common import ResolutionOption, SamplesOption, SceneOption, SceneSeedOption, console, load_map, load_scene, reach_settings, run_seed
+from .common import ResolutionOption, SamplesOption, SceneOption, SceneRobotOption, SceneSeedOption, console, load_map, load_scene, reach_settings, run_seed
 
 
 def print_decision(decision: TaskDecision, top: int) -> None:
@@ -42,6 +42,7 @@ def evaluate(
     start: Optional[str] = typer.Option(None, help="Start pose x,y,z[,qx,qy,qz,qw]; default: the scene's."),
     goal: Optional[str] = typer.Option(None, help="Goal pose x,y,z[,qx,qy,qz,qw]; default: the scene's."),
     scene: Optional[Path] = SceneOption,
+    robot_name: Optional[str] = SceneRobotOption,
     criterion: str = typer.Option("average", help="Handover ranking: average (the paper's), max_min, product or midpoint."),
     vicinity: float = typer.Option(3.0, help="Candidates within this many voxels of the start–goal segment (widened when none)."),
     top: int = typer.Option(5, help="Handover candidates to show."),
@@ -51,7 +52,7 @@ def evaluate(
     seed: Optional[int] = SceneSeedOption,
 ) -> None:
     """Decide one arm, a handover or infeasible for a start and goal pose, and rank handover poses."""
-    loaded_scene = load_scene(scene)
+    loaded_scene = load_scene(scene, robot_name)
     robot = loaded_scene.load_robot()
     try:
         start_pose = loaded_scene.start.matrix() if start is None else parse_pose(start, "--start")

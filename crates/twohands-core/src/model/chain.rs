@@ -57,7 +57,7 @@ impl ArmChain {
         let root_path = model.joint_path(model.root_link, base).expect("every link is below the root");
         let mut base_pose = Frame::IDENTITY;
         for &ji in &root_path {
-            let value = model.joints[ji].q_index.map_or(0.0, |i| fixed_configuration[i]);
+            let value = model.joint_value(ji, fixed_configuration);
             base_pose = base_pose.compose(&model.joints[ji].origin).compose(&model.joint_motion(ji, value));
         }
         let mut chain = ArmChain {

@@ -12,13 +12,34 @@ use crate::{Error, Result};
 pub struct RobotConfig {
     #[serde(default)]
     pub name: Option<String>,
-    /// URDF path relative to the config file, used when no URDF is given explicitly.
+    /// The URDF, used when no URDF is given explicitly.
     #[serde(default)]
-    pub urdf: Option<String>,
+    pub urdf: Option<FileSource>,
+    /// An SRDF whose disabled collision pairs join the allowed-collision matrix.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub srdf: Option<FileSource>,
     pub arms: BTreeMap<String, ArmConfig>,
     /// Positions of joints that belong to neither arm (a torso lift, a head), default 0.
     #[serde(default)]
     pub fixed_joints: BTreeMap<String, f64>,
+}
+
+/// A file a config names: a path relative to the config file, or a file that a pip package
+/// installs (found by the Python package, which reads the installed distribution's file list).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum FileSource {
+    Path(String),
+    Package(PackageFile),
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PackageFile {
+    /// The distribution's name, as pip installs it (`example-robot-data`).
+    pub package: String,
+    /// The end of the installed file's path (`robots/baxter_description/urdf/baxter.urdf`).
+    pub path: String,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]

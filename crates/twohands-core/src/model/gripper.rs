@@ -66,7 +66,7 @@ fn palm_depth_from_geometry(model: &Model, arm: &GripperOfArm) -> Option<f64> {
     let moved_by_finger = |link: usize| {
         let mut current = link;
         while let Some(joint) = model.links[current].parent_joint {
-            if finger_joints.contains(&joint) {
+            if finger_joints.contains(&joint) || model.joints[joint].mimic.is_some_and(|m| finger_joints.contains(&m.joint)) {
                 return true;
             }
             current = model.joints[joint].parent_link;
@@ -145,8 +145,15 @@ pub(super) fn build_gripper(
             return Err(config_error(format!("{field}.max_opening"), format!("must be positive and finite, got {width}")))
         }
         Some(width) => Some(width),
-        // Prismatic fingers open by their strokes; revolute ones need the config's value.
-        None if finger_joints.iter().all(|&j| model.joints[j].kind == JointKind::Prismatic) => Some(closed.iter().zip(&open).map(|(c, o)| (o - c).abs()).sum()),
+        // Prismatic fingers open by their strokes (a prismatic joint that mimics one adds its
+        // stroke times its multiplier); revolute ones need the config's value.
+        None if finger_joints.iter().all(|&j| model.joints[j].kind == JointKind::Prismatic) => {
+            let followers = |leader: usize| -> f64 {
+                let mimics = model.joints.iter().filter_map(|j| j.mimic.filter(|m| m.joint == leader && j.kind == JointKind::Prismatic));
+                mimics.map(|m| m.multiplier.abs()).sum()
+            };
+            Some(closed.iter().zip(&open).zip(finger_joints).map(|((c, o), &j)| (o - c).abs() * (1.0 + followers(j))).sum())
+        }
         None => None,
     };
     let palm_depth = match config.palm_depth {

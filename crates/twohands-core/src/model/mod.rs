@@ -10,9 +10,9 @@ mod robot;
 mod tree;
 
 pub use chain::{ArmChain, ChainJoint, ChainLink};
-pub use config::{ArmConfig, GripperConfig, PoseConfig, RobotConfig};
+pub use config::{ArmConfig, FileSource, GripperConfig, PackageFile, PoseConfig, RobotConfig};
 pub use geometry::{check_mesh_scale, Geometry, PackageResolver, Shape};
 pub use gripper::Gripper;
 pub use layout::{ArmId, DualLayout};
 pub use robot::{Arm, Robot, ARM_NAMES};
-pub use tree::{Joint, JointKind, Limits, Link, Model};
+pub use tree::{Joint, JointKind, Limits, Link, Mimic, Model};

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use sha2::{Digest, Sha256};
 
-use super::config::{ArmConfig, RobotConfig};
+use super::config::{ArmConfig, FileSource, RobotConfig};
 use super::gripper::{build_gripper, Gripper, GripperOfArm};
 use super::layout::{ArmId, DualLayout};
 use super::tree::{JointKind, Model};
@@ -74,7 +74,11 @@ impl Robot {
         let config = RobotConfig::from_yaml(&config_text, &origin)?;
         let urdf_path = match (urdf, &config.urdf) {
             (Some(p), _) => p.to_path_buf(),
-            (None, Some(relative)) => config_path.parent().unwrap_or(Path::new(".")).join(relative),
+            (None, Some(FileSource::Path(relative))) => config_path.parent().unwrap_or(Path::new(".")).join(relative),
+            (None, Some(FileSource::Package(file))) => {
+                let message = format!("names a file of the pip package '{}'; load the robot through Python (twohands.Robot.from_config), which finds it, or give the URDF path", file.package);
+                return Err(Error::Config { origin, field: "urdf".into(), message });
+            }
             (None, None) => return Err(Error::Config { origin, field: "urdf".into(), message: "no URDF given and the config has no 'urdf' key".into() }),
         };
         Self::from_urdf_file_and_config(&urdf_path, config, &origin, package_dirs)
@@ -99,8 +103,10 @@ impl Robot {
             let field = format!("fixed_joints.{name}");
             let joint = model.joint_id(name).ok_or_else(|| config_error(field.clone(), format!("joint '{name}' is not in the URDF")))?;
             let j = &model.joints[joint];
-            let q_index =
-                j.q_index.ok_or_else(|| config_error(field.clone(), format!("joint '{name}' is fixed in the URDF; only movable joints take a value")))?;
+            let q_index = j.q_index.ok_or_else(|| match j.mimic {
+                Some(m) => config_error(field.clone(), format!("joint '{name}' mimics '{}' in the URDF, so it follows that joint's value", model.joints[m.joint].name)),
+                None => config_error(field.clone(), format!("joint '{name}' is fixed in the URDF; only movable joints take a value")),
+            })?;
             if !value.is_finite() || *value < j.limits.lower || *value > j.limits.upper {
                 return Err(config_error(field, format!("{value} is outside the joint's limits [{}, {}]", j.limits.lower, j.limits.upper)));
             }
@@ -184,6 +190,13 @@ fn build_arm(model: &Model, name: &str, config: &ArmConfig, fixed_configuration:
         (None, None) => return Err(config_error(field("tcp_link"), "missing: give 'tcp_link', or 'tip_link' with 'tcp_offset'".into())),
     };
     let tip = find_link(tip_field, &tip_name)?;
+    let path = model.joint_path(base, tip).unwrap_or_default();
+    if let Some(&mimic) = path.iter().find(|&&j| model.joints[j].mimic.is_some()) {
+        return Err(config_error(
+            field(tip_field),
+            format!("the chain from '{}' to '{tip_name}' holds joint '{}', which mimics another joint; an arm joint must be actuated", config.base_link, model.joints[mimic].name),
+        ));
+    }
     let chain = ArmChain::new(model, base, tip, tcp_offset, fixed_configuration).ok_or_else(|| {
         config_error(
             field(tip_field),
@@ -233,6 +246,10 @@ fn build_arm(model: &Model, name: &str, config: &ArmConfig, fixed_configuration:
                     f,
                     format!("joint '{joint_name}' is {}, a finger joint must be prismatic or revolute", model.joints[joint].kind.name()),
                 ));
+            }
+            if let Some(m) = model.joints[joint].mimic {
+                let leader = &model.joints[m.joint].name;
+                return Err(config_error(f, format!("joint '{joint_name}' mimics '{leader}' in the URDF: name '{leader}' only (the joints that mimic it follow)")));
             }
             finger_joints.push(joint);
         }

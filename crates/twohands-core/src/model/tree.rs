@@ -40,6 +40,15 @@ pub struct Limits {
     pub effort: f64,
 }
 
+/// A joint that follows another: value = multiplier · (the other's value) + offset (URDF `<mimic>`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mimic {
+    /// Model index of the joint it follows, which is itself a configuration variable.
+    pub joint: usize,
+    pub multiplier: f64,
+    pub offset: f64,
+}
+
 #[derive(Clone, Debug)]
 pub struct Joint {
     pub name: String,
@@ -51,8 +60,10 @@ pub struct Joint {
     /// Unit axis in the joint frame.
     pub axis: Vector3<f64>,
     pub limits: Limits,
-    /// Index in the full configuration vector, for movable joints.
+    /// Index in the full configuration vector, for movable joints that mimic none.
     pub q_index: Option<usize>,
+    /// Set for a movable joint that follows another; such a joint has no `q_index`.
+    pub mimic: Option<Mimic>,
 }
 
 #[derive(Clone, Debug)]
@@ -72,7 +83,7 @@ pub struct Model {
     pub links: Vec<Link>,
     pub joints: Vec<Joint>,
     pub root_link: usize,
-    /// Movable joints, in configuration-vector order.
+    /// Movable joints that mimic none (the configuration variables), in configuration-vector order.
     pub movable_joints: Vec<usize>,
     pub urdf_path: Option<PathBuf>,
     link_index: HashMap<String, usize>,
@@ -117,6 +128,8 @@ impl Model {
 
         // Joints in file order first; sorted topologically below.
         let mut joints = Vec::with_capacity(parsed.joints.len());
+        // (leader name, multiplier, offset) per joint, resolved to indices once the joints are sorted.
+        let mut mimic_of: HashMap<String, (String, f64, f64)> = HashMap::new();
         let mut seen_joint_names = HashMap::new();
         for j in &parsed.joints {
             if seen_joint_names.insert(j.name.clone(), ()).is_some() {
@@ -182,6 +195,14 @@ impl Model {
                     j.child.link, previous.name, j.name
                 )));
             }
+            if let (Some(m), true) = (&j.mimic, kind.is_movable()) {
+                let multiplier = m.multiplier.unwrap_or(1.0);
+                let offset = m.offset.unwrap_or(0.0);
+                if !(multiplier.is_finite() && offset.is_finite()) {
+                    return Err(urdf_error(format!("{}: multiplier and offset must be finite, got {multiplier} and {offset}", field("mimic"))));
+                }
+                mimic_of.insert(j.name.clone(), (m.joint.clone(), multiplier, offset));
+            }
             links[child_link].parent_joint = Some(joints.len());
             joints.push(Joint {
                 name: j.name.clone(),
@@ -192,6 +213,7 @@ impl Model {
                 axis,
                 limits,
                 q_index: None,
+                mimic: None,
             });
         }
 
@@ -234,14 +256,27 @@ impl Model {
         for link in &mut links {
             link.parent_joint = link.parent_joint.map(|old| new_index[old]);
         }
+        let joint_index: HashMap<String, usize> = sorted.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
+        for joint in sorted.iter_mut() {
+            let Some((leader, multiplier, offset)) = mimic_of.get(&joint.name) else { continue };
+            let field = format!("joint '{}' mimic", joint.name);
+            let &leader_index = joint_index.get(leader).ok_or_else(|| urdf_error(format!("{field}: joint '{leader}' is not defined")))?;
+            let leader_joint = &joints[order[leader_index]];
+            if !leader_joint.kind.is_movable() {
+                return Err(urdf_error(format!("{field}: joint '{leader}' is fixed, so there is nothing to follow")));
+            }
+            if let Some((next, _, _)) = mimic_of.get(leader) {
+                return Err(urdf_error(format!("{field}: joint '{leader}' mimics '{next}' in turn; name '{next}' (with the product of the multipliers)")));
+            }
+            joint.mimic = Some(Mimic { joint: leader_index, multiplier: *multiplier, offset: *offset });
+        }
         let mut movable_joints = Vec::new();
         for (ji, joint) in sorted.iter_mut().enumerate() {
-            if joint.kind.is_movable() {
+            if joint.kind.is_movable() && joint.mimic.is_none() {
                 joint.q_index = Some(movable_joints.len());
                 movable_joints.push(ji);
             }
         }
-        let joint_index = sorted.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
         Ok(Model { name: parsed.name, links, joints: sorted, root_link, movable_joints, urdf_path: None, link_index, joint_index })
     }
 
@@ -270,6 +305,17 @@ impl Model {
         Some(path)
     }
 
+    /// The value of joint `joint` in the full configuration `q`: its own entry, the mimic rule
+    /// applied to the joint it follows, or 0 for a fixed joint.
+    pub fn joint_value(&self, joint: usize, q: &[f64]) -> f64 {
+        let j = &self.joints[joint];
+        match (j.q_index, j.mimic) {
+            (Some(index), _) => q[index],
+            (None, Some(m)) => m.multiplier * self.joints[m.joint].q_index.map_or(0.0, |i| q[i]) + m.offset,
+            (None, None) => 0.0,
+        }
+    }
+
     /// The motion of a joint at position `q`, as a transform in the joint frame.
     pub fn joint_motion(&self, joint: usize, q: f64) -> Frame {
         let j = &self.joints[joint];
@@ -292,7 +338,7 @@ impl Model {
         out.clear();
         out.resize(self.links.len(), Frame::IDENTITY);
         for (ji, j) in self.joints.iter().enumerate() {
-            let value = j.q_index.map_or(0.0, |i| q[i]);
+            let value = self.joint_value(ji, q);
             out[j.child_link] = out[j.parent_link].compose(&j.origin).compose(&self.joint_motion(ji, value));
         }
         Ok(())

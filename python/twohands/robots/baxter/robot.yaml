@@ -1,0 +1,25 @@
+# Rethink Robotics Baxter, from the example-robot-data pip package (URDF, SRDF and meshes).
+# Its 7-DOF arms have offsets at the shoulder and the elbow (not SRS): IK is numeric.
+name: baxter
+urdf: {package: example-robot-data, path: robots/baxter_description/urdf/baxter.urdf}
+# Its disabled collision pairs join the ACM (this SRDF lists none; the named state is all zeros).
+srdf: {package: example-robot-data, path: robots/baxter_description/srdf/baxter_manipulation.srdf}
+arms:
+  left:
+    base_link: left_arm_mount
+    tcp_link: left_gripper            # the URDF's endpoint frame: z along the fingers, y across the jaws
+    gripper:
+      links: [left_gripper_base_link, l_gripper_l_finger, l_gripper_l_finger_tip, l_gripper_r_finger, l_gripper_r_finger_tip]
+      # l_gripper_r_finger_joint mimics this joint (multiplier -1): the jaws open by twice its stroke.
+      finger_joints: [l_gripper_l_finger_joint]
+    # Elbows bent, hands in front of the torso, pointing down.
+    home: [0.6, -0.55, -0.3, 1.5, 0.2, 0.6, 0.0]
+  right:
+    base_link: right_arm_mount
+    tcp_link: right_gripper
+    gripper:
+      links: [right_gripper_base_link, r_gripper_l_finger, r_gripper_l_finger_tip, r_gripper_r_finger, r_gripper_r_finger_tip]
+      finger_joints: [r_gripper_l_finger_joint]
+    home: [-0.6, -0.55, 0.3, 1.5, -0.2, 0.6, 0.0]
+fixed_joints:
+  head_pan: 0.0
