@@ -11,9 +11,23 @@ import yaml
 import twohands
 
 
+def urdf_mimics(urdf: Path) -> dict[str, tuple[str, float, float]]:
+    """The URDF's mimic joints, read apart from twohands: joint -> (joint it follows, multiplier, offset)."""
+    import xml.etree.ElementTree as ElementTree
+
+    mimics = {}
+    for joint in ElementTree.parse(urdf).getroot().findall("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None and joint.get("type") != "fixed":
+            mimics[joint.get("name")] = (mimic.get("joint"), float(mimic.get("multiplier", 1.0)), float(mimic.get("offset", 0.0)))
+    return mimics
+
+
 class PinocchioConfiguration:
     """twohands' dual configuration (left arm, then right arm) as a Pinocchio q of `model` (built from
-    the robot's URDF); the other joints stay at twohands' fixed configuration (fingers, head)."""
+    the robot's URDF); the other joints stay at twohands' fixed configuration (fingers, head), and
+    mimic joints (ordinary joints to Pinocchio) follow the URDF's rule. Continuous joints are
+    (cos, sin) pairs in Pinocchio."""
 
     def __init__(self, robot: twohands.Robot, model) -> None:
         import numpy as np
@@ -23,17 +37,29 @@ class PinocchioConfiguration:
         self.left, self.right = robot.arms["left"].model_q_indices, robot.arms["right"].model_q_indices
         self.split = robot.arms["left"].dof
         joints = [model.joints[model.getJointId(name)] for name in robot.joint_names]
-        assert all(joint.nq == 1 for joint in joints), "continuous joints would need (cos, sin)"
         self.q_index = np.array([joint.idx_q for joint in joints])
+        self.continuous = np.array([joint.nq == 2 for joint in joints])
+        position = {name: i for i, name in enumerate(robot.joint_names)}
+        self.mimics = [
+            (model.joints[model.getJointId(name)].idx_q, position[leader], multiplier, offset)
+            for name, (leader, multiplier, offset) in urdf_mimics(robot.urdf_path).items()
+            if model.existJointName(name)
+        ]
 
     def __call__(self, dual_q):
+        import numpy as np
         import pinocchio as pin
 
         full = self.base.copy()
         full[self.left] = dual_q[: self.split]
         full[self.right] = dual_q[self.split :]
         q = pin.neutral(self.model)
-        q[self.q_index] = full
+        plain = ~self.continuous
+        q[self.q_index[plain]] = full[plain]
+        q[self.q_index[self.continuous]] = np.cos(full[self.continuous])
+        q[self.q_index[self.continuous] + 1] = np.sin(full[self.continuous])
+        for index, leader, multiplier, offset in self.mimics:
+            q[index] = multiplier * full[leader] + offset
         return q
 
 
@@ -58,8 +84,8 @@ BAXTER_CONFIG = {
             "base_link": "left_arm_mount",
             "tip_link": "left_hand_link",
             "tcp_offset": {"xyz": [0.0, 0.01, 0.12], "rpy": [0.1, -0.2, 0.3]},
-            "gripper": {"links": ["left_gripper_base_link", "l_gripper_l_finger", "l_gripper_r_finger"],
-                        "finger_joints": ["l_gripper_l_finger_joint", "l_gripper_r_finger_joint"]},
+            # l_gripper_r_finger_joint mimics the left finger joint.
+            "gripper": {"links": ["left_gripper_base_link", "l_gripper_l_finger", "l_gripper_r_finger"], "finger_joints": ["l_gripper_l_finger_joint"]},
         },
         "right": {"base_link": "right_arm_mount", "tcp_link": "right_gripper"},
     },
@@ -100,3 +126,24 @@ def isolated_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def default_map(default_robot: twohands.Robot) -> twohands.ReachabilityMap:
     """The default map (default settings), as the CLI and the demo use it."""
     return twohands.ReachabilityMap.for_robot(default_robot, twohands.ReachSettings(), progress=False)
+
+
+#: Every robot of the package's registry; the robot-level checks run once per robot.
+SHIPPED_ROBOTS = twohands.Robot.registry()
+
+
+@pytest.fixture(scope="session")
+def shipped_robots() -> dict[str, twohands.Robot]:
+    """The registry's robots, each loaded once per session."""
+    return {name: twohands.Robot.shipped(name) for name in SHIPPED_ROBOTS}
+
+
+def robot_from(request: pytest.FixtureRequest, key: str) -> twohands.Robot:
+    """A robot by test key: "shipped:NAME" for a registry robot, else a fixture's name."""
+    if key.startswith("shipped:"):
+        return request.getfixturevalue("shipped_robots")[key.removeprefix("shipped:")]
+    return request.getfixturevalue(key)
+
+
+#: The keys of robot_from: the test-made Baxter (a tip link with an offset on one side), then the registry.
+ROBOT_KEYS = ["baxter"] + [f"shipped:{name}" for name in SHIPPED_ROBOTS]

@@ -7,6 +7,8 @@ import pytest
 
 import twohands
 
+from conftest import SHIPPED_ROBOTS
+
 POSITION_TOLERANCE = 1e-6  # acceptance bounds of issue 4; the solvers reach ~1e-9 or better
 ORIENTATION_TOLERANCE = 1e-5
 
@@ -57,6 +59,21 @@ def test_numeric_round_trip_baxter(baxter: twohands.Robot, side: str) -> None:
     solutions, success = arm.ik_batch(targets)  # "auto" is numeric on Baxter
     assert success.mean() >= 0.99, success.mean()
     check_round_trip(arm, targets, solutions, success)
+
+
+#: Round trips per arm of each shipped robot (numeric IK on Baxter and PR2: their arms are not SRS).
+SHIPPED_ROUND_TRIPS = 1_000
+
+
+@pytest.mark.parametrize("name", SHIPPED_ROBOTS)
+def test_round_trips_on_every_shipped_robot(shipped_robots: dict[str, twohands.Robot], name: str) -> None:
+    """IK reaches >= 99% of poses the arm reaches (FK of uniform samples), from home, on each arm."""
+    for arm in shipped_robots[name].arms.values():
+        targets = arm.fk_batch(arm.random_configurations(SHIPPED_ROUND_TRIPS, seed=15))
+        solutions, success = arm.ik_batch(targets)
+        print(f"\n{name} {arm.name} ({'/'.join(arm.ik_solvers)}): {success.mean():.1%} of {len(targets)} round trips")
+        assert success.mean() >= 0.99, f"{name} {arm.name}: {success.mean():.2%}"
+        check_round_trip(arm, targets, solutions, success)
 
 
 def test_solutions_checked_by_pinocchio(default_robot: twohands.Robot, baxter: twohands.Robot) -> None:

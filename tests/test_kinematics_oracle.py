@@ -1,4 +1,4 @@
-"""FK, Jacobian and manipulability against Pinocchio, on the default robot and on Baxter."""
+"""FK, Jacobian and manipulability against Pinocchio, on every shipped robot and on a Baxter config made here."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import pinocchio as pin
 import pytest
 
 import twohands
+
+from conftest import ROBOT_KEYS, PinocchioConfiguration, robot_from
 
 SAMPLES = 1000
 TOLERANCE = 1e-9
@@ -57,14 +59,10 @@ class PinocchioArm:
         return pose, jacobian, manipulability
 
 
-def robots(request: pytest.FixtureRequest, name: str) -> twohands.Robot:
-    return request.getfixturevalue(name)
-
-
-@pytest.mark.parametrize("robot_fixture", ["default_robot", "baxter"])
+@pytest.mark.parametrize("robot_fixture", ROBOT_KEYS)
 @pytest.mark.parametrize("arm_name", ["left", "right"])
 def test_batched_kinematics_match_pinocchio(request: pytest.FixtureRequest, robot_fixture: str, arm_name: str) -> None:
-    robot = robots(request, robot_fixture)
+    robot = robot_from(request, robot_fixture)
     arm = robot.arms[arm_name]
     oracle = PinocchioArm(robot, arm)
     configurations = arm.random_configurations(SAMPLES, seed=7)
@@ -81,9 +79,9 @@ def test_batched_kinematics_match_pinocchio(request: pytest.FixtureRequest, robo
     assert manipulability.max() > 0.01
 
 
-@pytest.mark.parametrize("robot_fixture", ["default_robot", "baxter"])
+@pytest.mark.parametrize("robot_fixture", ROBOT_KEYS)
 def test_single_calls_match_pinocchio(request: pytest.FixtureRequest, robot_fixture: str) -> None:
-    robot = robots(request, robot_fixture)
+    robot = robot_from(request, robot_fixture)
     for arm in robot.arms.values():
         oracle = PinocchioArm(robot, arm)
         for q in arm.random_configurations(50, seed=3):
@@ -93,20 +91,19 @@ def test_single_calls_match_pinocchio(request: pytest.FixtureRequest, robot_fixt
             assert abs(arm.manipulability(q) - value) < TOLERANCE
 
 
-@pytest.mark.parametrize("robot_fixture", ["default_robot", "baxter"])
+@pytest.mark.parametrize("robot_fixture", ROBOT_KEYS)
 def test_every_link_pose_matches_pinocchio(request: pytest.FixtureRequest, robot_fixture: str) -> None:
-    robot = robots(request, robot_fixture)
+    robot = robot_from(request, robot_fixture)
     model = pin.buildModelFromUrdf(str(robot.urdf_path))
     data = model.createData()
+    # Mimic joints (Baxter's and PR2's fingers) are ordinary joints to Pinocchio: it sets them by the URDF's rule.
+    pinocchio_q = PinocchioConfiguration(robot, model)
+    left, right = robot.arms["left"], robot.arms["right"]
     rng = np.random.default_rng(11)
     for _ in range(20):
-        q_full = robot.fixed_configuration.copy()
-        for arm in robot.arms.values():
-            q_full[arm.model_q_indices] = arm.random_configurations(1, int(rng.integers(1 << 30)))[0]
-        q = pin.neutral(model)
-        for name, value in zip(robot.joint_names, q_full):
-            q[model.joints[model.getJointId(name)].idx_q] = value
-        pin.framesForwardKinematics(model, data, q)
+        dual_q = np.concatenate([arm.random_configurations(1, int(rng.integers(1 << 30)))[0] for arm in (left, right)])
+        q_full = robot.full_configuration(dual_q[: left.dof], dual_q[left.dof :])
+        pin.framesForwardKinematics(model, data, pinocchio_q(dual_q))
         poses = robot.link_poses(q_full)
         assert len(poses) == len(robot.link_names)
         for link, pose in poses.items():

@@ -12,7 +12,6 @@ comment says so and why (docs/robot-config.md).
 from __future__ import annotations
 
 import math
-import os
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -241,7 +240,7 @@ def propose_arm(tree: UrdfTree, joints: list[str], fingers: set[str], srdf: Opti
         tcp = ranked[0] if ranked and any(hint in ranked[0].lower() for hint in TCP_HINTS) else tip
         if tcp == tip:
             notes["tcp"] = "no tool frame found below the arm: the TCP is the last arm link; give tip_link with a tcp_offset to the point between the fingertips"
-        else:
+        elif "tcp" not in tcp.lower() and len(ranked) > 1:
             notes["tcp"] = f"guessed from its name among {ranked}"
     # The approach: from the TCP's parent side toward the fingertips, in the TCP frame.
     rotation = None
@@ -330,7 +329,9 @@ def propose_config(urdf: Path, srdf_path: Optional[Path] = None, output: Optiona
     base = (output.parent if output is not None else Path(".")).resolve()
 
     def relative(path: Path) -> str:
-        return os.path.relpath(path.resolve(), base)
+        """Relative to the config's folder when below it, else absolute."""
+        resolved = path.resolve()
+        return str(resolved.relative_to(base)) if resolved.is_relative_to(base) else str(resolved)
 
     lines = [
         f"# Proposed by `twohands robot init` from {urdf.name}" + (f" and {srdf_path.name}" if srdf_path else "") + ": read it, then edit (docs/robot-config.md).",

@@ -2,7 +2,7 @@
 # Its 7-DOF arms have offsets at the shoulder and the elbow (not SRS): IK is numeric.
 name: baxter
 urdf: {package: example-robot-data, path: robots/baxter_description/urdf/baxter.urdf}
-# Its disabled collision pairs join the ACM (this SRDF lists none; the named state is all zeros).
+# MoveIt's disabled collision pairs (398: adjacent, never and always colliding links) join the ACM.
 srdf: {package: example-robot-data, path: robots/baxter_description/srdf/baxter_manipulation.srdf}
 arms:
   left:
