@@ -250,3 +250,61 @@ fn gripper_config_errors_name_the_field() {
         assert!(error.contains(field), "{field}: {error}");
     }
 }
+
+/// The small robot with a two-finger gripper on the left arm: finger_b mimics finger_a (× −2, + 0.01).
+fn small_robot_with_mimic_gripper(config_extra: &str) -> twohands_core::Result<Robot> {
+    let gripper = r#"
+  <link name="finger_a"/><link name="finger_b"/>
+  <joint name="finger_a_joint" type="prismatic"><parent link="left_tool"/><child link="finger_a"/><origin xyz="0 0.01 0.05"/><axis xyz="0 1 0"/><limit lower="0" upper="0.02" velocity="1" effort="1"/></joint>
+  <joint name="finger_b_joint" type="prismatic"><parent link="left_tool"/><child link="finger_b"/><origin xyz="0 -0.01 0.05"/><axis xyz="0 1 0"/><limit lower="-0.05" upper="0" velocity="1" effort="1"/><mimic joint="finger_a_joint" multiplier="-2" offset="0.01"/></joint>
+</robot>"#;
+    let urdf = common::SMALL_ROBOT.replace("</robot>", gripper);
+    let model = Model::from_urdf_str(&urdf, None, &[], "mimic.urdf")?;
+    let config = format!(
+        "arms:\n  left: {{base_link: left_base, tcp_link: left_tool, gripper: {{links: [finger_a, finger_b], {config_extra}}}}}\n  right: {{base_link: right_base, tcp_link: right_tool}}\n"
+    );
+    Robot::new(model, &urdf, RobotConfig::from_yaml(&config, "mimic.yaml")?, "mimic.yaml")
+}
+
+#[test]
+fn mimic_joints_follow_their_joint_and_are_no_configuration_variable() {
+    let robot = small_robot_with_mimic_gripper("finger_joints: [finger_a_joint]").unwrap();
+    let model = &robot.model;
+    let names: Vec<&str> = model.movable_joints.iter().map(|&j| model.joints[j].name.as_str()).collect();
+    assert!(names.contains(&"finger_a_joint") && !names.contains(&"finger_b_joint"), "{names:?}");
+    let a = model.joint_id("finger_a_joint").unwrap();
+    let b = model.joint_id("finger_b_joint").unwrap();
+    let mut frames = Vec::new();
+    let mut q = robot.fixed_configuration.clone();
+    // The jaws stand open: finger_a at its open limit, finger_b at −2 × 0.02 + 0.01.
+    assert_eq!(q[model.joints[a].q_index.unwrap()], 0.02);
+    q[model.joints[a].q_index.unwrap()] = 0.015;
+    model.link_poses(&q, &mut frames).unwrap();
+    let tool = frames[model.link_id("left_tool").unwrap()];
+    let in_tool = |link: &str| tool.inverse().compose(&frames[model.link_id(link).unwrap()]).translation;
+    assert!((in_tool("finger_a") - Vector3::new(0.0, 0.01 + 0.015, 0.05)).norm() < 1e-12);
+    assert!((in_tool("finger_b") - Vector3::new(0.0, -0.01 + (-2.0 * 0.015 + 0.01), 0.05)).norm() < 1e-12);
+    assert!((model.joint_value(b, &q) - (-0.02)).abs() < 1e-12);
+    // The opening counts the mimic joint's stroke: 0.02 × (1 + 2).
+    assert!((robot.arms[0].gripper.as_ref().unwrap().max_opening.unwrap() - 0.06).abs() < 1e-12);
+}
+
+#[test]
+fn mimic_joints_are_refused_where_a_value_is_given() {
+    let error = small_robot_with_mimic_gripper("finger_joints: [finger_a_joint, finger_b_joint]").unwrap_err().to_string();
+    assert!(error.contains("gripper.finger_joints[1]") && error.contains("mimics 'finger_a_joint'"), "{error}");
+    let chained = common::SMALL_ROBOT.replace(
+        "</robot>",
+        r#"<link name="x"/><link name="y"/>
+  <joint name="x_joint" type="revolute"><parent link="torso"/><child link="x"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="1" effort="1"/><mimic joint="left_j1"/></joint>
+  <joint name="y_joint" type="revolute"><parent link="torso"/><child link="y"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="1" effort="1"/><mimic joint="x_joint"/></joint>
+</robot>"#,
+    );
+    let error = urdf_error(&chained);
+    assert!(error.contains("joint 'y_joint' mimic") && error.contains("mimics 'left_j1' in turn"), "{error}");
+    let unknown = common::SMALL_ROBOT.replace(
+        "</robot>",
+        r#"<link name="x"/><joint name="x_joint" type="revolute"><parent link="torso"/><child link="x"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="1" effort="1"/><mimic joint="nope"/></joint></robot>"#,
+    );
+    assert!(urdf_error(&unknown).contains("joint 'nope' is not defined"));
+}
