@@ -28,7 +28,7 @@ import twohands
 from twohands.collision import CollisionChecker
 from twohands.scene import Obstacle
 
-from conftest import PinocchioConfiguration, example_robot_data_dir
+from conftest import PinocchioConfiguration, example_robot_data_dir, robot_from
 
 SAMPLES = 10_000
 NEAR_DISTANCE = 0.05  # m: coal-free configurations closer than this to an obstacle are "near"
@@ -66,6 +66,16 @@ def baxter_scene() -> list[Obstacle]:
         obstacle("post", {"type": "cylinder", "radius": 0.06, "length": 0.8}, (0.70, 0.30, 0.10)),
         obstacle("shelf", {"type": "box", "size": [0.30, 0.50, 0.03]}, (0.75, -0.35, 0.35), about_z(-0.3)),
         obstacle("bar", {"type": "cylinder", "radius": 0.04, "length": 0.7}, (0.65, 0.0, 0.55), about_x(np.pi / 2)),
+    ]
+
+
+def pr2_scene() -> list[Obstacle]:
+    """PR2's shoulders sit 1.0-1.2 m up (torso lift at 0.2 m); a table, a post, a shelf and a bar in its reach."""
+    return [
+        obstacle("table", {"type": "box", "size": [0.60, 1.20, 0.05]}, (0.80, 0.0, 0.70)),
+        obstacle("post", {"type": "cylinder", "radius": 0.05, "length": 0.8}, (0.60, 0.35, 1.00)),
+        obstacle("shelf", {"type": "box", "size": [0.30, 0.50, 0.03]}, (0.65, -0.35, 1.05), about_z(-0.3)),
+        obstacle("bar", {"type": "cylinder", "radius": 0.04, "length": 0.7}, (0.55, 0.0, 1.35), about_x(np.pi / 2)),
     ]
 
 
@@ -370,8 +380,10 @@ class OracleResult:
         )
 
 
-def run_oracle(robot: twohands.Robot, obstacles: list[Obstacle], case: str, seed: int, srdf=None, srdf_pairs=(), samples: int = SAMPLES) -> tuple[OracleResult, CoalOracle, CollisionChecker, np.ndarray]:
-    checker = CollisionChecker(robot, srdf=srdf)
+def run_oracle(
+    robot: twohands.Robot, obstacles: list[Obstacle], case: str, seed: int, srdf=None, srdf_pairs=(), samples: int = SAMPLES, **model_settings
+) -> tuple[OracleResult, CoalOracle, CollisionChecker, np.ndarray]:
+    checker = CollisionChecker(robot, srdf=srdf, **model_settings)
     checker.set_obstacles(obstacles)
     oracle = CoalOracle(robot, checker, obstacles, srdf_pairs)
     q, _ = sample_configurations(robot, obstacles, samples, seed)
@@ -429,7 +441,9 @@ def run_oracle(robot: twohands.Robot, obstacles: list[Obstacle], case: str, seed
     return result, oracle, checker, q
 
 
-SCENES = {"default": lambda: list(twohands.Scene.default().obstacles), "shelf": default_robot_shelf_scene, "baxter": baxter_scene}
+SCENES = {"default": lambda: list(twohands.Scene.default().obstacles), "shelf": default_robot_shelf_scene, "baxter": baxter_scene, "pr2": pr2_scene}
+#: In place of a list of SRDF pairs: the SRDF of the robot's own config (the shipped Baxter's and PR2's).
+CONFIG_SRDF = "config"
 
 # case: (robot fixture, scene, SRDF pairs, bound on the fast FP rate near obstacles, or None).
 # The target is NEAR_FP_TARGET (5%) in every case. Fast mode takes a sphere sunk into an obstacle
@@ -444,7 +458,20 @@ CASES = {
     # for a false-positive rate, so this case is checked for false negatives and exact mode only.
     "baxter/baxter": ("baxter", "baxter", None, None),
     "baxter_srdf/baxter": ("baxter", "baxter", BAXTER_SRDF_PAIRS, NEAR_FP_TARGET),
+    # The registry's robots with their configs' SRDFs (MoveIt's disabled pairs), mimic-joint grippers
+    # and meshes (PR2's links are meshes throughout); dual_lwa4d is the default robot above.
+    "shipped:baxter/baxter": ("shipped:baxter", "baxter", CONFIG_SRDF, None),
+    "shipped:pr2/pr2": ("shipped:pr2", "pr2", CONFIG_SRDF, None),
 }
+#: Cases on fewer samples and a coarser sphere model than the defaults (samples, model settings):
+#: PR2's mesh links take the sphere cover ~40 s at 2 cm and minutes at the default 6 mm.
+CASE_RUNS = {"shipped:pr2/pr2": (3_000, {"max_error": 0.02, "gripper_max_error": 0.02})}
+
+
+def config_srdf_pairs(robot: twohands.Robot) -> list[tuple[str, str]]:
+    """The disabled pairs of the robot config's SRDF, among the robot's links."""
+    links = set(robot.link_names)
+    return [pair for pair in twohands._core.srdf_disabled_pairs(robot.srdf_path.read_text()) if set(pair) <= links]
 
 
 @pytest.fixture(scope="module")
@@ -455,12 +482,15 @@ def results() -> dict:
 def outcome_for(request: pytest.FixtureRequest, results: dict, case: str) -> tuple[OracleResult, CoalOracle]:
     if case not in results:
         robot_fixture, scene, pairs, _ = CASES[case]
-        robot = request.getfixturevalue(robot_fixture)
+        robot = robot_from(request, robot_fixture)
         srdf = None
-        if pairs is not None:
+        if pairs == CONFIG_SRDF:
+            pairs = config_srdf_pairs(robot)
+        elif pairs is not None:
             srdf = request.getfixturevalue("tmp_path_factory").mktemp("srdf") / "disabled.srdf"
             srdf.write_text(srdf_text(pairs))
-        results[case] = run_oracle(robot, SCENES[scene](), case, seed=11 + list(CASES).index(case), srdf=srdf, srdf_pairs=pairs or ())[:2]
+        samples, settings = CASE_RUNS.get(case, (SAMPLES, {}))
+        results[case] = run_oracle(robot, SCENES[scene](), case, seed=11 + list(CASES).index(case), srdf=srdf, srdf_pairs=pairs or (), samples=samples, **settings)[:2]
     return results[case]
 
 
@@ -485,7 +515,8 @@ def test_disabled_pairs_have_reasons_coal_confirms(request: pytest.FixtureReques
     assert reasons.get("static", set()) == static
     weak = {pair: oracle.always_rates.get(pair, 0.0) for pair in reasons.get("always", set()) if oracle.always_rates.get(pair, 0.0) < ALWAYS_FRACTION}
     assert not weak, f"pairs twohands disables as always colliding that coal finds colliding less often: {weak}"
-    srdf = {tuple(sorted(pair)) for pair in CASES[case][2] or ()}
+    pairs = config_srdf_pairs(oracle.robot) if CASES[case][2] == CONFIG_SRDF else CASES[case][2] or ()
+    srdf = {tuple(sorted(pair)) for pair in pairs}
     assert reasons.get("user", set()) <= srdf <= set(oracle.allowed)
     assert reasons.get("never"), "no pair disabled as 'never': the test below would prove nothing"
 

@@ -231,7 +231,7 @@ def propose_arm(tree: UrdfTree, joints: list[str], fingers: set[str], srdf: Opti
             if parent in hand and srdf.group_links.get(group):
                 gripper_links = [link for link in srdf.group_links[group] if link in tree.has_geometry]
     # The TCP: a frame the SRDF names, else a geometry-free link fixed below the hand named like a tool frame.
-    frames = [link for link in hand if link not in tree.has_geometry and not tree.children.get(link) and all(not tree.parent_joint[x].kind in ACTUATED_TYPES for x in _path(tree, tip, link))]
+    frames = [link for link in hand if link not in tree.has_geometry and not tree.children.get(link) and all(tree.parent_joint[x].kind not in ACTUATED_TYPES for x in _path(tree, tip, link))]
     named = [link for link in (srdf.gripper_frames if srdf else []) if link in hand]
     if named:
         tcp = named[0]

@@ -12,14 +12,15 @@ arms:
       links: [left_gripper_base_link, l_gripper_l_finger, l_gripper_l_finger_tip, l_gripper_r_finger, l_gripper_r_finger_tip]
       # l_gripper_r_finger_joint mimics this joint (multiplier -1): the jaws open by twice its stroke.
       finger_joints: [l_gripper_l_finger_joint]
-    # Elbows bent, hands in front of the torso, pointing down.
-    home: [0.6, -0.55, -0.3, 1.5, 0.2, 0.6, 0.0]
+    # Elbow bent, the hand 0.2 m above the table in front of the torso, pointing forward and down
+    # (IK of that pose; the most manipulable of 200 seeds with every joint 13% inside its range).
+    home: [0.364, 0.315, -1.702, 2.257, 2.142, 1.624, -0.989]
   right:
     base_link: right_arm_mount
     tcp_link: right_gripper
     gripper:
       links: [right_gripper_base_link, r_gripper_l_finger, r_gripper_l_finger_tip, r_gripper_r_finger, r_gripper_r_finger_tip]
       finger_joints: [r_gripper_l_finger_joint]
-    home: [-0.6, -0.55, 0.3, 1.5, -0.2, 0.6, 0.0]
+    home: [-0.373, 0.197, 1.657, 2.254, -2.076, 1.532, 1.046]
 fixed_joints:
   head_pan: 0.0

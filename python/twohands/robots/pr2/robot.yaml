@@ -15,7 +15,8 @@ arms:
       # The other finger joints (r_finger, the tips, the parallel links) mimic this one.
       finger_joints: [l_gripper_l_finger_joint]
       max_opening: 0.09               # the URDF's l_gripper_joint stroke: the fingers are revolute
-    home: [0.7, 0.3, 1.5, -1.6, 0.0, -0.8, 0.0]
+    # The hand above the table in front of the torso, pointing forward and down (IK of that pose).
+    home: [0.635, -0.07, 1.256, -1.781, 1.859, -1.664, 2.047]
   right:
     base_link: torso_lift_link
     tip_link: r_gripper_tool_frame
@@ -24,7 +25,7 @@ arms:
       links: [r_gripper_palm_link, r_gripper_l_finger_link, r_gripper_l_finger_tip_link, r_gripper_r_finger_link, r_gripper_r_finger_tip_link]
       finger_joints: [r_gripper_l_finger_joint]
       max_opening: 0.09
-    home: [-0.7, 0.3, -1.5, -1.6, 0.0, -0.8, 0.0]
+    home: [-0.634, -0.065, -1.251, -1.781, -1.863, -1.67, -2.049]
 fixed_joints:
   torso_lift_joint: 0.2               # m, of 0.31: the arms' shoulders 1.0 m above the floor
   head_pan_joint: 0.0
