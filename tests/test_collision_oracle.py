@@ -463,9 +463,10 @@ CASES = {
     "shipped:baxter/baxter": ("shipped:baxter", "baxter", CONFIG_SRDF, None),
     "shipped:pr2/pr2": ("shipped:pr2", "pr2", CONFIG_SRDF, None),
 }
-#: Cases on fewer samples and a coarser sphere model than the defaults (samples, model settings):
-#: PR2's mesh links take the sphere cover ~40 s at 2 cm and minutes at the default 6 mm.
-CASE_RUNS = {"shipped:pr2/pr2": (3_000, {"max_error": 0.02, "gripper_max_error": 0.02})}
+#: Cases on fewer samples or a coarser sphere model than the defaults (samples, model settings), for
+#: the suite's time: the shipped Baxter shares its geometry with the cases above; PR2's mesh links
+#: take the sphere cover ~40 s at 2 cm and minutes at the default 6 mm (measured on 2 busy cores).
+CASE_RUNS = {"shipped:baxter/baxter": (4_000, {}), "shipped:pr2/pr2": (1_500, {"max_error": 0.02, "gripper_max_error": 0.02})}
 
 
 def config_srdf_pairs(robot: twohands.Robot) -> list[tuple[str, str]]:

@@ -76,7 +76,10 @@ impl Robot {
             (Some(p), _) => p.to_path_buf(),
             (None, Some(FileSource::Path(relative))) => config_path.parent().unwrap_or(Path::new(".")).join(relative),
             (None, Some(FileSource::Package(file))) => {
-                let message = format!("names a file of the pip package '{}'; load the robot through Python (twohands.Robot.from_config), which finds it, or give the URDF path", file.package);
+                let message = format!(
+                    "names a file of the pip package '{}'; load the robot through Python (twohands.Robot.from_config), which finds it, or give the URDF path",
+                    file.package
+                );
                 return Err(Error::Config { origin, field: "urdf".into(), message });
             }
             (None, None) => return Err(Error::Config { origin, field: "urdf".into(), message: "no URDF given and the config has no 'urdf' key".into() }),
@@ -104,7 +107,9 @@ impl Robot {
             let joint = model.joint_id(name).ok_or_else(|| config_error(field.clone(), format!("joint '{name}' is not in the URDF")))?;
             let j = &model.joints[joint];
             let q_index = j.q_index.ok_or_else(|| match j.mimic {
-                Some(m) => config_error(field.clone(), format!("joint '{name}' mimics '{}' in the URDF, so it follows that joint's value", model.joints[m.joint].name)),
+                Some(m) => {
+                    config_error(field.clone(), format!("joint '{name}' mimics '{}' in the URDF, so it follows that joint's value", model.joints[m.joint].name))
+                }
                 None => config_error(field.clone(), format!("joint '{name}' is fixed in the URDF; only movable joints take a value")),
             })?;
             if !value.is_finite() || *value < j.limits.lower || *value > j.limits.upper {
@@ -194,7 +199,10 @@ fn build_arm(model: &Model, name: &str, config: &ArmConfig, fixed_configuration:
     if let Some(&mimic) = path.iter().find(|&&j| model.joints[j].mimic.is_some()) {
         return Err(config_error(
             field(tip_field),
-            format!("the chain from '{}' to '{tip_name}' holds joint '{}', which mimics another joint; an arm joint must be actuated", config.base_link, model.joints[mimic].name),
+            format!(
+                "the chain from '{}' to '{tip_name}' holds joint '{}', which mimics another joint; an arm joint must be actuated",
+                config.base_link, model.joints[mimic].name
+            ),
         ));
     }
     let chain = ArmChain::new(model, base, tip, tcp_offset, fixed_configuration).ok_or_else(|| {
@@ -249,7 +257,10 @@ fn build_arm(model: &Model, name: &str, config: &ArmConfig, fixed_configuration:
             }
             if let Some(m) = model.joints[joint].mimic {
                 let leader = &model.joints[m.joint].name;
-                return Err(config_error(f, format!("joint '{joint_name}' mimics '{leader}' in the URDF: name '{leader}' only (the joints that mimic it follow)")));
+                return Err(config_error(
+                    f,
+                    format!("joint '{joint_name}' mimics '{leader}' in the URDF: name '{leader}' only (the joints that mimic it follow)"),
+                ));
             }
             finger_joints.push(joint);
         }
