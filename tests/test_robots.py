@@ -129,3 +129,13 @@ def test_robot_commands_take_a_shipped_robot(tmp_path: Path) -> None:
     result = runner.invoke(app, ["robot", "init", str(urdf), "--srdf", str(srdf), "-o", str(output)])
     assert result.exit_code == 0, result.output
     assert yaml.safe_load(output.read_text())["arms"]["left"]["base_link"] == "left_arm_mount"
+
+
+def test_each_shipped_robot_has_its_scene() -> None:
+    for name in twohands.Robot.registry():
+        scene = twohands.Scene.for_robot(name)
+        assert scene.robot.shipped == name and scene.obstacles
+    moved = twohands.Scene.default().with_robot("baxter")
+    assert moved.robot.shipped == "baxter" and moved.obstacles == twohands.Scene.default().obstacles
+    with pytest.raises(twohands.scene.SceneError, match="no shipped scene for robot 'nope'"):
+        twohands.Scene.for_robot("nope")
