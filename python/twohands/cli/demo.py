@@ -11,7 +11,7 @@ import typer
 
 from ..reach import ReachSettings
 from ..task import evaluate_task
-from .common import SceneOption, SceneSeedOption, console, load_map, load_scene, run_seed
+from .common import SceneOption, SceneRobotOption, SceneSeedOption, console, load_map, load_scene, run_seed
 from .plan import OutputOption, plan_and_write
 from .robot import robot_tables
 from .simulate import simulate_and_print
@@ -30,9 +30,10 @@ def run_demo(
     host: str = HostOption,
     port: Optional[int] = PortOption,
     environment_map: bool = EnvironmentOption,
+    robot_name: Optional[str] = SceneRobotOption,
 ) -> None:
-    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart), write plan.json and simulate it; --view shows it."""
-    loaded_scene = load_scene(scene)
+    """Plan the default scene (the paper's Fig. 1: a bottle from a table to a cart), or a shipped robot's scene, write plan.json and simulate it; --view shows it."""
+    loaded_scene = load_scene(scene, robot_name)
     seed = run_seed(loaded_scene, seed)
     robot = loaded_scene.load_robot()
     for table in robot_tables(robot, seed):
