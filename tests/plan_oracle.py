@@ -38,7 +38,7 @@ import twohands
 from twohands.plan import Hold, Plan
 from twohands.scene import Scene
 
-from conftest import example_robot_data_dir
+from conftest import example_robot_data_dir, urdf_mimics
 from test_collision_oracle import coal_shape, fresh_guesses, pinocchio_adjacent
 
 JOINT_STEP = np.deg2rad(0.5)  # rad, revolute joints between checked states
@@ -53,6 +53,14 @@ GOAL_POSITION = 1e-3  # m
 GOAL_ANGLE = np.deg2rad(0.5)  # rad
 HOLD_GRIPPER_SEGMENTS = ("approach", "retreat", "close", "open")
 SUPPORT_SEGMENTS = ("lift", "place")
+
+
+def srdf_disabled(path) -> set[tuple[str, str]]:
+    """The link pairs an SRDF's ``disable_collisions`` elements name, read apart from twohands."""
+    import xml.etree.ElementTree as ElementTree
+
+    root = ElementTree.parse(path).getroot()
+    return {tuple(sorted((item.get("link1"), item.get("link2")))) for item in root.iter("disable_collisions")}
 
 
 def pose_error(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
@@ -106,10 +114,13 @@ class PlanOracle:
         self.names = link + [g.name for g in geometry.geometryObjects[robot_count:]]
         self.robot_links = set(link)
         objects = geometry.geometryObjects
+        # The pairs the robot's own SRDF disables (its vendor's word, read apart from twohands).
+        disabled = srdf_disabled(robot.srdf_path) if getattr(robot, "srdf_path", None) else set()
         pairs = []
         for i in range(robot_count):
             for j in range(i + 1, robot_count):
-                if objects[i].parentJoint != objects[j].parentJoint and tuple(sorted((link[i], link[j]))) not in adjacent:
+                key = tuple(sorted((link[i], link[j])))
+                if objects[i].parentJoint != objects[j].parentJoint and key not in adjacent and key not in disabled:
                     pairs.append((i, j))
         # Every robot link (static ones too: an obstacle may be put into the torso) with every
         # obstacle and the object, and the object with every obstacle.
@@ -124,6 +135,24 @@ class PlanOracle:
             arm_name: [k for k, (i, j) in enumerate(pairs) if j == self.object and self.names[i] in arm.gripper_links] for arm_name, arm in robot.arms.items()
         }
         self.object_obstacle_pairs = {self.names[i]: k for k, (i, j) in enumerate(pairs) if j == self.object and i in self.obstacle_index.values()}
+        # Joints outside the trajectory stay at the robot config's values (fixed joints, fingers open);
+        # continuous joints are (cos, sin) pairs in Pinocchio; mimic joints follow the URDF's rule.
+        joints = [self.model.joints[self.model.getJointId(name)] for name in robot.joint_names]
+        self.continuous_q = np.array([joint.idx_q for joint in joints if joint.nq == 2], dtype=int)
+        self.base_q = pin.neutral(self.model)
+        self._place(self.base_q, np.array([joint.idx_q for joint in joints]), robot.fixed_configuration)
+        self.mimic_rules = [
+            (self.model.joints[self.model.getJointId(name)].idx_q, self.model.joints[self.model.getJointId(leader)].idx_q, multiplier, offset)
+            for name, (leader, multiplier, offset) in urdf_mimics(robot.urdf_path).items()
+            if self.model.existJointName(name)
+        ]
+        self.held_by_config = set(robot.joint_names) - {name for arm in robot.arms.values() for name in arm.joint_names + arm.finger_joints}
+
+    def _place(self, q: np.ndarray, index: np.ndarray, values: np.ndarray) -> None:
+        continuous = np.isin(index, self.continuous_q)
+        q[index[~continuous]] = values[~continuous]
+        q[index[continuous]] = np.cos(values[continuous])
+        q[index[continuous] + 1] = np.sin(values[continuous])
 
     def configuration_map(self, joint_names: list[str]) -> tuple[np.ndarray, np.ndarray, list[str]]:
         """The Pinocchio q index of each trajectory column, which columns are prismatic, and the
@@ -133,15 +162,21 @@ class PlanOracle:
             if not self.model.existJointName(name):
                 raise ValueError(f"trajectory joint {name!r} is not a joint of {self.robot.urdf_path}")
             joint = self.model.joints[self.model.getJointId(name)]
-            assert joint.nq == 1, f"{name}: continuous joints would need (cos, sin)"
             index.append(joint.idx_q)
             prismatic.append(joint.shortname().startswith("JointModelP"))
-        missing = [self.model.names[j] for j in range(1, self.model.njoints) if self.model.joints[j].nq > 0 and self.model.names[j] not in joint_names]
+        mimics = set(urdf_mimics(self.robot.urdf_path))
+        missing = [
+            name
+            for name in (self.model.names[j] for j in range(1, self.model.njoints) if self.model.joints[j].nq > 0)
+            if name not in joint_names and name not in mimics and name not in self.held_by_config
+        ]
         return np.asarray(index), np.asarray(prismatic), missing
 
     def q(self, row: np.ndarray, index: np.ndarray) -> np.ndarray:
-        q = pin.neutral(self.model)
-        q[index] = row
+        q = self.base_q.copy()
+        self._place(q, index, np.asarray(row, dtype=float))
+        for mimic, leader, multiplier, offset in self.mimic_rules:
+            q[mimic] = multiplier * q[leader] + offset
         return q
 
     def tcp_pose(self, hold: Hold) -> np.ndarray:
@@ -244,7 +279,9 @@ def pieces(plan: Plan, oracle: PlanOracle, times: np.ndarray, positions: np.ndar
 def check_limits(plan: Plan, oracle: PlanOracle, times: np.ndarray, positions: np.ndarray, index: np.ndarray) -> list[str]:
     model, names = oracle.model, plan.trajectory.joint_names
     out = []
-    lower, upper = model.lowerPositionLimit[index], model.upperPositionLimit[index]
+    lower, upper = model.lowerPositionLimit[index].copy(), model.upperPositionLimit[index].copy()
+    # Continuous joints have no position limits.
+    lower[np.isin(index, oracle.continuous_q)], upper[np.isin(index, oracle.continuous_q)] = -np.inf, np.inf
     for j in np.flatnonzero((positions < lower - LIMIT_TOLERANCE).any(axis=0) | (positions > upper + LIMIT_TOLERANCE).any(axis=0)):
         k = int(np.argmax(np.maximum(lower[j] - positions[:, j], positions[:, j] - upper[j])))
         out.append(f"position: {names[j]} = {positions[k, j]:.6g} at t = {times[k]:.3f} s, outside the URDF's [{lower[j]:.6g}, {upper[j]:.6g}]")
