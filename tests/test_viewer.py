@@ -14,6 +14,7 @@ import pytest
 
 import twohands
 from twohands.cli import app
+from twohands.collision import CollisionChecker
 from twohands.grasp import grasp_set
 from twohands.plan import Pose
 from twohands.viz import ViewedTask, Viewer, ViewerSettings, overlays, start_viewer
@@ -150,6 +151,16 @@ def test_the_plans_grasps_are_in_the_grasp_set_and_where_the_hands_take_the_obje
         np.testing.assert_allclose(accepted.tcp_poses[0], timeline.tcp_pose(used.arm, hold.t_start), atol=2e-3)
     glyphs = overlays.grasp_glyphs(accepted.tcp_poses, accepted.widths)
     assert glyphs.shape == (5 * len(accepted.widths), 2, 3)
+
+
+def test_feasible_grasps_are_the_sampled_ones_the_arm_can_take(task: ViewedTask) -> None:
+    """At the start, the grasps drawn as feasible are those of the set with a collision-free IK there."""
+    start = task.scene.start.matrix()
+    sampled = overlays.sampled_grasps(task.robot, task.scene, "left", start)
+    feasible = overlays.feasible_grasps(CollisionChecker(task.robot, task.scene), task.scene, "left", start)
+    assert 0 < len(feasible.widths) < len(sampled.widths)
+    for pose in feasible.tcp_poses:
+        assert np.abs(sampled.tcp_poses - pose).max(axis=(1, 2)).min() < 1e-9
 
 
 def test_grasp_sets_name_what_they_lack(default_robot: twohands.Robot, baxter: twohands.Robot) -> None:

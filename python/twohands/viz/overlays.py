@@ -9,7 +9,8 @@ from typing import Literal, Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from ..grasp import grasp_set
+from ..collision import CollisionChecker
+from ..grasp import grasp_set, resting_grasps
 from ..plan import Plan
 from ..reach import ReachabilityMap
 from ..robot import Robot
@@ -120,6 +121,13 @@ def sampled_grasps(robot: Robot, scene: Scene, arm: str, at: NDArray[np.float64]
     """The planner's grasp set of ``arm`` with the object at ``at``."""
     grasps = grasp_set(robot, arm, scene.object.shape.model_dump(), base_dir=scene.base_dir)
     return GraspPoses(grasps.tcp_poses(at), grasps.width)
+
+
+def feasible_grasps(checker: CollisionChecker, scene: Scene, arm: str, at: NDArray[np.float64]) -> GraspPoses:
+    """The grasps of ``arm`` with a collision-free IK where the object rests at ``at``, the other arm
+    at home (SampleGrasps, checked as the planner checks them)."""
+    found = resting_grasps(checker, arm, scene.object.shape.model_dump(), at, object_name=scene.object.name, base_dir=scene.base_dir)
+    return GraspPoses(found.grasps.tcp_poses(at)[found.accepted], found.grasps.width[found.accepted])
 
 
 def accepted_grasps(scene: Scene, plan: Plan, arm: str) -> GraspPoses:

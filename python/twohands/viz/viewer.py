@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._core import TwohandsError
+from ..collision import CollisionChecker
 from ..plan import Plan
 from ..poses import matrix_to_quaternion
 from ..reach import ReachabilityMap, ReachSettings
@@ -133,6 +134,7 @@ class Viewer:
         self.timeline = PlanTimeline(task.plan, task.robot) if task.plan is not None else None
         self._reach_map = reach_map
         self._map_lock = threading.Lock()
+        self._checker: Optional[CollisionChecker] = None
         self._handover_view: Optional[overlays.HandoverView] = None
         self.host = settings.host
         self.server = viser.ViserServer(host=settings.host, port=free_port(settings.host, settings.port), label="twohands", verbose=False)
@@ -272,6 +274,12 @@ class Viewer:
                 self._reach_map = ReachabilityMap.for_robot(self.task.robot, ReachSettings(seed=seed), progress=False)
             return self._reach_map
 
+    def checker(self) -> CollisionChecker:
+        """The scene's collision checker, made on first use (the feasible grasps)."""
+        if self._checker is None:
+            self._checker = CollisionChecker(self.task.robot, self.task.scene)
+        return self._checker
+
     def handover_view(self) -> overlays.HandoverView:
         """The handover candidates of the task and the chosen pose, ranked once."""
         if self._handover_view is None:
@@ -333,6 +341,11 @@ class Viewer:
             sampled = overlays.sampled_grasps(self.task.robot, self.task.scene, arm, pose)
             if len(sampled.widths):
                 scene.add_line_segments(f"/grasps/{arm}/sampled_{place}", overlays.grasp_glyphs(sampled.tcp_poses, sampled.widths), light, thickness=0.002)
+            if place in ("start", "goal"):
+                feasible = overlays.feasible_grasps(self.checker(), self.task.scene, arm, pose)
+                if len(feasible.widths):
+                    glyphs = overlays.grasp_glyphs(feasible.tcp_poses, feasible.widths)
+                    scene.add_line_segments(f"/grasps/{arm}/feasible_{place}", glyphs, ARM_COLOURS[arm], thickness=0.003)
         if self.task.plan is not None:
             accepted = overlays.accepted_grasps(self.task.scene, self.task.plan, arm)
             if len(accepted.widths):
