@@ -96,25 +96,34 @@ pub fn fit_spheres(parts: &[(Frame, Primitive)], settings: &SphereFitSettings) -
     }
     // Spatial hash of the samples, cell = the largest candidate radius.
     let reach = candidates.iter().map(|c| c.radius).fold(fit_error, f64::max);
-    let key = |p: &Vector3<f64>| ((p.x / reach).floor() as i64, (p.y / reach).floor() as i64, (p.z / reach).floor() as i64);
+    // Cells a quarter of the largest radius: a query visits the cells its own sphere overlaps, so
+    // a small sphere among large ones does not scan the samples of a whole large cell's worth.
+    let cell = (reach / 4.0).max(spacing);
+    let key = |p: &Vector3<f64>| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64);
     let mut buckets: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
     for (index, s) in samples.iter().enumerate() {
         buckets.entry(key(s)).or_default().push(index);
     }
-    let near = |p: &Vector3<f64>| {
-        let (x, y, z) = key(p);
-        let mut out = Vec::new();
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(list) = buckets.get(&(x + dx, y + dy, z + dz)) {
-                        out.extend_from_slice(list);
-                    }
-                }
+    // The cells that a ball of `radius` about `p` overlaps.
+    let cells_within = |p: &Vector3<f64>, radius: f64| {
+        let (low, high) = (key(&(p - Vector3::repeat(radius))), key(&(p + Vector3::repeat(radius))));
+        (low.0..=high.0).flat_map(move |x| (low.1..=high.1).flat_map(move |y| (low.2..=high.2).map(move |z| (x, y, z))))
+    };
+    // Every sample index in the cells a ball of `radius` about `p` overlaps (those within `radius`
+    // of `p` among them), each once.
+    let for_near = |p: &Vector3<f64>, radius: f64, f: &mut dyn FnMut(usize)| {
+        for cell in cells_within(p, radius) {
+            if let Some(list) = buckets.get(&cell) {
+                list.iter().for_each(|&s| f(s));
             }
         }
-        out
     };
+    // The candidates by the same cells: those that can cover a point lie within `reach` of it.
+    let mut candidate_buckets: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    for (index, c) in candidates.iter().enumerate() {
+        candidate_buckets.entry(key(&c.centre)).or_default().push(index);
+    }
+    let mut nearby_candidates: Vec<usize> = Vec::new();
     let mut covered = vec![false; samples.len()];
     let mut remaining = samples.len();
     let mut chosen: Vec<Sphere> = Vec::new();
@@ -126,20 +135,33 @@ pub fn fit_spheres(parts: &[(Frame, Primitive)], settings: &SphereFitSettings) -
         let target = samples[next_uncovered];
         // Among candidates that cover the first uncovered sample, take the one covering the most.
         let mut best: Option<(usize, Sphere)> = None;
-        for c in candidates.iter().filter(|c| (c.centre - target).norm() <= c.radius) {
+        // In candidate order, as a scan of them all would take them (ties go to the first).
+        nearby_candidates.clear();
+        for cell in cells_within(&target, reach) {
+            if let Some(list) = candidate_buckets.get(&cell) {
+                nearby_candidates.extend_from_slice(list);
+            }
+        }
+        nearby_candidates.sort_unstable();
+        for c in nearby_candidates.iter().map(|&i| &candidates[i]).filter(|c| (c.centre - target).norm() <= c.radius) {
             // The gain is estimated on every 7th sample: the ranking barely changes, the cost does.
-            let gain = near(&c.centre).into_iter().filter(|&s| s % 7 == 0 && !covered[s] && (samples[s] - c.centre).norm() <= c.radius).count();
+            let mut gain = 0;
+            for_near(&c.centre, c.radius, &mut |s| {
+                if s % 7 == 0 && !covered[s] && (samples[s] - c.centre).norm() <= c.radius {
+                    gain += 1;
+                }
+            });
             if best.is_none_or(|(g, _)| gain > g) {
                 best = Some((gain, *c));
             }
         }
         let sphere = best.map(|(_, c)| c).unwrap_or(Sphere { centre: target, radius: fit_error });
-        for s in near(&sphere.centre) {
+        for_near(&sphere.centre, sphere.radius, &mut |s| {
             if !covered[s] && (samples[s] - sphere.centre).norm() <= sphere.radius {
                 covered[s] = true;
                 remaining -= 1;
             }
-        }
+        });
         if !covered[next_uncovered] {
             covered[next_uncovered] = true;
             remaining -= 1;
