@@ -128,6 +128,16 @@ def default_map(default_robot: twohands.Robot) -> twohands.ReachabilityMap:
     return twohands.ReachabilityMap.for_robot(default_robot, twohands.ReachSettings(), progress=False)
 
 
+@pytest.fixture(scope="session")
+def default_plan(default_robot: twohands.Robot, default_map: twohands.ReachabilityMap):
+    """The default scene's plan, planned once per session for the simulation and render tests."""
+    from sim_plans import planned
+
+    plan = planned("default", default_robot, default_map)
+    assert plan.trajectory is not None, plan.reason
+    return plan
+
+
 #: Every robot of the package's registry; the robot-level checks run once per robot.
 SHIPPED_ROBOTS = twohands.Robot.registry()
 

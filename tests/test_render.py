@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-import twohands
 from twohands.cli import app
 from twohands.plan import Plan
 from twohands.render import RenderSettings, detect_backend, render_frames
@@ -18,8 +17,6 @@ from twohands.render.output import FfmpegMissing, check_output
 from twohands.render.states import plan_states
 from twohands.sim.model import ARM_LINK, GRIPPER, ROBOT_BODY
 
-from sim_plans import planned
-
 # Not importorskip: importing mujoco here would fix its GL backend before the detection.
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None or importlib.util.find_spec("imageio") is None, reason="needs the sim extra")
 
@@ -27,13 +24,6 @@ pytestmark = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None or im
 GL_BACKEND = detect_backend()
 BACKENDS = ["fallback"] + ([GL_BACKEND] if GL_BACKEND != "fallback" else [])
 WIDTH, HEIGHT = 160, 120
-
-
-@pytest.fixture(scope="module")
-def default_plan(default_robot: twohands.Robot, default_map: twohands.ReachabilityMap) -> Plan:
-    plan = planned("default", default_robot, default_map)
-    assert plan.trajectory is not None, plan.reason
-    return plan
 
 
 @pytest.fixture(scope="module")

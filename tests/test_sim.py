@@ -29,13 +29,6 @@ SUITE = ["bottle_right_to_left", "bottle_single_left", "bottle_single_right", "c
 
 
 @pytest.fixture(scope="module")
-def default_plan(default_robot: twohands.Robot, default_map: twohands.ReachabilityMap) -> Plan:
-    plan = planned("default", default_robot, default_map)
-    assert plan.trajectory is not None, plan.reason
-    return plan
-
-
-@pytest.fixture(scope="module")
 def default_result(default_plan: Plan):
     return simulate(default_plan)
 
