@@ -8,8 +8,8 @@
 //! every corner) where that check fails. Only steps that touch a blend are checked: two samples on
 //! the same straight piece of the timed path lie on the polyline, whose motions the planner checked.
 
-use super::motion_plan::{Motion, MotionPlan, Support, Surroundings};
-use super::world::{ObjectState, PlanningWorld};
+use super::motion_plan::{Motion, MotionPlan, Surroundings};
+use super::world::PlanningWorld;
 use crate::math::Frame;
 use crate::model::{ArmId, Robot};
 use crate::planning::MotionValidity;
@@ -115,27 +115,10 @@ fn timed_motion_is_valid<W: PlanningWorld>(
     let validity = world.validity(arm, &around.other_q, &around.object)?;
     let mut workspace = validity.workspace();
     let arm_q = |row: &Vec<f64>| row[arm_range.clone()].to_vec();
-    let steps = rows.len().saturating_sub(1);
-    for (i, pair) in rows.windows(2).enumerate() {
-        if on_polyline[i] {
-            continue;
-        }
-        let (a, b) = (arm_q(&pair[0]), arm_q(&pair[1]));
-        // A support's step is checked with the object resting there, as it was planned.
-        let resting = match around.support {
-            Some(Support::Leaving(pose)) if i == 0 => Some(pose),
-            Some(Support::Reaching(pose)) if i + 1 == steps => Some(pose),
-            _ => None,
-        };
-        let valid = match resting {
-            Some(pose) => {
-                let on_support = world.validity(arm, &around.other_q, &ObjectState::Resting { pose, touchable_by: Some(arm) })?;
-                let mut support_workspace = on_support.workspace();
-                on_support.is_motion_valid(&mut support_workspace, &a, &b)
-            }
-            None => validity.is_motion_valid(&mut workspace, &a, &b),
-        };
-        if !valid {
+    for (pair, &skip) in rows.windows(2).zip(on_polyline) {
+        // A lift or a place (the steps that leave or reach a support) is never blended, so it
+        // never comes here: every step here is checked in the segment's surroundings.
+        if !skip && !validity.is_motion_valid(&mut workspace, &arm_q(&pair[0]), &arm_q(&pair[1])) {
             return Ok(false);
         }
     }
