@@ -25,6 +25,9 @@ if TYPE_CHECKING:
     from .scene import Obstacle, Scene
 
 Mode = Literal["fast", "exact"]
+#: Sphere-model accuracy where neither the call nor the robot config's ``collision`` sets one (m).
+DEFAULT_MAX_ERROR = 0.006
+DEFAULT_GRIPPER_MAX_ERROR = 0.005
 CACHE_VERSION = _core.COLLISION_CACHE_VERSION  # the core bumps it when the cached model changes
 
 
@@ -88,8 +91,8 @@ class CollisionChecker(_core.CollisionChecker):
         robot: Robot,
         scene: Optional["Scene"] = None,
         mode: Mode = "fast",
-        max_error: float = 0.006,
-        gripper_max_error: float = 0.005,
+        max_error: Optional[float] = None,
+        gripper_max_error: Optional[float] = None,
         acm_samples: int = 20_000,
         acm_seed: int = 0,
         srdf: Optional[str | os.PathLike[str]] = None,
@@ -97,6 +100,11 @@ class CollisionChecker(_core.CollisionChecker):
     ) -> "CollisionChecker":
         if mode not in ("fast", "exact"):
             raise ValueError(f"mode: expected 'fast' or 'exact', got {mode!r}")
+        # Unset: the robot config's `collision` defaults, else the package's.
+        config_error, config_gripper_error = robot._core.collision_defaults
+        max_error = max_error if max_error is not None else config_error if config_error is not None else DEFAULT_MAX_ERROR
+        if gripper_max_error is None:
+            gripper_max_error = config_gripper_error if config_gripper_error is not None else DEFAULT_GRIPPER_MAX_ERROR
         for name, value in (("max_error", max_error), ("gripper_max_error", gripper_max_error)):
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: must be a positive distance in metres, got {value}")

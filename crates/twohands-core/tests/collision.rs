@@ -795,16 +795,17 @@ fn world_mesh_with_grid_agrees_with_its_boxes() {
         ([0.35, 0.8, 0.02], [0.675, 0.0, 0.75]),
         ([0.35, 0.8, 0.02], [0.675, 0.0, 1.2]),
     ];
-    let mut mesh = TriangleMesh { vertices: Vec::new(), triangles: Vec::new() };
+    let (mut vertices, mut triangles) = (Vec::new(), Vec::new());
     for (size, centre) in boards {
-        let base = mesh.vertices.len() as u32;
+        let base = vertices.len() as u32;
         for corner in 0..8 {
-            mesh.vertices.push(std::array::from_fn(|i| centre[i] + if corner >> i & 1 == 0 { -size[i] / 2.0 } else { size[i] / 2.0 }));
+            vertices.push(std::array::from_fn(|i| centre[i] + if corner >> i & 1 == 0 { -size[i] / 2.0 } else { size[i] / 2.0 }));
         }
         for [a, b, c] in [[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]] {
-            mesh.triangles.push([base + a, base + b, base + c]);
+            triangles.push([base + a, base + b, base + c]);
         }
     }
+    let mesh = TriangleMesh::new(vertices, triangles);
     let mut with_mesh = checker();
     with_mesh.set_obstacles(vec![Obstacle::new("shelf", Primitive::Mesh(Arc::new(mesh)), Frame::from_translation([0.0, 0.0, 0.0])).unwrap()]);
     assert!(with_mesh.scene().obstacles()[0].grid.is_some(), "a world mesh gets a distance grid");
@@ -863,5 +864,47 @@ fn an_object_moved_to_another_grasp_is_the_object_fitted_there() {
     let (mut da, mut db) = (a.data(), b.data());
     for q in mixed_configurations(&robot, 400, 5) {
         assert_eq!(a.in_collision(&mut da, &q, CheckMode::Exact), b.in_collision(&mut db, &q, CheckMode::Exact));
+    }
+}
+
+/// The closed fingers a holding hand carries sit where the model's own kinematics put the finger
+/// links with the jaws at the grasp width: every corner of each finger box, placed by the URDF
+/// chain with the finger joints closed, lies in the closed fingers' spheres, in the TCP frame.
+#[test]
+fn closed_fingers_cover_the_finger_links_at_the_grasp_width() {
+    let checker = checker();
+    let robot = checker.robot().clone();
+    let model = &robot.model;
+    for arm in ArmId::BOTH {
+        let arm_model = robot.arm_by_id(arm);
+        let gripper = arm_model.gripper.as_ref().unwrap();
+        for width in [0.0, 0.03, 0.07] {
+            let fingers = checker.scene().closed_fingers(arm, width).unwrap();
+            assert_eq!(fingers.parts.len(), 2, "two finger boxes move as the jaws close");
+            let mut q = robot.full_configuration(None, None).unwrap();
+            for (&joint, value) in gripper.finger_joints.iter().zip(gripper.finger_values(width)) {
+                q[model.joints[joint].q_index.unwrap()] = value;
+            }
+            let mut poses = Vec::new();
+            model.link_poses(&q, &mut poses).unwrap();
+            let tcp_inverse = poses[model.link_id(&arm_model.tcp_link).unwrap()].inverse();
+            let mut centres = Vec::new();
+            for &joint in &gripper.finger_joints {
+                let link = model.joints[joint].child_link;
+                let geometry = &model.links[link].collision[0];
+                let twohands_core::model::Shape::Box { size } = geometry.shape else { panic!("finger boxes") };
+                let in_tcp = tcp_inverse.compose(&poses[link]).compose(&geometry.origin);
+                centres.push(in_tcp.translation);
+                for corner in 0..8 {
+                    let local = nalgebra::Vector3::from_fn(|i, _| if corner >> i & 1 == 0 { -size[i] / 2.0 } else { size[i] / 2.0 });
+                    let p = in_tcp.transform_point(&local);
+                    assert!(fingers.spheres.iter().any(|s| (s.centre - p).norm() <= s.radius + 1e-9), "{arm:?} width {width}: corner {p:?} uncovered");
+                }
+            }
+            // The finger boxes' inner faces stand `width` apart.
+            let gap = (centres[0] - centres[1]).norm() - 0.015;
+            assert!((gap - width).abs() < 1e-9, "{arm:?}: inner faces {gap} apart at width {width}");
+            assert!(fingers.parts.iter().all(|(_, pose)| centres.iter().any(|c| (pose.translation - c).norm() < 1e-9)));
+        }
     }
 }

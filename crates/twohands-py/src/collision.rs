@@ -41,10 +41,7 @@ fn triangle_mesh(vertices: &PyReadonlyArray2<'_, f64>, faces: &PyReadonlyArray2<
     if f.iter().any(|&i| i < 0 || i > u32::MAX as i64) {
         return Err(PyValueError::new_err(format!("{field}: face indices must be non-negative")));
     }
-    Ok(TriangleMesh {
-        vertices: v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-        triangles: f.chunks_exact(3).map(|c| [c[0] as u32, c[1] as u32, c[2] as u32]).collect(),
-    })
+    Ok(TriangleMesh::new(v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(), f.chunks_exact(3).map(|c| [c[0] as u32, c[1] as u32, c[2] as u32]).collect()))
 }
 
 /// A shape from the Python side, parsed by the core (`Primitive::from_spec`).

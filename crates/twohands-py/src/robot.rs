@@ -53,6 +53,13 @@ impl PyRobot {
         self.inner.config.to_yaml()
     }
 
+    /// The config's collision defaults: (max_error, gripper_max_error), each None where unset.
+    #[getter]
+    fn collision_defaults(&self) -> (Option<f64>, Option<f64>) {
+        let collision = self.inner.config.collision.unwrap_or(twohands_core::model::CollisionConfig { max_error: None, gripper_max_error: None });
+        (collision.max_error, collision.gripper_max_error)
+    }
+
     #[getter]
     fn link_names(&self) -> Vec<String> {
         self.inner.model.links.iter().map(|l| l.name.clone()).collect()

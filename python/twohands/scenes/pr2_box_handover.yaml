@@ -12,6 +12,6 @@ obstacles:
 object:
   name: box
   shape: {type: box, size: [0.05, 0.05, 0.15]}
-start: {position: [0.70, 0.40, 0.80]}
+start: {position: [0.62, 0.60, 0.80]}
 goal: {position: [0.20, -0.85, 0.80]}
 planner: {seed: 0, time_limit: 10.0}

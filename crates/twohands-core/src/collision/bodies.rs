@@ -3,6 +3,7 @@
 //! a body moves per unit of each joint.
 
 use std::ops::Range;
+use std::sync::Arc;
 
 use parry3d_f64::shape::SharedShape;
 
@@ -99,7 +100,7 @@ impl MovingBody {
             .zip(&body.parts)
             .map(|((shape, local), (_, primitive))| match primitive {
                 Primitive::Mesh(mesh) => {
-                    let points: Vec<_> = mesh.vertices.iter().map(|v| parry3d_f64::math::Vector::new(v[0], v[1], v[2])).collect();
+                    let points: Vec<_> = mesh.vertices().iter().map(|v| parry3d_f64::math::Vector::new(v[0], v[1], v[2])).collect();
                     (SharedShape::convex_hull(&points).unwrap_or_else(|| shape.clone()), *local)
                 }
                 _ => (shape.clone(), *local),
@@ -125,6 +126,23 @@ pub struct AttachedObject {
     pub parry: (SharedShape, Frame),
     /// The other gripper may touch it too: it closes on the object or lets it go.
     pub touchable_by_both_grippers: bool,
+    /// The holding hand's fingers, closed on the object, if the holder gave them.
+    pub fingers: Option<Arc<ClosedFingers>>,
+}
+
+/// The fingers of the hand that holds an object, closed at the grasp's width. The collision model
+/// holds every finger open; a holding hand's fingers stand further in, next to the object, where
+/// the other hand reaches to take it. They are rigid in the TCP frame while the hand holds, so
+/// they travel with the object, and are checked against everything but their own arm and object
+/// (no gripper but their own may touch them, even during the exchange).
+#[derive(Clone)]
+pub struct ClosedFingers {
+    /// The finger joints' opening [m].
+    pub width: f64,
+    /// Spheres in the TCP frame: the open fingers' cover, moved.
+    pub spheres: Vec<Sphere>,
+    /// True shapes and their poses in the TCP frame.
+    pub parts: Vec<(SharedShape, Frame)>,
 }
 
 impl AttachedObject {
@@ -142,6 +160,7 @@ impl AttachedObject {
             shape,
             object_in_tcp,
             touchable_by_both_grippers: false,
+            fingers: None,
         })
     }
 
@@ -150,7 +169,7 @@ impl AttachedObject {
     pub fn held_at(&self, object_in_tcp: Frame) -> AttachedObject {
         let change = object_in_tcp.compose(&self.object_in_tcp.inverse());
         let spheres: Vec<Sphere> = self.spheres.iter().map(|s| Sphere { centre: change.transform_point(&s.centre), radius: s.radius }).collect();
-        AttachedObject {
+        let object = AttachedObject {
             name: self.name.clone(),
             bound: Sphere { centre: change.transform_point(&self.bound.centre), radius: self.bound.radius },
             spheres,
@@ -159,7 +178,21 @@ impl AttachedObject {
             shape: self.shape.clone(),
             object_in_tcp,
             touchable_by_both_grippers: self.touchable_by_both_grippers,
+            fingers: None,
+        };
+        match &self.fingers {
+            Some(fingers) => object.gripped_by(fingers.clone()),
+            None => object,
         }
+    }
+
+    /// The object with the holding hand's `fingers` closed on it; its bound grows to hold them,
+    /// so every cull on the bound sees the fingers too.
+    pub fn gripped_by(mut self, fingers: Arc<ClosedFingers>) -> AttachedObject {
+        let all: Vec<Sphere> = self.spheres.iter().chain(&fingers.spheres).copied().collect();
+        self.bound = bound_of(&all);
+        self.fingers = Some(fingers);
+        self
     }
 
     /// The object, touchable by both grippers (held in one hand while the other takes or
@@ -172,6 +205,12 @@ impl AttachedObject {
     /// Whether the object held by arm `holder` may touch a body of arm `arm`.
     pub fn may_touch(&self, holder: usize, arm: usize, is_gripper: bool) -> bool {
         is_gripper && (arm == holder || self.touchable_by_both_grippers)
+    }
+
+    /// Whether the holding hand's closed fingers may touch a body of arm `arm`: only their own
+    /// arm's (the open fingers' model already keeps the rest of that arm clear of them).
+    pub fn fingers_may_touch(holder: usize, arm: usize) -> bool {
+        arm == holder
     }
 
     /// How far the object reaches from the origin of `chain`'s last joint frame, where its

@@ -50,6 +50,15 @@ pub enum Part {
     Obstacle(usize),
     /// The object held by this arm.
     Object(ArmId),
+    /// This arm's fingers, closed on the object it holds.
+    Fingers(ArmId),
+}
+
+/// One true shape of what a hand holds: the object, or one of its closed fingers.
+pub(super) struct HeldShape<'a> {
+    pub pose: parry3d_f64::math::Pose,
+    pub shape: &'a parry3d_f64::shape::SharedShape,
+    pub finger: bool,
 }
 
 /// A scene with held objects: what every check is asked of. Cheap to clone and to layer
@@ -80,6 +89,8 @@ pub struct CheckerData {
     pub(super) arm_lower: [Vector3<f64>; 2],
     pub(super) arm_upper: [Vector3<f64>; 2],
     pub(super) objects: [Vec<Sphere>; 2],
+    /// The closed fingers' spheres of each holding hand, in the world.
+    pub(super) fingers: [Vec<Sphere>; 2],
     pub(super) object_bounds: [(Vector3<f64>, f64); 2],
     /// World bounds of each body group: lower and upper corners.
     pub(super) group_lower: [Vector3<f64>; 2 * GROUPS_PER_ARM],
@@ -179,6 +190,7 @@ impl CollisionChecker {
             arm_lower: [Vector3::zeros(); 2],
             arm_upper: [Vector3::zeros(); 2],
             objects: [Vec::new(), Vec::new()],
+            fingers: [Vec::new(), Vec::new()],
             object_bounds: [(Vector3::zeros(), 0.0); 2],
             group_lower: [Vector3::zeros(); 2 * GROUPS_PER_ARM],
             group_upper: [Vector3::zeros(); 2 * GROUPS_PER_ARM],
@@ -218,9 +230,14 @@ impl CollisionChecker {
         }
         for arm in 0..2 {
             data.objects[arm].clear();
+            data.fingers[arm].clear();
             if let Some(object) = self.held.by_index(arm) {
                 let tcp = data.chains[arm].tcp;
-                data.objects[arm].extend(object.spheres.iter().map(|s| Sphere { centre: tcp.transform_point(&s.centre), radius: s.radius }));
+                let place = |s: &Sphere| Sphere { centre: tcp.transform_point(&s.centre), radius: s.radius };
+                data.objects[arm].extend(object.spheres.iter().map(place));
+                if let Some(fingers) = &object.fingers {
+                    data.fingers[arm].extend(fingers.spheres.iter().map(place));
+                }
                 data.object_bounds[arm] = (tcp.transform_point(&object.bound.centre), object.bound.radius);
                 let reach = Vector3::repeat(data.object_bounds[arm].1);
                 data.arm_lower[arm] = data.arm_lower[arm].inf(&(data.object_bounds[arm].0 - reach));
@@ -266,6 +283,18 @@ impl CollisionChecker {
         parry_pose(&data.chains[arm].tcp.compose(&object.parry.1))
     }
 
+    /// Every true shape arm `arm` holds, posed in the world: the object, then its closed fingers.
+    pub(super) fn held_shapes<'a>(&'a self, data: &'a CheckerData, arm: usize) -> impl Iterator<Item = HeldShape<'a>> + 'a {
+        let object = self.held.by_index(arm).expect("attached");
+        let tcp = data.chains[arm].tcp;
+        std::iter::once(HeldShape { pose: self.object_pose(data, arm), shape: &object.parry.0, finger: false }).chain(
+            object
+                .fingers
+                .iter()
+                .flat_map(move |f| f.parts.iter().map(move |(shape, local)| HeldShape { pose: parry_pose(&tcp.compose(local)), shape, finger: true })),
+        )
+    }
+
     /// World-frame spheres at `q`, for drawing and debugging: (body name, centre, radius).
     pub fn world_spheres(&self, data: &mut CheckerData, q: &[f64]) -> Vec<(String, Vector3<f64>, f64)> {
         self.place(data, q);
@@ -282,6 +311,7 @@ impl CollisionChecker {
         for arm in 0..2 {
             if let Some(object) = self.held.by_index(arm) {
                 out.extend(data.objects[arm].iter().map(|s| (object.name.clone(), s.centre, s.radius)));
+                out.extend(data.fingers[arm].iter().map(|s| (format!("{} (closed fingers)", object.name), s.centre, s.radius)));
             }
         }
         out

@@ -87,12 +87,10 @@ impl CollisionChecker {
     /// [`Self::stretch_clearance`] of the object held by `arm`, measured exactly against each part
     /// it is checked against. Bodies must be placed.
     fn object_clearance(&self, data: &CheckerData, arm: usize, lane: usize) -> Stretch {
-        let pose = self.object_pose(data, arm);
-        let shape = &self.held().by_index(arm).expect("attached").parry.0;
         let own = data.lanes.object_margin(arm, lane);
         let (centre, radius) = data.object_bounds[arm];
         let mut result = Stretch::Free;
-        self.for_object_pairs(data, arm, |part, other_pose, other, body| {
+        self.for_object_pairs(data, arm, |held, part, other_pose, other, body| {
             let limit = own + self.part_margin(data, part, body, lane) + EXACT_MARGIN;
             // Bodies whose bounds are that far apart need no distance.
             let far = body.is_some_and(|index| {
@@ -100,7 +98,7 @@ impl CollisionChecker {
                 (c - centre).norm() > r + radius + limit
             });
             if !far {
-                result = result.and(Stretch::of_distance(bounded_distance(&pose, shape, other_pose, other, limit), limit));
+                result = result.and(Stretch::of_distance(bounded_distance(&held.pose, held.shape, other_pose, other, limit), limit));
             }
             result != Stretch::Contact
         });
@@ -112,7 +110,7 @@ impl CollisionChecker {
     fn part_margin(&self, data: &CheckerData, part: Part, body: Option<usize>, lane: usize) -> f64 {
         match (part, body) {
             (_, Some(index)) => data.lanes.body_margin(index, lane),
-            (Part::Object(other_arm), _) => data.lanes.object_margin(other_arm.index(), lane),
+            (Part::Object(other_arm) | Part::Fingers(other_arm), _) => data.lanes.object_margin(other_arm.index(), lane),
             _ => 0.0,
         }
     }

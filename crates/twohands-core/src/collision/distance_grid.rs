@@ -149,10 +149,10 @@ pub(super) fn cached_grid(obstacle: PlacedMesh<'_>, settings: &DistanceGridSetti
     };
     use std::hash::{Hash, Hasher};
     let mut hasher = std::collections::hash_map::DefaultHasher::new();
-    mesh.vertices.iter().flatten().for_each(|v| v.to_bits().hash(&mut hasher));
-    mesh.triangles.hash(&mut hasher);
+    mesh.vertices().iter().flatten().for_each(|v| v.to_bits().hash(&mut hasher));
+    mesh.triangles().hash(&mut hasher);
     let key: CacheKey =
-        (hasher.finish(), mesh.vertices.len(), mesh.triangles.len(), settings.spacing.to_bits(), settings.padding.to_bits(), settings.max_nodes);
+        (hasher.finish(), mesh.vertices().len(), mesh.triangles().len(), settings.spacing.to_bits(), settings.padding.to_bits(), settings.max_nodes);
     if let Ok(cache) = CACHE.lock() {
         if let Some((_, grid)) = cache.iter().find(|(k, _)| *k == key) {
             return Some(grid.clone());
@@ -182,7 +182,7 @@ mod tests {
             .collect();
         let quads = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]];
         let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-        TriangleMesh { vertices, triangles }
+        TriangleMesh::new(vertices, triangles)
     }
 
     #[test]

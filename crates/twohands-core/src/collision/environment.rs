@@ -49,7 +49,7 @@ impl Obstacle {
         let (lower, upper) = shape.local_bounds();
         let local_centre = (lower + upper) * 0.5;
         let radius = match &shape {
-            Primitive::Mesh(mesh) => mesh.vertices.iter().map(|v| (Vector3::from(*v) - local_centre).norm()).fold(0.0, f64::max),
+            Primitive::Mesh(mesh) => mesh.vertices().iter().map(|v| (Vector3::from(*v) - local_centre).norm()).fold(0.0, f64::max),
             _ => ((upper - lower) * 0.5).norm(),
         };
         let mut world_lower = Vector3::repeat(f64::INFINITY);

@@ -6,8 +6,8 @@ use nalgebra::Vector3;
 use parry3d_f64::math::Pose;
 use parry3d_f64::shape::SharedShape;
 
-use super::bodies::MovingBody;
-use super::checker::{CheckerData, CollisionChecker, Part, Scope};
+use super::bodies::{AttachedObject, MovingBody};
+use super::checker::{CheckerData, CollisionChecker, HeldShape, Part, Scope};
 use super::contact::{bounded_distance, shapes_touch, shapes_touch_at, CheckMode, EXACT_MARGIN};
 use super::environment::Obstacle;
 use super::lanes::LaneVerdict;
@@ -295,6 +295,66 @@ impl CollisionChecker {
                 }
             }
         }
+        self.fingers_collision(data, arm, exact)
+    }
+
+    /// What the closed fingers of the hand of `arm` (holding an object) touch: the world, the
+    /// static robot, the other arm and what the other hand holds. Bodies must be placed near
+    /// the object's bound, which holds the fingers.
+    fn fingers_collision(&self, data: &CheckerData, arm: usize, exact: bool) -> Option<(Part, Part)> {
+        let object = self.held().by_index(arm)?;
+        object.fingers.as_ref()?;
+        let fingers = Part::Fingers(ArmId::BOTH[arm]);
+        let spheres = &data.fingers[arm];
+        let (bound_centre, bound_radius) = data.object_bounds[arm];
+        let finger_shapes = || self.held_shapes(data, arm).filter(|h| h.finger);
+        for (o, obstacle) in self
+            .scene()
+            .obstacles()
+            .iter()
+            .enumerate()
+            .map(|(o, ob)| (Part::Obstacle(o), ob))
+            .chain(self.scene().static_parts().iter().map(|(owner, ob)| (Part::Body(*owner), ob)))
+        {
+            if obstacle.touches_sphere(&bound_centre, bound_radius)
+                && spheres.iter().any(|s| obstacle.touches_sphere(&s.centre, s.radius))
+                && (!exact || finger_shapes().any(|h| shapes_touch(&h.pose, h.shape, &obstacle.parry_pose, &obstacle.parry)))
+            {
+                return Some((fingers, o));
+            }
+        }
+        for (index, m) in self.scene().moving().iter().enumerate() {
+            if AttachedObject::fingers_may_touch(arm, m.arm) {
+                continue;
+            }
+            let (c, r) = data.bounds[index];
+            if (c - bound_centre).norm_squared() > (r + bound_radius).powi(2) {
+                continue;
+            }
+            let hit =
+                spheres.iter().any(|s| m.spheres.clone().any(|i| (self.sphere(data, i).0 - s.centre).norm() <= self.scene().spheres().radius[i] + s.radius));
+            // Always confirmed: a gripper reaching for the object comes this close to them.
+            if hit && {
+                let anchor = self.link_pose(data, m);
+                finger_shapes().any(|h| m.parry_parts.iter().any(|(shape, local)| shapes_touch(&parry_pose(&anchor.compose(local)), shape, &h.pose, h.shape)))
+            } {
+                return Some((fingers, Part::Body(m.body)));
+            }
+        }
+        let other = 1 - arm;
+        if let Some(other_object) = self.held().by_index(other).filter(|o| !o.may_touch(other, arm, true)) {
+            let hit = spheres.iter().any(|a| data.objects[other].iter().any(|b| (a.centre - b.centre).norm() <= a.radius + b.radius));
+            if hit && finger_shapes().any(|h| shapes_touch(&h.pose, h.shape, &self.object_pose(data, other), &other_object.parry.0)) {
+                return Some((fingers, Part::Object(ArmId::BOTH[other])));
+            }
+        }
+        if arm == 0 && self.held().by_index(1).is_some_and(|o| o.fingers.is_some()) {
+            let hit = spheres.iter().any(|a| data.fingers[1].iter().any(|b| (a.centre - b.centre).norm() <= a.radius + b.radius));
+            let theirs = || self.held_shapes(data, 1).filter(|h| h.finger);
+            if hit && finger_shapes().any(|h| theirs().any(|t| shapes_touch(&h.pose, h.shape, &t.pose, t.shape))) {
+                return Some((fingers, Part::Fingers(ArmId::Right)));
+            }
+        }
         None
     }
 
@@ -331,11 +391,65 @@ impl CollisionChecker {
         out
     }
 
+    /// For the ACM's sampling: every pair of robot bodies at `q` whose sphere models overlap,
+    /// passed to `pair` with whether their true geometry touches too. One pass answers both, and
+    /// the pair tables are not consulted: they certify clearance, not the spheres' overlap.
+    pub fn robot_contacts(&self, data: &mut CheckerData, q: &[f64], pair: &mut dyn FnMut(usize, usize, bool)) {
+        self.place(data, q);
+        for (index, m) in self.scene().moving().iter().enumerate() {
+            // A static body may have several parts: it overlaps if any does, touches if any does.
+            let mut owners: Vec<(usize, bool)> = Vec::new();
+            for &s in self.scene().static_checks(index) {
+                let (owner, part) = &self.scene().static_parts()[s];
+                if !self.spheres_touch_obstacle(data, m, index, part) {
+                    continue;
+                }
+                let slot = match owners.iter().position(|(o, _)| o == owner) {
+                    Some(slot) => slot,
+                    None => {
+                        owners.push((*owner, false));
+                        owners.len() - 1
+                    }
+                };
+                if !owners[slot].1 {
+                    owners[slot].1 = self.exact_body_obstacle(data, m, part);
+                }
+            }
+            for (owner, touching) in owners {
+                pair(m.body, owner, touching);
+            }
+        }
+        for &(a, b) in self.scene().self_pairs() {
+            if self.body_spheres_hit_body(data, a, b) {
+                let (ma, mb) = (&self.scene().moving()[a], &self.scene().moving()[b]);
+                pair(ma.body, mb.body, self.exact_body_body(data, ma, mb));
+            }
+        }
+    }
+
+    /// Whether any sphere of body `m` (moving index `index`) touches `obstacle`.
+    fn spheres_touch_obstacle(&self, data: &mut CheckerData, m: &MovingBody, index: usize, obstacle: &Obstacle) -> bool {
+        let (centre, radius) = data.bounds[index];
+        if !obstacle.touches_sphere(&centre, radius) {
+            return false;
+        }
+        self.ensure_placed(data, index);
+        let frame = self.link_pose(data, m);
+        m.clusters.iter().any(|(spheres, bound)| {
+            (m.clusters.len() == 1 || obstacle.touches_sphere(&frame.transform_point(&bound.centre), bound.radius))
+                && spheres.clone().any(|i| {
+                    let (c, r) = self.sphere(data, i);
+                    obstacle.touches_sphere(&c, r)
+                })
+        })
+    }
+
     pub fn part_name(&self, part: Part) -> String {
         match part {
             Part::Body(b) => self.scene().bodies()[b].name.clone(),
             Part::Obstacle(o) => self.scene().obstacles()[o].name.clone(),
             Part::Object(arm) => self.held().object(arm).map_or("object".into(), |o| o.name.clone()),
+            Part::Fingers(arm) => format!("{} fingers (closed on {})", arm.name(), self.held().object(arm).map_or("the object", |o| o.name.as_str())),
         }
     }
 
@@ -363,30 +477,54 @@ impl CollisionChecker {
         d
     }
 
-    /// The pairs of the object held by `arm`, as `object_collision` checks them: every obstacle and
-    /// static link, every moving body but the holding gripper's, and (for the left arm's object)
-    /// the right arm's object. Calls `visit(other part, its pose and shape, moving body or None)`
+    /// The pairs of what `arm` holds, as `object_collision` checks them. For each held shape (the
+    /// object, then its closed fingers): every obstacle and static link, and every moving body it
+    /// may not touch; then what the other hand holds: the left arm's object with the right's,
+    /// its fingers with the other object unless it may touch it, and the left arm's fingers with
+    /// the right's. Calls `visit(held shape, other part, its pose and shape, moving body or None)`
     /// until it returns false; returns whether every call returned true.
-    pub(super) fn for_object_pairs(&self, data: &CheckerData, arm: usize, mut visit: impl FnMut(Part, &Pose, &SharedShape, Option<usize>) -> bool) -> bool {
-        let world = self.scene().obstacles().iter().enumerate().map(|(o, obstacle)| (Part::Obstacle(o), obstacle));
-        for (part, obstacle) in world.chain(self.scene().static_parts().iter().map(|(owner, obstacle)| (Part::Body(*owner), obstacle))) {
-            if !visit(part, &obstacle.parry_pose, &obstacle.parry, None) {
-                return false;
-            }
-        }
-        for (index, m) in self.scene().moving().iter().enumerate() {
-            if self.held().by_index(arm).is_some_and(|object| object.may_touch(arm, m.arm, self.scene().bodies()[m.body].is_gripper)) {
-                continue;
-            }
-            let anchor = self.link_pose(data, m);
-            for (shape, local) in &m.parry_parts {
-                if !visit(Part::Body(m.body), &parry_pose(&anchor.compose(local)), shape, Some(index)) {
+    pub(super) fn for_object_pairs(
+        &self,
+        data: &CheckerData,
+        arm: usize,
+        mut visit: impl FnMut(&HeldShape, Part, &Pose, &SharedShape, Option<usize>) -> bool,
+    ) -> bool {
+        let Some(object) = self.held().by_index(arm) else { return true };
+        let other = 1 - arm;
+        for held in self.held_shapes(data, arm) {
+            let world = self.scene().obstacles().iter().enumerate().map(|(o, obstacle)| (Part::Obstacle(o), obstacle));
+            for (part, obstacle) in world.chain(self.scene().static_parts().iter().map(|(owner, obstacle)| (Part::Body(*owner), obstacle))) {
+                if !visit(&held, part, &obstacle.parry_pose, &obstacle.parry, None) {
                     return false;
                 }
             }
-        }
-        if let (0, Some(other)) = (arm, self.held().by_index(1)) {
-            return visit(Part::Object(ArmId::Right), &self.object_pose(data, 1), &other.parry.0, None);
+            for (index, m) in self.scene().moving().iter().enumerate() {
+                let skip = match held.finger {
+                    true => AttachedObject::fingers_may_touch(arm, m.arm),
+                    false => object.may_touch(arm, m.arm, self.scene().bodies()[m.body].is_gripper),
+                };
+                if skip {
+                    continue;
+                }
+                let anchor = self.link_pose(data, m);
+                for (shape, local) in &m.parry_parts {
+                    if !visit(&held, Part::Body(m.body), &parry_pose(&anchor.compose(local)), shape, Some(index)) {
+                        return false;
+                    }
+                }
+            }
+            let Some(other_object) = self.held().by_index(other) else { continue };
+            for other_held in self.held_shapes(data, other) {
+                let wanted = match (held.finger, other_held.finger) {
+                    (false, false) | (true, true) => arm == 0,
+                    (true, false) => !other_object.may_touch(other, arm, true),
+                    (false, true) => false,
+                };
+                let part = if other_held.finger { Part::Fingers(ArmId::BOTH[other]) } else { Part::Object(ArmId::BOTH[other]) };
+                if wanted && !visit(&held, part, &other_held.pose, other_held.shape, None) {
+                    return false;
+                }
+            }
         }
         true
     }
@@ -463,17 +601,16 @@ impl CollisionChecker {
                     (Part::Body(self.scene().moving()[a].body), Part::Body(self.scene().moving()[b].body)),
                 ),
                 Pair::Object(arm) => {
-                    let pose = self.object_pose(data, arm);
-                    let shape = &self.held().by_index(arm).expect("attached").parry.0;
-                    let (mut d, mut with) = (limit, Part::Object(ArmId::BOTH[arm]));
-                    self.for_object_pairs(data, arm, |part, other_pose, other, _| {
-                        let x = bounded_distance(&pose, shape, other_pose, other, d);
+                    let (mut d, mut parts) = (limit, (Part::Object(ArmId::BOTH[arm]), Part::Object(ArmId::BOTH[arm])));
+                    self.for_object_pairs(data, arm, |held, part, other_pose, other, _| {
+                        let x = bounded_distance(&held.pose, held.shape, other_pose, other, d);
                         if x < d {
-                            (d, with) = (x, part);
+                            let own = if held.finger { Part::Fingers(ArmId::BOTH[arm]) } else { Part::Object(ArmId::BOTH[arm]) };
+                            (d, parts) = (x, (own, part));
                         }
                         true
                     });
-                    (d, (Part::Object(ArmId::BOTH[arm]), with))
+                    (d, parts)
                 }
             };
             if d < best.0 {

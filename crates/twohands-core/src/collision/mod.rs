@@ -7,7 +7,7 @@
 //!
 //! Files, each importing only those above it: shapes, spheres, robot_model, acm; contact (what
 //! counts as contact); distance_grid, environment (obstacles); bodies (what moves); pair_table;
-//! scene (the immutable [`CollisionScene`]); lanes/ (the batch kernel, compiled from the scene);
+//! scene (the immutable [`CollisionScene`]); closed_fingers (a holding hand's fingers); lanes/ (the batch kernel, compiled from the scene);
 //! held (the layer of held objects); checker (scene + layer, and the f64 placement); exact (the
 //! f64 checks); clearance (f64 certificates of sweep stretches); queries (single checks,
 //! batches and motions through the kernel); model (building and caching the collision model).
@@ -16,6 +16,7 @@ mod acm;
 mod bodies;
 mod checker;
 mod clearance;
+mod closed_fingers;
 mod contact;
 mod distance_grid;
 mod environment;
@@ -32,7 +33,7 @@ mod shapes;
 mod spheres;
 
 pub use acm::{adjacent_pairs, srdf_disabled_pairs, structural, AllowedCollisions, DisableReason};
-pub use bodies::{AttachedObject, MovingBody, SphereArrays};
+pub use bodies::{AttachedObject, ClosedFingers, MovingBody, SphereArrays};
 pub use checker::{CheckerData, CollisionChecker, Part, Scope};
 pub use contact::{CheckMode, EXACT_MARGIN};
 pub use distance_grid::{DistanceGrid, DistanceGridSettings};

@@ -9,8 +9,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::acm::{structural, AllowedCollisions, DisableReason};
-use super::checker::{CollisionChecker, Part};
-use super::contact::CheckMode;
+use super::checker::CollisionChecker;
 use super::robot_model::{collision_bodies, Anchor, CollisionBody, MeshLoader, SphereModelSettings};
 use super::scene::CollisionScene;
 use super::spheres::Sphere;
@@ -44,7 +43,7 @@ pub struct CollisionModelCache {
     pub acm: AllowedCollisions,
 }
 
-pub const CACHE_FORMAT_VERSION: u32 = 4;
+pub const CACHE_FORMAT_VERSION: u32 = 5;
 
 /// Per body pair: samples in contact exactly, and samples whose sphere models overlap.
 type PairCounts = HashMap<(usize, usize), [usize; 2]>;
@@ -73,13 +72,11 @@ pub fn sample_allowed_collisions(robot: &Arc<Robot>, bodies: &[CollisionBody], s
             let mut counts = PairCounts::new();
             for _ in 0..256.min(settings.samples - chunk * 256) {
                 uniform_configuration(robot, &mut rng, &mut q);
-                for (mode, slot) in [(CheckMode::Exact, 0), (CheckMode::Fast, 1)] {
-                    for (a, b) in checker.all_collisions(&mut data, &q, mode) {
-                        if let (Part::Body(a), Part::Body(b)) = (a, b) {
-                            counts.entry((a.min(b), a.max(b))).or_default()[slot] += 1;
-                        }
-                    }
-                }
+                checker.robot_contacts(&mut data, &q, &mut |a, b, touching| {
+                    let entry = counts.entry((a.min(b), a.max(b))).or_default();
+                    entry[0] += touching as usize;
+                    entry[1] += 1;
+                });
             }
             counts
         })

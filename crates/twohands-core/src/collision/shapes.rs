@@ -14,20 +14,46 @@ use crate::{Error, Result};
 /// A triangle mesh in its own frame.
 #[derive(Clone, Debug)]
 pub struct TriangleMesh {
-    pub vertices: Vec<[f64; 3]>,
-    pub triangles: Vec<[u32; 3]>,
+    vertices: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+    /// The vertices' axis-aligned bounds, kept because a mesh's signed distance is its box's.
+    bounds: (Vector3<f64>, Vector3<f64>),
 }
 
 impl TriangleMesh {
+    pub fn new(vertices: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> TriangleMesh {
+        let mut lower = Vector3::repeat(f64::INFINITY);
+        let mut upper = Vector3::repeat(f64::NEG_INFINITY);
+        for v in &vertices {
+            let v = Vector3::from(*v);
+            lower = lower.inf(&v);
+            upper = upper.sup(&v);
+        }
+        TriangleMesh { vertices, triangles, bounds: (lower, upper) }
+    }
+
+    pub fn vertices(&self) -> &[[f64; 3]] {
+        &self.vertices
+    }
+
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// Axis-aligned bounds of the vertices, in the mesh's frame.
+    pub fn bounds(&self) -> (Vector3<f64>, Vector3<f64>) {
+        self.bounds
+    }
+
     /// The mesh scaled per axis (factors nonzero). A scale of negative determinant mirrors the
     /// mesh, which turns each triangle's winding inside out: it is reversed, so that the normals
     /// of a closed mesh still point out.
     pub fn scaled(&self, scale: [f64; 3]) -> TriangleMesh {
         let mirrored = scale[0] * scale[1] * scale[2] < 0.0;
-        TriangleMesh {
-            vertices: self.vertices.iter().map(|v| [v[0] * scale[0], v[1] * scale[1], v[2] * scale[2]]).collect(),
-            triangles: if mirrored { self.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect() } else { self.triangles.clone() },
-        }
+        TriangleMesh::new(
+            self.vertices().iter().map(|v| [v[0] * scale[0], v[1] * scale[1], v[2] * scale[2]]).collect(),
+            if mirrored { self.triangles().iter().map(|&[a, b, c]| [a, c, b]).collect() } else { self.triangles().to_vec() },
+        )
     }
 
     /// The mesh as a solid, when it is closed: its vertices merged where they coincide, every
@@ -39,7 +65,7 @@ impl TriangleMesh {
         let mut vertices = Vec::new();
         // Adding 0.0 turns -0.0 into 0.0, so that the two merge.
         let remap: Vec<u32> = self
-            .vertices
+            .vertices()
             .iter()
             .map(|v| {
                 *index_of.entry(v.map(|x| (x + 0.0).to_bits())).or_insert_with(|| {
@@ -48,7 +74,7 @@ impl TriangleMesh {
                 })
             })
             .collect();
-        let triangles: Vec<[u32; 3]> = self.triangles.iter().map(|t| t.map(|i| remap[i as usize])).collect();
+        let triangles: Vec<[u32; 3]> = self.triangles().iter().map(|t| t.map(|i| remap[i as usize])).collect();
         // Per undirected edge: how often it is run low → high, and high → low.
         let mut runs: HashMap<(u32, u32), (u32, u32)> = HashMap::with_capacity(triangles.len() * 3 / 2);
         for t in &triangles {
@@ -73,7 +99,7 @@ impl TriangleMesh {
             return None;
         }
         let triangles = if volume > 0.0 { triangles } else { triangles.into_iter().map(|[a, b, c]| [a, c, b]).collect() };
-        Some(TriangleMesh { vertices, triangles })
+        Some(TriangleMesh::new(vertices, triangles))
     }
 }
 
@@ -172,14 +198,14 @@ impl Primitive {
                 positive("length", *half_length)
             }
             Primitive::Mesh(mesh) => {
-                if mesh.triangles.is_empty() {
+                if mesh.triangles().is_empty() {
                     return Err(Error::invalid(field, "mesh has no triangles"));
                 }
-                let n = mesh.vertices.len() as u32;
-                if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i >= n)) {
+                let n = mesh.vertices().len() as u32;
+                if let Some(t) = mesh.triangles().iter().find(|t| t.iter().any(|&i| i >= n)) {
                     return Err(Error::invalid(field, format!("triangle {t:?} indexes past the {n} vertices")));
                 }
-                if mesh.vertices.iter().flatten().any(|v| !v.is_finite()) {
+                if mesh.vertices().iter().flatten().any(|v| !v.is_finite()) {
                     return Err(Error::invalid(field, "mesh vertices must be finite"));
                 }
                 Ok(())
@@ -203,7 +229,7 @@ impl Primitive {
                 (p - Vector3::new(0.0, 0.0, z)).norm() - radius
             }
             Primitive::Mesh(mesh) => {
-                let (lower, upper) = mesh_bounds(mesh);
+                let (lower, upper) = mesh.bounds();
                 let centre = (lower + upper) * 0.5;
                 let half = (upper - lower) * 0.5;
                 box_sdf(&(p - centre), &[half.x.max(1e-6), half.y.max(1e-6), half.z.max(1e-6)])
@@ -221,14 +247,14 @@ impl Primitive {
                 let h = half_length + radius;
                 (Vector3::new(-radius, -radius, -h), Vector3::new(*radius, *radius, h))
             }
-            Primitive::Mesh(mesh) => mesh_bounds(mesh),
+            Primitive::Mesh(mesh) => mesh.bounds(),
         }
     }
 
     /// Radius of a sphere about the frame origin that holds the shape.
     pub fn bounding_radius(&self) -> f64 {
         match self {
-            Primitive::Mesh(mesh) => mesh.vertices.iter().map(|v| Vector3::from(*v).norm()).fold(0.0, f64::max),
+            Primitive::Mesh(mesh) => mesh.vertices().iter().map(|v| Vector3::from(*v).norm()).fold(0.0, f64::max),
             _ => {
                 let (lower, upper) = self.local_bounds();
                 lower.abs().sup(&upper.abs()).norm()
@@ -261,9 +287,9 @@ fn parry_trimesh(mesh: &TriangleMesh) -> Result<SharedShape> {
         Some(solid) => (solid, TriMeshFlags::ORIENTED | TriMeshFlags::CONNECTED_COMPONENTS),
         None => (mesh, TriMeshFlags::MERGE_DUPLICATE_VERTICES | TriMeshFlags::CONNECTED_COMPONENTS),
     };
-    let vertices = source.vertices.iter().map(|v| PVector::new(v[0], v[1], v[2])).collect();
-    let trimesh =
-        TriMesh::with_flags(vertices, source.triangles.clone(), flags).map_err(|e| Error::invalid("mesh", format!("cannot build a triangle mesh: {e:?}")))?;
+    let vertices = source.vertices().iter().map(|v| PVector::new(v[0], v[1], v[2])).collect();
+    let trimesh = TriMesh::with_flags(vertices, source.triangles().to_vec(), flags)
+        .map_err(|e| Error::invalid("mesh", format!("cannot build a triangle mesh: {e:?}")))?;
     Ok(SharedShape::new(trimesh))
 }
 
@@ -308,17 +334,6 @@ fn box_sdf(p: &Vector3<f64>, half: &[f64; 3]) -> f64 {
     q.sup(&Vector3::zeros()).norm() + q.max().min(0.0)
 }
 
-fn mesh_bounds(mesh: &TriangleMesh) -> (Vector3<f64>, Vector3<f64>) {
-    let mut lower = Vector3::repeat(f64::INFINITY);
-    let mut upper = Vector3::repeat(f64::NEG_INFINITY);
-    for v in &mesh.vertices {
-        let v = Vector3::from(*v);
-        lower = lower.inf(&v);
-        upper = upper.sup(&v);
-    }
-    (lower, upper)
-}
-
 /// A frame as a parry pose.
 pub fn parry_pose(frame: &Frame) -> PPose {
     let r: &Matrix3<f64> = &frame.rotation;
@@ -349,7 +364,7 @@ mod tests {
         let mirrored = Primitive::from_spec("object", "mesh", &[1.0, 1.0, 0.0], Some(palm())).unwrap_err().to_string();
         assert!(mirrored.contains("object.scale z"), "{mirrored}");
         let scaled = Primitive::from_spec("object", "mesh", &[2.0, 1.0, 1.0], Some(palm())).unwrap();
-        assert!(matches!(scaled, Primitive::Mesh(mesh) if mesh.vertices.iter().any(|v| v[0] == 0.6)));
+        assert!(matches!(scaled, Primitive::Mesh(mesh) if mesh.vertices().iter().any(|v| v[0] == 0.6)));
     }
 
     /// A 0.6 x 0.6 x 0.06 box, outward wound, with vertices repeated per triangle (as STL has them).
@@ -365,7 +380,7 @@ mod tests {
                 triangles.push([first, first + 1, first + 2]);
             }
         }
-        TriangleMesh { vertices, triangles }
+        TriangleMesh::new(vertices, triangles)
     }
 
     const PALM_VOLUME: f64 = 0.6 * 0.6 * 0.06;
@@ -373,11 +388,11 @@ mod tests {
     #[test]
     fn mirroring_keeps_the_normals_out() {
         let mesh = palm();
-        assert!((signed_volume(&mesh.vertices, &mesh.triangles) - PALM_VOLUME).abs() < 1e-12);
+        assert!((signed_volume(mesh.vertices(), mesh.triangles()) - PALM_VOLUME).abs() < 1e-12);
         for scale in [[1.0, -1.0, 1.0], [-0.001, 0.001, 0.001], [-1.0, -1.0, -1.0], [2.0, -1.0, -1.0]] {
             let scaled = mesh.scaled(scale);
             let expected = PALM_VOLUME * (scale[0] * scale[1] * scale[2]).abs();
-            let volume = signed_volume(&scaled.vertices, &scaled.triangles);
+            let volume = signed_volume(scaled.vertices(), scaled.triangles());
             assert!((volume - expected).abs() < 1e-9 * expected, "{scale:?}: volume {volume}, the scaled mesh turned inside out");
         }
     }
@@ -386,12 +401,12 @@ mod tests {
     fn closed_meshes_are_solids_open_ones_surfaces() {
         let mesh = palm();
         let solid = mesh.as_solid().expect("a closed box");
-        assert_eq!(solid.vertices.len(), 8);
+        assert_eq!(solid.vertices().len(), 8);
         // Wound inward, it is still the solid, wound outward.
-        let inverted = TriangleMesh { vertices: mesh.vertices.clone(), triangles: mesh.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect() };
+        let inverted = TriangleMesh::new(mesh.vertices().to_vec(), mesh.triangles().iter().map(|&[a, b, c]| [a, c, b]).collect());
         let turned = inverted.as_solid().unwrap();
-        assert!(signed_volume(&turned.vertices, &turned.triangles) > 0.0);
-        let open = TriangleMesh { vertices: mesh.vertices.clone(), triangles: mesh.triangles[2..].to_vec() };
+        assert!(signed_volume(turned.vertices(), turned.triangles()) > 0.0);
+        let open = TriangleMesh::new(mesh.vertices().to_vec(), mesh.triangles()[2..].to_vec());
         assert!(open.as_solid().is_none());
         let (palm, _) = Primitive::Mesh(Arc::new(mesh.clone())).to_parry().unwrap();
         let (surface, _) = Primitive::Mesh(Arc::new(open)).to_parry().unwrap();

@@ -54,6 +54,11 @@ fn bounds(parts: &[(Frame, Primitive)]) -> (Vector3<f64>, Vector3<f64>) {
 
 /// Fits conservative spheres to the union of `parts` (placed in one frame).
 pub fn fit_spheres(parts: &[(Frame, Primitive)], settings: &SphereFitSettings) -> SphereFit {
+    // A mesh's signed distance is its bounding box's (see `Primitive::signed_distance`): fitting
+    // that box directly takes the closed-form box cover for a one-mesh link, and spares the grid
+    // a pass over every vertex per point.
+    let boxed: Vec<(Frame, Primitive)> = parts.iter().map(|(pose, shape)| mesh_as_box(pose, shape)).collect();
+    let parts = boxed.as_slice();
     if parts.is_empty() {
         return SphereFit { spheres: Vec::new(), max_error: 0.0 };
     }
@@ -171,6 +176,19 @@ pub fn fit_spheres(parts: &[(Frame, Primitive)], settings: &SphereFitSettings) -
     let spheres: Vec<Sphere> = chosen.into_iter().map(|s| Sphere { centre: s.centre, radius: s.radius + half_diagonal }).collect();
     let max_error = measure_error(&spheres, &sdf);
     SphereFit { spheres, max_error }
+}
+
+fn mesh_as_box(pose: &Frame, shape: &Primitive) -> (Frame, Primitive) {
+    match shape {
+        Primitive::Mesh(_) => {
+            let (lower, upper) = shape.local_bounds();
+            let half = (upper - lower) * 0.5;
+            let middle = (lower + upper) * 0.5;
+            let centre = Frame::from_translation([middle.x, middle.y, middle.z]);
+            (pose.compose(&centre), Primitive::Box { half: [half.x.max(1e-6), half.y.max(1e-6), half.z.max(1e-6)] })
+        }
+        other => (*pose, other.clone()),
+    }
 }
 
 /// Equal spheres of radius R = r + `max_error` on the axis: they stay within `max_error` of the

@@ -22,16 +22,17 @@ pub(super) struct ContactPair {
 }
 
 fn vertex(mesh: &TriangleMesh, index: u32) -> Vector3<f64> {
-    Vector3::from(mesh.vertices[index as usize])
+    Vector3::from(mesh.vertices()[index as usize])
 }
 
 /// Samples `settings.mesh_samples` points over the surface (by area, seeded) and keeps those
 /// whose line along the inward normal meets the far side within the friction cone.
 pub(super) fn antipodal_pairs(mesh: &TriangleMesh, settings: &GraspSetSettings) -> Result<Vec<ContactPair>> {
-    let vertices = mesh.vertices.iter().map(|v| PVector::new(v[0], v[1], v[2])).collect();
-    let trimesh = TriMesh::new(vertices, mesh.triangles.clone()).map_err(|e| Error::invalid("object mesh", format!("cannot build a triangle mesh: {e:?}")))?;
+    let vertices = mesh.vertices().iter().map(|v| PVector::new(v[0], v[1], v[2])).collect();
+    let trimesh =
+        TriMesh::new(vertices, mesh.triangles().to_vec()).map_err(|e| Error::invalid("object mesh", format!("cannot build a triangle mesh: {e:?}")))?;
     let areas: Vec<f64> =
-        mesh.triangles.iter().map(|t| (vertex(mesh, t[1]) - vertex(mesh, t[0])).cross(&(vertex(mesh, t[2]) - vertex(mesh, t[0]))).norm() / 2.0).collect();
+        mesh.triangles().iter().map(|t| (vertex(mesh, t[1]) - vertex(mesh, t[0])).cross(&(vertex(mesh, t[2]) - vertex(mesh, t[0]))).norm() / 2.0).collect();
     let total: f64 = areas.iter().sum();
     if total <= 0.0 || !total.is_finite() {
         return Err(Error::invalid("object mesh", "has no surface area"));
@@ -42,8 +43,8 @@ pub(super) fn antipodal_pairs(mesh: &TriangleMesh, settings: &GraspSetSettings) 
     let mut pairs = Vec::new();
     for _ in 0..settings.mesh_samples {
         let pick = rng.random::<f64>();
-        let index = cumulative.partition_point(|&c| c < pick).min(mesh.triangles.len() - 1);
-        let [a, b, c] = mesh.triangles[index].map(|i| vertex(mesh, i));
+        let index = cumulative.partition_point(|&c| c < pick).min(mesh.triangles().len() - 1);
+        let [a, b, c] = mesh.triangles()[index].map(|i| vertex(mesh, i));
         let normal = (b - a).cross(&(c - a));
         if normal.norm() == 0.0 {
             continue;

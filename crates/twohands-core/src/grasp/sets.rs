@@ -260,7 +260,7 @@ pub fn grasp_set(shape: &Primitive, gripper: &Gripper, settings: &GraspSetSettin
                     let roll = TAU * k as f64 / settings.mesh_rolls as f64;
                     let approach = u * roll.cos() + v * roll.sin();
                     // The object behind the contact line, along −approach, must clear the palm.
-                    let behind = mesh.vertices.iter().map(|p| -(Vector3::from(*p) - pair.centre).dot(&approach)).fold(f64::NEG_INFINITY, f64::max);
+                    let behind = mesh.vertices().iter().map(|p| -(Vector3::from(*p) - pair.centre).dot(&approach)).fold(f64::NEG_INFINITY, f64::max);
                     if behind <= builder.depth {
                         let rotation = Matrix3::from_columns(&[pair.closing.cross(&approach), pair.closing, approach]);
                         builder.grasps.push(Grasp {
@@ -343,7 +343,7 @@ mod tests {
             .collect();
         let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
         let triangles = quads.iter().flat_map(|q: &[u32; 4]| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-        crate::collision::TriangleMesh { vertices, triangles }
+        crate::collision::TriangleMesh::new(vertices, triangles)
     }
 
     #[test]

@@ -22,6 +22,21 @@ pub struct RobotConfig {
     /// Positions of joints that belong to neither arm (a torso lift, a head), default 0.
     #[serde(default)]
     pub fixed_joints: BTreeMap<String, f64>,
+    /// The collision model's defaults for this robot (a checker's own settings override them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collision: Option<CollisionConfig>,
+}
+
+/// Sphere-model accuracy for one robot: how far its spheres may reach beyond the geometry.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CollisionConfig {
+    /// Arm links, in metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_error: Option<f64>,
+    /// Gripper links, in metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gripper_max_error: Option<f64>,
 }
 
 /// A file a config names: a path relative to the config file, or a file that a pip package

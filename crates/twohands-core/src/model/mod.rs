@@ -10,7 +10,7 @@ mod robot;
 mod tree;
 
 pub use chain::{ArmChain, ChainJoint, ChainLink};
-pub use config::{ArmConfig, FileSource, GripperConfig, PackageFile, PoseConfig, RobotConfig};
+pub use config::{ArmConfig, CollisionConfig, FileSource, GripperConfig, PackageFile, PoseConfig, RobotConfig};
 pub use geometry::{check_mesh_scale, Geometry, PackageResolver, Shape};
 pub use gripper::Gripper;
 pub use layout::{ArmId, DualLayout};

@@ -101,6 +101,13 @@ impl Robot {
         if names != ["left", "right"] {
             return Err(config_error("arms".into(), format!("must name exactly the arms 'left' and 'right', got {names:?}")));
         }
+        if let Some(collision) = &config.collision {
+            for (field, value) in [("collision.max_error", collision.max_error), ("collision.gripper_max_error", collision.gripper_max_error)] {
+                if let Some(value) = value.filter(|v| !(v.is_finite() && *v > 0.0 && *v <= 0.1)) {
+                    return Err(config_error(field.into(), format!("must be a distance in metres in (0, 0.1], got {value}")));
+                }
+            }
+        }
         let mut fixed_configuration = vec![0.0; model.nq()];
         for (name, value) in &config.fixed_joints {
             let field = format!("fixed_joints.{name}");

@@ -379,7 +379,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let resting = ObjectState::Resting { pose: *at.pose, touchable_by: Some(arm) };
         let up = lifted(&at.grasp.tcp_pose(at.pose), self.settings.lift_distance);
         let Some(path) = self.line(stage, arm, at.q, &up, other_q, &resting)? else { return Ok(None) };
-        let held = self.world.validity(arm, other_q, &ObjectState::Held { by: arm, object_in_tcp: at.grasp.object_in_tcp(), also_by: None })?;
+        let held = self.world.validity(arm, other_q, &ObjectState::held(arm, at.grasp, None))?;
         let mut workspace = held.workspace();
         let clear = path.iter().skip(1).all(|q| held.is_valid(&mut workspace, q))
             && path.windows(2).skip(1).all(|w| held.is_motion_valid(&mut workspace, &w[0], &w[1]));
@@ -422,7 +422,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let other_q = home(self.robot, arm.other());
         let home_q = home(self.robot, arm);
 
-        let held = ObjectState::Held { by: arm, object_in_tcp: grasp.object_in_tcp(), also_by: None };
+        let held = ObjectState::held(arm, grasp, None);
         let Some(pick) = self.approach(
             &format!("{arm} approach at the start"),
             arm,
@@ -509,7 +509,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let (start, goal, handover) = (task.start, task.goal, *handover);
         let (first_home, second_home) = (home(self.robot, first), home(self.robot, second));
         let at_start = move |_: &Grasp| ObjectState::Resting { pose: start, touchable_by: Some(first) };
-        let held_by_first = move |g: &Grasp| ObjectState::Held { by: first, object_in_tcp: g.object_in_tcp(), also_by: None };
+        let held_by_first = move |g: &Grasp| ObjectState::held(first, g, None);
         let first_pairs = self.timed(&format!("{first} grasps, start to handover"), |p| {
             p.generate(
                 first,
@@ -525,8 +525,8 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             // Simulate(x, A_s, T_h): the first arm holds the object at the handover.
             let first_grasp = first_grasps[x.grasp].clone();
             let first_at_handover = x.at_goal.q.clone();
-            let object_in_first = first_grasp.object_in_tcp();
-            let shared = move |_: &Grasp| ObjectState::Held { by: first, object_in_tcp: object_in_first, also_by: Some(second) };
+            let shared_by_first = ObjectState::held(first, &first_grasp, Some(second));
+            let shared = move |_: &Grasp| shared_by_first.clone();
             // Algorithm 1's second arm, lazily: its grasps valid at the goal, best manipulability
             // there first, each tried at the handover until one works.
             let at_goal = move |_: &Grasp| ObjectState::Resting { pose: goal, touchable_by: Some(second) };
@@ -583,8 +583,8 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
     ) -> Result<Option<MotionPlan>> {
         let (first_home, second_home) = (home(self.robot, first), home(self.robot, second));
 
-        let first_holds = ObjectState::Held { by: first, object_in_tcp: first_grasp.object_in_tcp(), also_by: None };
-        let second_holds = ObjectState::Held { by: second, object_in_tcp: second_grasp.object_in_tcp(), also_by: None };
+        let first_holds = ObjectState::held(first, first_grasp, None);
+        let second_holds = ObjectState::held(second, second_grasp, None);
         // Straight lines first (cheap, and where a grasp pair most often fails), then the paths.
         // The first arm: pick at the start and carry to the handover, the second arm at home.
         let Some(pick) = self.approach(
@@ -604,7 +604,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         };
         let first_at_handover = x.at_goal.q.clone();
         // The second arm takes it at the handover, the first arm holding still.
-        let shared_by_first = ObjectState::Held { by: first, object_in_tcp: first_grasp.object_in_tcp(), also_by: Some(second) };
+        let shared_by_first = ObjectState::held(first, first_grasp, Some(second));
         let Some(take) = self.approach(
             &format!("{second} approach at the handover"),
             second,
@@ -617,7 +617,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         };
         // The first arm lets go and withdraws, the second holding still.
         let second_at_handover = y.at_start.q.clone();
-        let shared_by_second = ObjectState::Held { by: second, object_in_tcp: second_grasp.object_in_tcp(), also_by: Some(first) };
+        let shared_by_second = ObjectState::held(second, second_grasp, Some(first));
         let Some(release) = self.line(
             &format!("{first} retreat at the handover"),
             first,

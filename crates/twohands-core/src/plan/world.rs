@@ -1,6 +1,7 @@
 //! What the pipeline asks of the world, in the states a plan passes through: one arm moves, the
 //! other stands still, and the object rests somewhere or is held.
 
+use crate::grasp::Grasp;
 use crate::math::Frame;
 use crate::model::ArmId;
 use crate::planning::MotionValidity;
@@ -12,9 +13,16 @@ pub enum ObjectState {
     /// Resting at `pose`; the gripper of `touchable_by`, if any, may touch it (it is grasping it
     /// or letting it go: the jaws are around it).
     Resting { pose: Frame, touchable_by: Option<ArmId> },
-    /// Held rigidly by `by` at `object_in_tcp`; during the exchange the other gripper, `also_by`,
-    /// may touch it too.
-    Held { by: ArmId, object_in_tcp: Frame, also_by: Option<ArmId> },
+    /// Held rigidly by `by` at `object_in_tcp`, its jaws closed to `width` [m]; during the
+    /// exchange the other gripper, `also_by`, may touch it too.
+    Held { by: ArmId, object_in_tcp: Frame, width: f64, also_by: Option<ArmId> },
+}
+
+impl ObjectState {
+    /// Held by `by` with `grasp`.
+    pub fn held(by: ArmId, grasp: &Grasp, also_by: Option<ArmId>) -> ObjectState {
+        ObjectState::Held { by, object_in_tcp: grasp.object_in_tcp(), width: grasp.width, also_by }
+    }
 }
 
 /// The world of a plan: the robot, the obstacles and the object.

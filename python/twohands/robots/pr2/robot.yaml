@@ -15,6 +15,7 @@ arms:
       # The other finger joints (r_finger, the tips, the parallel links) mimic this one.
       finger_joints: [l_gripper_l_finger_joint]
       max_opening: 0.09               # the URDF's l_gripper_joint stroke: the fingers are revolute
+      palm_depth: 0.054               # the palm mesh's front, 5.4 cm behind the tool frame
     # The hand above the table in front of the torso, pointing forward and down (IK of that pose).
     home: [0.635, -0.07, 1.256, -1.781, 1.859, -1.664, 2.047]
   right:
@@ -25,7 +26,11 @@ arms:
       links: [r_gripper_palm_link, r_gripper_l_finger_link, r_gripper_l_finger_tip_link, r_gripper_r_finger_link, r_gripper_r_finger_tip_link]
       finger_joints: [r_gripper_l_finger_joint]
       max_opening: 0.09
+      palm_depth: 0.054
     home: [-0.634, -0.065, -1.251, -1.781, -1.863, -1.67, -2.049]
+# The links are large meshes whose bounding boxes carry the sphere model: at the package's 6 mm
+# a shoulder takes 14,000 spheres, at 15 mm a few hundred (the exact checks still use the meshes).
+collision: {max_error: 0.015, gripper_max_error: 0.006}
 fixed_joints:
   torso_lift_joint: 0.2               # m, of 0.31: the arms' shoulders 1.0 m above the floor
   head_pan_joint: 0.0

@@ -185,7 +185,9 @@ impl LaneModel {
             bound: std::array::from_fn(|i| f(object.bound.centre[i])),
             radius: f(object.bound.radius) + LANE_MARGIN + slack,
             levers: (0..chain.dof()).map(|k| f(lever(chain, k, last, extent))).collect(),
-            both_grippers: object.touchable_by_both_grippers,
+            // The other gripper may touch the object but not the holder's closed fingers, which
+            // share its bound: with fingers, the f64 checks tell the two apart.
+            both_grippers: object.touchable_by_both_grippers && object.fingers.is_none(),
         }
     }
 }
