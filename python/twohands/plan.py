@@ -117,7 +117,8 @@ class Hold(_Strict):
     tcp_link: str
     t_start: float
     t_end: float
-    #: The object's pose in the TCP frame while held: object pose = TCP pose ∘ object_in_tcp.
+    #: The object's pose in ``tcp_link``'s frame while held: object pose = pose of tcp_link ∘
+    #: object_in_tcp. (For a config with ``tip_link`` and ``tcp_offset``, tcp_link is the tip link.)
     object_in_tcp: Pose
 
 

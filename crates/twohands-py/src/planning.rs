@@ -197,7 +197,8 @@ impl PyHandoverOption {
 #[pyclass(name = "PlannedTask", module = "twohands._core", frozen)]
 pub struct PyPlannedTask {
     inner: PlannedTask,
-    tcp_links: [String; 2],
+    /// Each arm's TCP link (the config's tcp_link, or its tip_link), and the TCP in its frame.
+    tcp_links: [(String, Frame); 2],
 }
 
 #[boundary]
@@ -289,10 +290,12 @@ impl PyPlannedTask {
             .iter()
             .map(|h| PyHold {
                 arm: h.arm.name(),
-                tcp_link: self.tcp_links[h.arm.index()].clone(),
+                tcp_link: self.tcp_links[h.arm.index()].0.clone(),
                 t_start: h.t_start,
                 t_end: h.t_end,
-                object_in_tcp: frame_array(py, &h.object_in_tcp).unbind(),
+                // The plan file places the object in the named link's frame, which a tip_link
+                // config's tcp_offset separates from the planner's TCP.
+                object_in_tcp: frame_array(py, &self.tcp_links[h.arm.index()].1.compose(&h.object_in_tcp)).unbind(),
             })
             .collect()
     }
@@ -369,7 +372,10 @@ pub fn plan_task(
     let ik = ik_settings.map_or_else(Default::default, |s| s.inner.clone());
     let (left, right) = (left_ik.solver(solver, ik.clone())?, right_ik.solver(solver, ik)?);
     let checker = checker.read()?.clone();
-    let tcp_links = std::array::from_fn(|arm| checker.robot().arms[arm].tcp_link.clone());
+    let tcp_links = std::array::from_fn(|arm| {
+        let arm = &checker.robot().arms[arm];
+        (arm.tcp_link.clone(), arm.tcp_in_link)
+    });
     let map = reach_map.inner.clone();
     let inner = detached(py, || plan::plan_task(&checker, [&*left, &*right], &map, &object_name, &task, &settings.inner))?;
     Ok(PyPlannedTask { inner, tcp_links })

@@ -61,7 +61,9 @@ class PlanTimeline:
         return chain.fk(self.configuration(t)[chain.model_q_indices])
 
     def _held_pose(self, hold: Hold, t: float) -> NDArray[np.float64]:
-        return self.tcp_pose(hold.arm, t) @ hold.object_in_tcp.matrix()
+        # The plan file gives the object in the hold's tcp_link frame (a tip_link's, for configs
+        # with a tcp_offset), not at the TCP.
+        return self.robot.link_poses(self.configuration(t))[hold.tcp_link] @ hold.object_in_tcp.matrix()
 
     def object_pose(self, t: float) -> NDArray[np.float64]:
         """In the hand that holds it (the later hold during an exchange: both give the same pose),

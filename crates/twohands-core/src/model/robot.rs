@@ -21,7 +21,10 @@ pub struct Arm {
     pub name: String,
     pub chain: ArmChain,
     pub base_link: String,
+    /// The link the TCP is given in (the config's tcp_link, or its tip_link).
     pub tcp_link: String,
+    /// The TCP in `tcp_link`'s frame: the config's tcp_offset (identity for a tcp_link).
+    pub tcp_in_link: Frame,
     pub gripper_links: Vec<usize>,
     pub finger_joints: Vec<usize>,
     /// The gripper as grasp planning sees it (`None` without finger joints).
@@ -280,6 +283,7 @@ fn build_arm(model: &Model, name: &str, config: &ArmConfig, fixed_configuration:
         chain,
         base_link: config.base_link.clone(),
         tcp_link: tip_name,
+        tcp_in_link: tcp_offset,
         gripper_links,
         finger_joints,
         home,
