@@ -14,4 +14,5 @@ object:
   shape: {type: box, size: [0.05, 0.05, 0.15]}
 start: {position: [0.62, 0.60, 0.80]}
 goal: {position: [0.20, -0.85, 0.80]}
-planner: {seed: 0, time_limit: 10.0}
+# PR2's links are big meshes: the exact checks of a handover take it 15–25 s on a 2-core machine.
+planner: {seed: 0, time_limit: 30.0}

@@ -105,7 +105,7 @@ def mujoco_urdf(robot: "Robot") -> str:
             for element, path in zip(elements, resolved):
                 element.set("filename", str(_mujoco_mesh_file(Path(path))))
     extension = ElementTree.Element("mujoco")
-    ElementTree.SubElement(extension, "compiler", {"discardvisual": "false", "fusestatic": "false", "strippath": "false"})
+    ElementTree.SubElement(extension, "compiler", {"discardvisual": "false", "fusestatic": "false", "strippath": "false", "balanceinertia": "true"})
     root.insert(0, extension)
     return ElementTree.tostring(root, encoding="unicode")
 
@@ -151,7 +151,51 @@ def _add_shape(spec: "mujoco.MjSpec", parent: "mujoco.MjsBody", name: str, shape
     return geom
 
 
-def _add_environment(spec: "mujoco.MjSpec", settings: SimSettings) -> None:
+def _corners(half: NDArray[np.float64], centre: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    return signs * half + (0.0 if centre is None else centre)
+
+
+def floor_height(robot: "Robot", scene: Scene) -> float:
+    """Where the floor goes: at z = 0, or lower where the robot (at home) or an obstacle reaches
+    below it (Baxter's frame is at its torso, 0.93 m above its pedestal's foot)."""
+    import trimesh
+
+    lowest = 0.0
+    poses = robot.link_poses(robot.full_configuration())
+    for link, pose in poses.items():
+        for geometry in robot.link_geometry(link, "collision"):
+            if geometry.type == "mesh":
+                bounds = trimesh.load(str(geometry.path), force="mesh").bounds * np.asarray(geometry.scale)
+                local = _corners((bounds[1] - bounds[0]) / 2, bounds.mean(axis=0))
+            elif geometry.type == "box":
+                local = _corners(np.asarray(geometry.size) / 2)
+            else:
+                radius = geometry.radius
+                local = _corners(np.array([radius, radius, (getattr(geometry, "length", None) or 0.0) / 2 + radius]))
+            world = (pose @ geometry.origin @ np.c_[local, np.ones(len(local))].T)[2]
+            lowest = min(lowest, float(world.min()))
+    for obstacle in scene.obstacles:
+        rotation = obstacle.pose.matrix()[:3, :3]
+        lowest = min(lowest, float(obstacle.pose.position[2]) - _reach_below(obstacle.shape.model_dump(), rotation))
+    return lowest
+
+
+def _reach_below(shape: dict, rotation: NDArray[np.float64]) -> float:
+    """How far below its centre a shape turned by ``rotation`` reaches (meshes: not counted)."""
+    axis_z = abs(float(rotation[2, 2]))
+    if shape["type"] == "box":
+        return float(np.abs(rotation[2]) @ (np.asarray(shape["size"]) / 2))
+    if shape["type"] == "sphere":
+        return float(shape["radius"])
+    if shape["type"] == "cylinder":
+        return axis_z * shape["length"] / 2 + shape["radius"] * float(np.sqrt(max(0.0, 1.0 - axis_z**2)))
+    if shape["type"] == "capsule":
+        return axis_z * shape["length"] / 2 + shape["radius"]
+    return 0.0
+
+
+def _add_environment(spec: "mujoco.MjSpec", settings: SimSettings, floor_z: float = 0.0) -> None:
     """Lights, sky and floor: what makes a render readable."""
     import mujoco
 
@@ -168,7 +212,7 @@ def _add_environment(spec: "mujoco.MjSpec", settings: SimSettings) -> None:
     spec.visual.global_.offwidth = 1920
     spec.visual.global_.offheight = 1080
     if settings.contact.floor:
-        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3.0, 3.0, 0.05], material="floor")
+        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3.0, 3.0, 0.05], pos=[0.0, 0.0, floor_z], material="floor")
 
 
 def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: Optional["Robot"] = None) -> SimModel:
@@ -186,7 +230,7 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if settings.contact.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
     spec.option.impratio = settings.contact.impratio
     spec.option.noslip_iterations = settings.contact.noslip_iterations
-    _add_environment(spec, settings)
+    _add_environment(spec, settings, floor_height(robot, scene))
 
     gripper_links = {link for arm in robot.arms.values() for link in arm.gripper_links}
     contact = settings.contact
@@ -243,6 +287,7 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
 
     kinds, arms, labels = _geom_roles(model, robot, scene.object.name)
     object_body = model.body(scene.object.name).id
+    _static_links_touch_only_the_object(model, robot, object_body)
     return SimModel(
         model=model,
         xml=spec.to_xml(),
@@ -260,6 +305,32 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
         geom_label=labels,
         object_shape=scene.object.shape.model_dump(),
     )
+
+
+#: Contact bit of the robot's static links and the object (every other geom keeps bit 1).
+STATIC_LINK_BIT = 2
+
+
+def _static_links_touch_only_the_object(model: "mujoco.MjModel", robot: "Robot", object_body: int) -> None:
+    """MuJoCo collides meshes as their convex hulls, which swell a static link (Baxter's pedestal
+    with its spread legs, a torso) over the space the arms move in. The planner and the oracle
+    check the arms against the true meshes, so in the simulation the robot's static links touch
+    only the object (which may fall on them); links that an arm joint moves keep every contact."""
+    arm_joints = {name for arm in robot.arms.values() for name in arm.joint_names}
+    moved = np.zeros(model.nbody, dtype=bool)
+    for body in range(1, model.nbody):
+        joints = range(model.body_jntadr[body], model.body_jntadr[body] + model.body_jntnum[body])
+        moved[body] = moved[model.body_parentid[body]] or any(model.joint(j).name in arm_joints for j in joints)
+    for geom in range(model.ngeom):
+        body = int(model.geom_bodyid[geom])
+        if model.geom_contype[geom] == 0 and model.geom_conaffinity[geom] == 0:
+            continue
+        if body == object_body:
+            model.geom_contype[geom] |= STATIC_LINK_BIT
+            model.geom_conaffinity[geom] |= STATIC_LINK_BIT
+        elif body != 0 and not moved[body] and model.body_rootid[body] != object_body:
+            model.geom_contype[geom] = STATIC_LINK_BIT
+            model.geom_conaffinity[geom] = STATIC_LINK_BIT
 
 
 def _geom_roles(model: "mujoco.MjModel", robot: "Robot", object_name: str) -> tuple[NDArray[np.int64], NDArray[np.int64], tuple[str, ...]]:

@@ -41,7 +41,8 @@ def _open_start(plan: "Plan", hold: "Hold") -> float:
 def references(plan: "Plan", sim: SimModel, times: NDArray[np.float64], settings: SimSettings) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The servos' targets at ``times`` (ascending; past the trajectory's end it holds still): the
     trajectory interpolated (positions, and velocities as the slope between steps), each finger
-    pushed ``squeeze`` past the plan's value in proportion to how far the jaws have closed in a hold."""
+    pushed ``squeeze`` past the plan's value, the way it closes, in proportion to how far the jaws
+    have closed in a hold."""
     trajectory = plan.trajectory
     positions = trajectory.at(np.clip(times, trajectory.time[0], trajectory.time[-1])).reshape(len(times), -1)
     velocities = np.gradient(positions, times, axis=0) if len(times) > 1 else np.zeros_like(positions)
@@ -52,10 +53,15 @@ def references(plan: "Plan", sim: SimModel, times: NDArray[np.float64], settings
         if not inside.any() or squeeze == 0:
             continue
         fingers = positions[np.ix_(inside, columns)]
-        opened, closed = fingers.max(axis=0), fingers.min(axis=0)
-        travel = np.where(opened - closed > 1e-9, opened - closed, 1.0)
-        closure = np.clip((opened - fingers) / travel, 0.0, 1.0)
-        positions[np.ix_(inside, columns)] = fingers - squeeze * closure
+        # A hold begins as the jaws start to close: its first value is the open one, the farthest
+        # from it the closed one, on whichever side the joint closes (down for the default robot's
+        # fingers, up for Baxter's).
+        opened = fingers[0]
+        closed = fingers[np.argmax(np.abs(fingers - opened), axis=0), np.arange(fingers.shape[1])]
+        travel = closed - opened
+        span = np.where(np.abs(travel) > 1e-9, travel, 1.0)
+        closure = np.clip((fingers - opened) / span, 0.0, 1.0)
+        positions[np.ix_(inside, columns)] = fingers + np.sign(travel) * squeeze * closure
     return positions, velocities
 
 

@@ -36,7 +36,8 @@ class ContactSettings(_Settings):
     #: Iterations of MuJoCo's no-slip solver: without it soft contacts creep, and a held object
     #: slides out of the hand by centimetres over a long carry.
     noslip_iterations: int = Field(5, ge=0)
-    #: A floor at z = 0, so that a dropped object lands somewhere.
+    #: A floor, so that a dropped object lands somewhere: at z = 0, or lower where the robot or
+    #: an obstacle reaches below it (a robot whose frame is at its torso).
     floor: bool = True
 
 

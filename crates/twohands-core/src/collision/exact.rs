@@ -15,6 +15,13 @@ use super::pair_table::body_distance;
 use super::shapes::{parry_pose, Primitive};
 use crate::model::ArmId;
 
+/// Whether the convex hull of mesh part `shape` (its `hull`) stays `limit` or farther from `other`:
+/// a hull holds its mesh, so the mesh does too, and the mesh's query (tens of microseconds against
+/// the hull's few) is not needed. Always false for a part that is not a mesh.
+fn hull_clears(shape: &SharedShape, pose: &Pose, hull: &SharedShape, other_pose: &Pose, other: &SharedShape, limit: f64) -> bool {
+    shape.as_trimesh().is_some() && bounded_distance(pose, hull, other_pose, other, limit) >= limit
+}
+
 impl CollisionChecker {
     /// Exact distance between moving bodies `a` and `b` (indices as in [`super::PairTable`]) at `q`.
     pub fn pair_distance(&self, data: &mut CheckerData, q: &[f64], a: usize, b: usize) -> f64 {
@@ -458,8 +465,12 @@ impl CollisionChecker {
     pub(super) fn body_obstacle_distance(&self, data: &CheckerData, m: &MovingBody, obstacle: &Obstacle, limit: f64) -> f64 {
         let anchor = self.link_pose(data, m);
         let mut d = limit;
-        for (shape, local) in &m.parry_parts {
-            d = d.min(bounded_distance(&parry_pose(&anchor.compose(local)), shape, &obstacle.parry_pose, &obstacle.parry, d));
+        for ((shape, local), (hull, _)) in m.parry_parts.iter().zip(&m.hull_parts) {
+            let pose = parry_pose(&anchor.compose(local));
+            if hull_clears(shape, &pose, hull, &obstacle.parry_pose, &obstacle.parry, d) {
+                continue;
+            }
+            d = d.min(bounded_distance(&pose, shape, &obstacle.parry_pose, &obstacle.parry, d));
         }
         d
     }
@@ -468,10 +479,14 @@ impl CollisionChecker {
     pub(super) fn body_body_distance(&self, data: &CheckerData, a: &MovingBody, b: &MovingBody, limit: f64) -> f64 {
         let (pa, pb) = (self.link_pose(data, a), self.link_pose(data, b));
         let mut d = limit;
-        for (sa, la) in &a.parry_parts {
+        for ((sa, la), (hull_a, _)) in a.parry_parts.iter().zip(&a.hull_parts) {
             let pose_a = parry_pose(&pa.compose(la));
-            for (sb, lb) in &b.parry_parts {
-                d = d.min(bounded_distance(&pose_a, sa, &parry_pose(&pb.compose(lb)), sb, d));
+            for ((sb, lb), (hull_b, _)) in b.parry_parts.iter().zip(&b.hull_parts) {
+                let pose_b = parry_pose(&pb.compose(lb));
+                if (sa.as_trimesh().is_some() || sb.as_trimesh().is_some()) && bounded_distance(&pose_a, hull_a, &pose_b, hull_b, d) >= d {
+                    continue;
+                }
+                d = d.min(bounded_distance(&pose_a, sa, &pose_b, sb, d));
             }
         }
         d

@@ -16,8 +16,9 @@ arms:
       finger_joints: [l_gripper_l_finger_joint]
       max_opening: 0.09               # the URDF's l_gripper_joint stroke: the fingers are revolute
       palm_depth: 0.054               # the palm mesh's front, 5.4 cm behind the tool frame
-    # The hand above the table in front of the torso, pointing forward and down (IK of that pose).
-    home: [0.635, -0.07, 1.256, -1.781, 1.859, -1.664, 2.047]
+    # The hand out to the side at (0.3, 0.55, 0.9), pointing down (IK of that pose): clear of the
+    # space in front of the torso where the hands meet, since a plan returns each arm home.
+    home: [1.461, -0.262, 1.541, -1.851, 1.311, -1.527, -0.388]
   right:
     base_link: torso_lift_link
     tip_link: r_gripper_tool_frame
@@ -27,7 +28,7 @@ arms:
       finger_joints: [r_gripper_l_finger_joint]
       max_opening: 0.09
       palm_depth: 0.054
-    home: [-0.634, -0.065, -1.251, -1.781, -1.863, -1.67, -2.049]
+    home: [-1.457, -0.191, -1.47, -1.852, -1.359, -1.612, 0.409]
 # The links are large meshes whose bounding boxes carry the sphere model: at the package's 6 mm
 # a shoulder takes 14,000 spheres, at 15 mm a few hundred (the exact checks still use the meshes).
 collision: {max_error: 0.015, gripper_max_error: 0.006}
@@ -36,3 +37,4 @@ fixed_joints:
   head_pan_joint: 0.0
   head_tilt_joint: 0.6                # looking down at the table
   laser_tilt_mount_joint: 0.0
+
