@@ -9,6 +9,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+import numpy as np
 import pytest
 from robot_tasks import robot_scene, robot_tasks
 
@@ -91,3 +92,60 @@ def test_both_strategies_plan_on_every_robot(robot_plans: dict, name: str) -> No
     strategies = {p.plan.strategy for p in robot_plans[name].values()}
     assert {"single_left", "single_right"} <= strategies, f"{name}: {strategies}"
     assert strategies & {"handover_left_to_right", "handover_right_to_left"}, f"{name}: {strategies}"
+
+
+def _first_handover(robot_plans: dict, name: str) -> Planned:
+    return next(p for p in robot_plans[name].values() if p.plan.strategy.startswith("handover"))
+
+
+@pytest.mark.parametrize("name", REAL_ROBOTS)
+def test_the_viewer_carries_the_object_from_the_start_to_the_goal(robot_plans: dict, shipped_robots: dict[str, twohands.Robot], name: str) -> None:
+    """The viewer's timeline places the object through each hold in the hold's tcp_link frame (PR2's
+    is a tip link with a tcp_offset): at the start when the first hold begins, at the goal when the
+    last one ends."""
+    from twohands.viz.timeline import PlanTimeline
+
+    plan = _first_handover(robot_plans, name).plan
+    timeline = PlanTimeline(plan, shipped_robots[name])
+    first, last = min(plan.holds, key=lambda h: h.t_start), max(plan.holds, key=lambda h: h.t_end)
+    start, goal = plan.task.start.matrix(), plan.task.goal.matrix()
+    np.testing.assert_allclose(timeline._held_pose(first, first.t_start)[:3, 3], start[:3, 3], atol=1e-3)
+    np.testing.assert_allclose(timeline._held_pose(last, last.t_end)[:3, 3], goal[:3, 3], atol=1e-3)
+    # During the exchange both hands hold it where the other does.
+    t = max(first.t_start, last.t_start) + 1e-6
+    np.testing.assert_allclose(timeline._held_pose(first, t), timeline._held_pose(last, t), atol=2e-3)
+
+
+@pytest.mark.parametrize("name", REAL_ROBOTS)
+def test_the_simulation_model_drives_the_mimic_fingers(robot_plans: dict, shipped_robots: dict[str, twohands.Robot], name: str) -> None:
+    """The MuJoCo model builds from the robot's URDF, with each mimic finger joint tied to the
+    actuated one by the URDF's rule (an equality constraint), and only the actuated ones servoed."""
+    pytest.importorskip("mujoco")
+    from xml.etree import ElementTree
+
+    import mujoco
+
+    from twohands.sim import build_sim_model
+
+    robot = shipped_robots[name]
+    sim = build_sim_model(_first_handover(robot_plans, name).plan, robot=robot)
+    model = sim.model
+    mimics = {
+        joint.get("name"): (joint.find("mimic").get("joint"), float(joint.find("mimic").get("multiplier", 1)), float(joint.find("mimic").get("offset", 0)))
+        for joint in ElementTree.parse(robot.urdf_path).getroot().findall("joint")
+        if joint.find("mimic") is not None
+    }
+    fingers = {name for arm in robot.arms.values() for name in arm.finger_joints}
+    tied = {
+        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.eq_obj1id[i]): (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.eq_obj2id[i]), model.eq_data[i][:2])
+        for i in range(model.neq)
+        if model.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT
+    }
+    following = [joint for joint, (leader, _, _) in mimics.items() if leader in fingers]
+    assert following, f"{name}: its fingers have mimic joints"
+    for joint in following:
+        leader, multiplier, offset = mimics[joint]
+        assert joint in tied and tied[joint][0] == leader, f"{name}: {joint} is not tied to {leader}"
+        np.testing.assert_allclose(tied[joint][1], [offset, multiplier], atol=1e-12)
+    servoed = {model.actuator(i).name.removesuffix("_servo") for i in range(model.nu)}
+    assert fingers <= servoed and not servoed & set(following)
