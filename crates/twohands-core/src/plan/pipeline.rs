@@ -132,8 +132,9 @@ fn home(robot: &Robot, arm: ArmId) -> Vec<f64> {
     robot.arm_by_id(arm).home.clone()
 }
 
-/// Grasps sampled between two looks at the clock.
-const SAMPLING_CHUNK: usize = 16;
+/// Grasps sampled between two looks at the clock: few, since a grasp of a numeric-IK arm with mesh
+/// links (PR2) can take a tenth of a second to settle (up to 16 IK solutions checked exactly).
+const SAMPLING_CHUNK: usize = 4;
 
 /// A pose as a hashable key: its exact bits.
 fn pose_key(pose: &Frame) -> [u64; 12] {
@@ -334,7 +335,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         match ik_birrt(&space, &validity, from, &mut GoalConfigurations::new(goals), &birrt, &mut stats)? {
             Ok(mut path) => {
                 let mut workspace = validity.workspace();
-                let settings = ShortcutSettings { seed: birrt.seed, ..self.settings.shortcut.clone() };
+                let settings = ShortcutSettings { seed: birrt.seed, deadline: Some(self.deadline), ..self.settings.shortcut.clone() };
                 shortcut(&validity, &mut workspace, &mut path, &settings);
                 Ok(Some(path))
             }

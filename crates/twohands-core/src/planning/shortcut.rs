@@ -1,6 +1,8 @@
 //! Shortening a path: random shortcuts (two states joined directly where the motion between them
 //! is valid), then a pass that drops each waypoint its neighbours can do without.
 
+use std::time::Instant;
+
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -12,11 +14,14 @@ pub struct ShortcutSettings {
     /// Random shortcut attempts.
     pub attempts: usize,
     pub seed: u64,
+    /// When to stop shortening, if any: the path is valid throughout, so a shortcut pass that a
+    /// plan's time limit cuts short leaves it longer, not wrong.
+    pub deadline: Option<Instant>,
 }
 
 impl Default for ShortcutSettings {
     fn default() -> Self {
-        Self { attempts: 100, seed: 0 }
+        Self { attempts: 100, seed: 0, deadline: None }
     }
 }
 
@@ -28,8 +33,9 @@ pub fn path_length(space: &JointSpace, path: &[Vec<f64>]) -> f64 {
 /// Shortens `path` in place, keeping its two ends; every motion left in it is valid.
 pub fn shortcut<V: MotionValidity>(validity: &V, workspace: &mut V::Workspace, path: &mut Vec<Vec<f64>>, settings: &ShortcutSettings) {
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    let out_of_time = || settings.deadline.is_some_and(|deadline| Instant::now() >= deadline);
     for _ in 0..settings.attempts {
-        if path.len() < 3 {
+        if path.len() < 3 || out_of_time() {
             break;
         }
         let i = rng.random_range(0..path.len() - 2);
@@ -39,7 +45,7 @@ pub fn shortcut<V: MotionValidity>(validity: &V, workspace: &mut V::Workspace, p
         }
     }
     let mut i = 0;
-    while i + 2 < path.len() {
+    while i + 2 < path.len() && !out_of_time() {
         if validity.is_motion_valid(workspace, &path[i], &path[i + 2]) {
             path.remove(i + 1);
         } else {
