@@ -26,8 +26,6 @@ REAL_ROBOTS = [name for name in SHIPPED_ROBOTS if name != twohands.robot.DEFAULT
 #: What the issue asks of each robot: at least this many of its 12 tasks planned (and each plan
 #: passing the oracle).
 REQUIRED_PLANS = 10
-#: Robots that fall short of it today, with why: the test then fails strictly when they reach it.
-SHORT_OF_REQUIRED: dict[str, str] = {}
 #: The maps of these tests: a quarter of the default samples, which builds PR2's in about 20 s
 #: instead of 80 on a fresh cache (CI), with the same reachable region at the task poses.
 REACH_SETTINGS = twohands.ReachSettings(samples=1_000_000)
@@ -77,7 +75,7 @@ def test_every_plan_a_robot_returns_passes_the_oracle(robot_plans: dict, shipped
     assert checked > 0, f"{name}: no task planned"
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=[pytest.mark.xfail(strict=True, reason=SHORT_OF_REQUIRED[n])] if n in SHORT_OF_REQUIRED else []) for n in REAL_ROBOTS])
+@pytest.mark.parametrize("name", REAL_ROBOTS)
 def test_a_robot_plans_at_least_ten_of_its_tasks(robot_plans: dict, name: str) -> None:
     planned = {task: p for task, p in robot_plans[name].items() if p.plan.trajectory is not None}
     failed = {task: p.plan.reason for task, p in robot_plans[name].items() if task not in planned}

@@ -159,15 +159,14 @@ def _corners(half: NDArray[np.float64], centre: NDArray[np.float64] | None = Non
 def floor_height(robot: "Robot", scene: Scene) -> float:
     """Where the floor goes: at z = 0, or lower where the robot (at home) or an obstacle reaches
     below it (Baxter's frame is at its torso, 0.93 m above its pedestal's foot)."""
-    import trimesh
-
     lowest = 0.0
     poses = robot.link_poses(robot.full_configuration())
     for link, pose in poses.items():
         for geometry in robot.link_geometry(link, "collision"):
             if geometry.type == "mesh":
-                bounds = trimesh.load(str(geometry.path), force="mesh").bounds * np.asarray(geometry.scale)
-                local = _corners((bounds[1] - bounds[0]) / 2, bounds.mean(axis=0))
+                vertices = load_mesh(str(geometry.path))[0] * np.asarray(geometry.scale)
+                lower, upper = vertices.min(axis=0), vertices.max(axis=0)
+                local = _corners((upper - lower) / 2, (upper + lower) / 2)
             elif geometry.type == "box":
                 local = _corners(np.asarray(geometry.size) / 2)
             else:

@@ -54,8 +54,8 @@ def references(plan: "Plan", sim: SimModel, times: NDArray[np.float64], settings
             continue
         fingers = positions[np.ix_(inside, columns)]
         # A hold begins as the jaws start to close: its first value is the open one, the farthest
-        # from it the closed one, on whichever side the joint closes (down for the default robot's
-        # fingers, up for Baxter's).
+        # from it the closed one, on whichever side the joint closes (a config may give a finger
+        # whose joint value rises as it closes).
         opened = fingers[0]
         closed = fingers[np.argmax(np.abs(fingers - opened), axis=0), np.arange(fingers.shape[1])]
         travel = closed - opened

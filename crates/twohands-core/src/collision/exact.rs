@@ -13,7 +13,13 @@ use super::environment::Obstacle;
 use super::lanes::LaneVerdict;
 use super::pair_table::body_distance;
 use super::shapes::{parry_pose, Primitive};
+use super::spheres::Sphere;
 use crate::model::ArmId;
+
+/// Whether any sphere of `a` overlaps one of `b`.
+fn spheres_overlap(a: &[Sphere], b: &[Sphere]) -> bool {
+    a.iter().any(|x| b.iter().any(|y| (x.centre - y.centre).norm() <= x.radius + y.radius))
+}
 
 /// Whether the convex hull of mesh part `shape` (its `hull`) stays `limit` or farther from `other`:
 /// a hull holds its mesh, so the mesh does too, and the mesh's query (tens of microseconds against
@@ -240,6 +246,17 @@ impl CollisionChecker {
         None
     }
 
+    /// The obstacles, then the static robot's parts (each named by its body).
+    fn world_parts(&self) -> impl Iterator<Item = (Part, &Obstacle)> {
+        let obstacles = self.scene().obstacles().iter().enumerate().map(|(o, obstacle)| (Part::Obstacle(o), obstacle));
+        obstacles.chain(self.scene().static_parts().iter().map(|(owner, part)| (Part::Body(*owner), part)))
+    }
+
+    /// Whether any of the world-frame `spheres` overlaps a placed sphere of moving body `m`.
+    fn spheres_hit_body(&self, data: &CheckerData, spheres: &[Sphere], m: &MovingBody) -> bool {
+        spheres.iter().any(|s| m.spheres.clone().any(|i| (self.sphere(data, i).0 - s.centre).norm() <= self.scene().spheres().radius[i] + s.radius))
+    }
+
     fn object_collision(&self, data: &mut CheckerData, arm: usize, exact: bool) -> Option<(Part, Part)> {
         // Spheres of every body near the object, placed up front so the tests below can borrow.
         if self.held().by_index(arm).is_some() {
@@ -256,14 +273,7 @@ impl CollisionChecker {
         let spheres = &data.objects[arm];
         let (bound_centre, bound_radius) = data.object_bounds[arm];
         let object_pose = || self.object_pose(data, arm);
-        for (o, obstacle) in self
-            .scene()
-            .obstacles()
-            .iter()
-            .enumerate()
-            .map(|(o, ob)| (Part::Obstacle(o), ob))
-            .chain(self.scene().static_parts().iter().map(|(owner, ob)| (Part::Body(*owner), ob)))
-        {
+        for (o, obstacle) in self.world_parts() {
             if obstacle.touches_sphere(&bound_centre, bound_radius)
                 && spheres.iter().any(|s| obstacle.touches_sphere(&s.centre, s.radius))
                 && (!exact || shapes_touch(&object_pose(), &object.parry.0, &obstacle.parry_pose, &obstacle.parry))
@@ -280,8 +290,7 @@ impl CollisionChecker {
             if (c - bound_centre).norm_squared() > (r + bound_radius).powi(2) {
                 continue;
             }
-            let hit =
-                spheres.iter().any(|s| m.spheres.clone().any(|i| (self.sphere(data, i).0 - s.centre).norm() <= self.scene().spheres().radius[i] + s.radius));
+            let hit = self.spheres_hit_body(data, spheres, m);
             if hit {
                 let confirmed = !exact || {
                     let anchor = self.link_pose(data, m);
@@ -296,7 +305,7 @@ impl CollisionChecker {
         // The two held objects against each other.
         if arm == 0 {
             if let Some(other) = self.held().by_index(1) {
-                let hit = spheres.iter().any(|a| data.objects[1].iter().any(|b| (a.centre - b.centre).norm() <= a.radius + b.radius));
+                let hit = spheres_overlap(spheres, &data.objects[1]);
                 if hit && (!exact || shapes_touch(&object_pose(), &object.parry.0, &self.object_pose(data, 1), &other.parry.0)) {
                     return Some((Part::Object(ArmId::Left), Part::Object(ArmId::Right)));
                 }
@@ -315,14 +324,7 @@ impl CollisionChecker {
         let spheres = &data.fingers[arm];
         let (bound_centre, bound_radius) = data.object_bounds[arm];
         let finger_shapes = || self.held_shapes(data, arm).filter(|h| h.finger);
-        for (o, obstacle) in self
-            .scene()
-            .obstacles()
-            .iter()
-            .enumerate()
-            .map(|(o, ob)| (Part::Obstacle(o), ob))
-            .chain(self.scene().static_parts().iter().map(|(owner, ob)| (Part::Body(*owner), ob)))
-        {
+        for (o, obstacle) in self.world_parts() {
             if obstacle.touches_sphere(&bound_centre, bound_radius)
                 && spheres.iter().any(|s| obstacle.touches_sphere(&s.centre, s.radius))
                 && (!exact || finger_shapes().any(|h| shapes_touch(&h.pose, h.shape, &obstacle.parry_pose, &obstacle.parry)))
@@ -338,8 +340,7 @@ impl CollisionChecker {
             if (c - bound_centre).norm_squared() > (r + bound_radius).powi(2) {
                 continue;
             }
-            let hit =
-                spheres.iter().any(|s| m.spheres.clone().any(|i| (self.sphere(data, i).0 - s.centre).norm() <= self.scene().spheres().radius[i] + s.radius));
+            let hit = self.spheres_hit_body(data, spheres, m);
             // Always confirmed: a gripper reaching for the object comes this close to them.
             if hit && {
                 let anchor = self.link_pose(data, m);
@@ -350,13 +351,13 @@ impl CollisionChecker {
         }
         let other = 1 - arm;
         if let Some(other_object) = self.held().by_index(other).filter(|o| !o.may_touch(other, arm, true)) {
-            let hit = spheres.iter().any(|a| data.objects[other].iter().any(|b| (a.centre - b.centre).norm() <= a.radius + b.radius));
+            let hit = spheres_overlap(spheres, &data.objects[other]);
             if hit && finger_shapes().any(|h| shapes_touch(&h.pose, h.shape, &self.object_pose(data, other), &other_object.parry.0)) {
                 return Some((fingers, Part::Object(ArmId::BOTH[other])));
             }
         }
         if arm == 0 && self.held().by_index(1).is_some_and(|o| o.fingers.is_some()) {
-            let hit = spheres.iter().any(|a| data.fingers[1].iter().any(|b| (a.centre - b.centre).norm() <= a.radius + b.radius));
+            let hit = spheres_overlap(spheres, &data.fingers[1]);
             let theirs = || self.held_shapes(data, 1).filter(|h| h.finger);
             if hit && finger_shapes().any(|h| theirs().any(|t| shapes_touch(&h.pose, h.shape, &t.pose, t.shape))) {
                 return Some((fingers, Part::Fingers(ArmId::Right)));
@@ -507,8 +508,7 @@ impl CollisionChecker {
         let Some(object) = self.held().by_index(arm) else { return true };
         let other = 1 - arm;
         for held in self.held_shapes(data, arm) {
-            let world = self.scene().obstacles().iter().enumerate().map(|(o, obstacle)| (Part::Obstacle(o), obstacle));
-            for (part, obstacle) in world.chain(self.scene().static_parts().iter().map(|(owner, obstacle)| (Part::Body(*owner), obstacle))) {
+            for (part, obstacle) in self.world_parts() {
                 if !visit(&held, part, &obstacle.parry_pose, &obstacle.parry, None) {
                     return false;
                 }
