@@ -7,15 +7,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import trimesh
 import yaml
 from typer.testing import CliRunner
 
 import twohands
 from twohands.cli import app
+from twohands.collision import load_mesh
 from twohands.robot import shipped_robot_dir, srdf_group_states
 from twohands.robot_init import propose_config
 
-from conftest import example_robot_data_dir
+from conftest import SHIPPED_ROBOTS, example_robot_data_dir
 
 runner = CliRunner()
 ROBOTS = example_robot_data_dir()
@@ -139,3 +141,58 @@ def test_each_shipped_robot_has_its_scene() -> None:
     assert moved.robot.shipped == "baxter" and moved.obstacles == twohands.Scene.default().obstacles
     with pytest.raises(twohands.scene.SceneError, match="no shipped scene for robot 'nope'"):
         twohands.Scene.for_robot("nope")
+
+
+def _pad_gap(robot: twohands.Robot, side: str, finger_values: np.ndarray) -> float:
+    """The gap between the jaws' pads along the TCP's closing axis (y), measured on the URDF's collision
+    geometry (mesh vertices, box corners) in front of the palm: each piece belongs to the jaw it moves
+    with as the jaws open, and a piece that spans the middle with the jaws open is no pad."""
+    arm = robot.arms[side]
+    names = list(robot.joint_names)
+
+    def pieces(values: np.ndarray) -> list[np.ndarray]:
+        q = robot.full_configuration()
+        for joint, value in zip(arm.finger_joints, values):
+            q[names.index(joint)] = value
+        poses = robot.link_poses(q)
+        tcp_inverse = np.linalg.inv(arm.fk(q[arm.model_q_indices]))
+        found = []
+        for link in arm.gripper_links:
+            for geometry in robot.link_geometry(link, "collision"):
+                if geometry.type == "mesh":
+                    local = load_mesh(str(geometry.path))[0] * np.asarray(geometry.scale)
+                elif geometry.type == "box":
+                    local = trimesh.creation.box(extents=geometry.size).vertices
+                elif geometry.type == "cylinder":
+                    local = trimesh.creation.cylinder(radius=geometry.radius, height=geometry.length, sections=64).vertices
+                else:
+                    local = trimesh.creation.icosphere(radius=geometry.radius).vertices
+                found.append((tcp_inverse @ poses[link] @ geometry.origin @ np.c_[local, np.ones(len(local))].T)[:3].T)
+        return found
+
+    opened = pieces(np.asarray(arm.gripper.open))
+    plus, minus = [], []
+    for at_width, at_open in zip(pieces(finger_values), opened):
+        in_front = at_width[:, 2] > -arm.gripper.palm_depth
+        opens_by = at_open[:, 1].mean() - at_width[:, 1].mean()
+        if not in_front.any() or abs(opens_by) < 1e-6 or at_open[:, 1].min() < 0 < at_open[:, 1].max():
+            continue
+        (plus if opens_by > 0 else minus).append(at_width[in_front, 1])
+    return float(np.concatenate(plus).min() - np.concatenate(minus).max())
+
+
+#: How far [m] the pads may be from a grasp's width: prismatic jaws are linear in their joints;
+#: PR2's revolute fingers are not, and the gripper interpolates linearly (2.9 mm off at 65 mm).
+PAD_GAP_TOLERANCE = {"pr2": 0.0035}
+
+
+@pytest.mark.parametrize("name", SHIPPED_ROBOTS)
+def test_finger_values_put_the_pads_the_width_apart(shipped_robots: dict[str, twohands.Robot], name: str) -> None:
+    """A grasp's finger values close the jaws to the object's width, by the URDF's geometry: Baxter's
+    pads stop 16 mm apart, so its 3 cm grasps were 1.6 cm short of the box."""
+    robot = shipped_robots[name]
+    for side, arm in robot.arms.items():
+        gripper = arm.gripper
+        for width in np.linspace(gripper.closed_width + 0.005, gripper.max_opening - 0.005, 5):
+            gap = _pad_gap(robot, side, arm.finger_values(width))
+            assert abs(gap - width) < PAD_GAP_TOLERANCE.get(name, 0.0005), f"{name} {side}: finger values for {width * 1000:.1f} mm put the pads {gap * 1000:.1f} mm apart"

@@ -64,11 +64,20 @@ class ArmInfo:
     gripper_links: list[str]
     finger_joints: list[str]
     model_q_indices: list[int]
+    gripper: Optional[GripperInfo]
+
+class GripperInfo:
+    closed: list[float]
+    open: list[float]
+    max_opening: Optional[float]
+    closed_width: float
+    palm_depth: Optional[float]
 
 class Arm:
     name: str
     dof: int
     def info(self) -> ArmInfo: ...
+    def finger_values(self, width: float) -> list[float]: ...
     def fk(self, q: F64) -> F64: ...
     def jacobian(self, q: F64) -> F64: ...
     def manipulability(self, q: F64) -> float: ...
@@ -261,6 +270,7 @@ class PlannerSettings:
         motion_step: Optional[float] = None,
         max_deviation: Optional[float] = None,
         sample_step: Optional[float] = None,
+        handover_clearance: Optional[float] = None,
         grasps: Optional[GraspSetSettings] = None,
     ) -> None: ...
     seed: int

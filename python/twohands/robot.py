@@ -150,6 +150,8 @@ class Arm:
         self.gripper_links: list[str] = info.gripper_links
         self.finger_joints: list[str] = info.finger_joints
         self.model_q_indices: list[int] = info.model_q_indices
+        #: The parallel-jaw gripper as the planner sees it (widths in metres); None without one.
+        self.gripper: _core.GripperInfo | None = info.gripper
         for array in (self.lower, self.upper, self.home, self.base_pose):
             array.setflags(write=False)
 
@@ -177,6 +179,11 @@ class Arm:
                 stacklevel=3,
             )
         return np.clip(array, self.lower, self.upper)
+
+    def finger_values(self, width: float) -> NDArray[np.float64]:
+        """The finger joint values (``finger_joints`` order) that put the pads ``width`` metres
+        apart, clamped to the stroke (docs/robot-config.md)."""
+        return np.asarray(self._core.finger_values(float(width)))
 
     def fk(self, q: ArrayLike) -> NDArray[np.float64]:
         """TCP pose in the world (URDF root) frame, a 4x4 homogeneous matrix."""

@@ -230,6 +230,7 @@ fn shipped_robot_gripper_from_its_geometry() {
         assert!((gripper.opening().unwrap() - 0.10).abs() < 1e-12, "{:?}", gripper.max_opening);
         assert!((gripper.palm_depth.unwrap() - 0.05).abs() < 1e-12, "{:?}", gripper.palm_depth);
         assert_eq!((gripper.closed.clone(), gripper.open.clone()), (vec![0.0, 0.0], vec![0.05, 0.05]));
+        assert!(gripper.closed_width.abs() < 1e-12, "the fingers meet when closed: {}", gripper.closed_width);
         assert_eq!(gripper.finger_values(0.07), vec![0.035, 0.035]);
     }
     assert!(small_robot().arms.iter().all(|arm| arm.gripper.is_none()));

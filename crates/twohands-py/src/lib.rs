@@ -27,6 +27,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<robot::PyArm>()?;
     m.add_class::<robot::PyArmInfo>()?;
+    m.add_class::<robot::PyGripperInfo>()?;
     m.add_class::<robot::PyLinkGeometry>()?;
     reach::register(m)?;
     collision::register(m)?;

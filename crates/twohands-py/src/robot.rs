@@ -9,9 +9,10 @@ use pyo3::prelude::*;
 use twohands_core::kinematics::{self, ChainData};
 use twohands_core::model::ArmChain;
 use twohands_core::model::{Robot, RobotConfig};
+use twohands_core::Error;
 
 use crate::arrays::{frame_array, matrix, vector};
-use crate::errors::{detached, guarded};
+use crate::errors::{detached, guarded, to_py};
 use twohands_py_boundary::boundary;
 
 #[pyclass(name = "Robot", module = "twohands._core", frozen)]
@@ -208,7 +209,26 @@ impl PyArm {
             gripper_links: arm.gripper_links.iter().map(|&l| model.links[l].name.clone()).collect(),
             finger_joints: arm.finger_joints.iter().map(|&j| model.joints[j].name.clone()).collect(),
             model_q_indices: chain.model_q_indices.clone(),
+            gripper: arm.gripper.as_ref().map(|gripper| PyGripperInfo {
+                closed: gripper.closed.clone(),
+                open: gripper.open.clone(),
+                max_opening: gripper.max_opening,
+                closed_width: gripper.closed_width,
+                palm_depth: gripper.palm_depth,
+            }),
         }
+    }
+
+    /// The finger joint values (one per finger joint) that put the pads `width` apart.
+    fn finger_values(&self, width: f64) -> PyResult<Vec<f64>> {
+        let arm = &self.robot.arms[self.index];
+        let gripper = arm.gripper.as_ref().ok_or_else(|| {
+            to_py(Error::invalid(format!("arms.{}.gripper", arm.name), "the arm has no gripper (links and finger_joints) in the robot config"))
+        })?;
+        if !width.is_finite() || width < 0.0 {
+            return Err(to_py(Error::invalid("width", format!("must be non-negative and finite, got {width}"))));
+        }
+        Ok(gripper.finger_values(width))
     }
 
     fn fk<'py>(&self, py: Python<'py>, q: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -329,6 +349,32 @@ pub struct PyArmInfo {
     finger_joints: Vec<String>,
     /// Where the arm's joints sit in the robot's full configuration.
     model_q_indices: Vec<usize>,
+    /// None where the config gives the arm no gripper.
+    gripper: Option<PyGripperInfo>,
+}
+
+/// An arm's parallel-jaw gripper as the planner sees it (`ArmInfo.gripper`).
+#[pyclass(name = "GripperInfo", module = "twohands._core", frozen, get_all)]
+#[derive(Clone)]
+pub struct PyGripperInfo {
+    /// Finger joint values with the jaws closed and fully open.
+    closed: Vec<f64>,
+    open: Vec<f64>,
+    /// The gap between the pads fully open [m]; None where the config must give it.
+    max_opening: Option<f64>,
+    /// The gap between the pads closed [m].
+    closed_width: f64,
+    /// TCP to palm along the approach axis [m]; None where the config must give it.
+    palm_depth: Option<f64>,
+}
+
+#[boundary]
+#[pymethods]
+impl PyGripperInfo {
+    fn __repr__(&self) -> String {
+        let metres = |value: Option<f64>| value.map_or("None".to_string(), |v| format!("{v:.4}"));
+        format!("GripperInfo(closed_width={:.4}, max_opening={}, palm_depth={})", self.closed_width, metres(self.max_opening), metres(self.palm_depth))
+    }
 }
 
 #[boundary]

@@ -6,12 +6,13 @@ Needs the ``sim`` extra (mujoco); it is imported when a model is built, so impor
 from .model import SimModel, build_sim_model
 from .outcome import ContactEvent, Event, Recording, SimResult
 from .run import run, simulate
-from .settings import ActuatorSettings, ContactSettings, ObjectSettings, SimSettings, VerdictSettings
+from .settings import ActuatorSettings, ContactSettings, ConvexSettings, ObjectSettings, SimSettings, VerdictSettings
 
 __all__ = [
     "ActuatorSettings",
     "ContactEvent",
     "ContactSettings",
+    "ConvexSettings",
     "Event",
     "ObjectSettings",
     "Recording",

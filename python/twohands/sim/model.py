@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import xml.etree.ElementTree as ElementTree
+from copy import deepcopy as copy_element
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Optional
@@ -15,7 +16,8 @@ from numpy.typing import NDArray
 from ..cache import cache_dir
 from ..collision import CollisionChecker, load_mesh
 from ..scene import Scene
-from .settings import SimSettings
+from .convex import cached, convex_pieces
+from .settings import ConvexSettings, SimSettings
 
 if TYPE_CHECKING:
     import mujoco
@@ -33,6 +35,8 @@ MUJOCO_MESH_SUFFIXES = {".stl", ".obj", ".msh"}
 #: The robot's collision geoms go to this group, which renders hide by default (its visuals are group 1).
 COLLISION_GROUP = 3
 OBJECT_RGBA = (0.95, 0.45, 0.1, 1.0)
+#: Joins an obstacle's name and the number of its convex piece in a geom name ("cart#2").
+PIECE_MARK = "#"
 OBSTACLE_RGBA = (0.62, 0.5, 0.38, 1.0)
 
 
@@ -93,21 +97,46 @@ def _mujoco_mesh_file(path: Path) -> Path:
     return converted
 
 
-def mujoco_urdf(robot: "Robot") -> str:
+def mujoco_urdf(robot: "Robot", convex: ConvexSettings = ConvexSettings()) -> str:
     """The robot's URDF as MuJoCo imports it: visuals kept, every link its own body, mesh paths
-    resolved (as the core resolves them: relative to the URDF, package://) and converted where needed."""
+    resolved (as the core resolves them: relative to the URDF, package://) and converted where
+    needed, and each concave collision mesh split into convex pieces, one collision element each."""
     tree = ElementTree.parse(robot.urdf_path)
     root = tree.getroot()
-    for link in root.findall("link"):
+    links = root.findall("link")
+    meshes = {link.get("name"): {kind: [g.path for g in robot.link_geometry(link.get("name"), kind) if g.type == "mesh"] for kind in ("visual", "collision")} for link in links}
+    _decompose_with_progress([Path(path) for paths in meshes.values() for path in paths["collision"]], convex)
+    for link in links:
         for kind in ("visual", "collision"):
-            resolved = [g.path for g in robot.link_geometry(link.get("name"), kind) if g.type == "mesh"]
-            elements = [element for element in link.findall(f"{kind}/geometry/mesh")]
-            for element, path in zip(elements, resolved):
-                element.set("filename", str(_mujoco_mesh_file(Path(path))))
+            elements = [element for element in link.findall(kind) if element.find("geometry/mesh") is not None]
+            for element, path in zip(elements, meshes[link.get("name")][kind]):
+                pieces = convex_pieces(Path(path), convex) if kind == "collision" else [Path(path)]
+                element.find("geometry/mesh").set("filename", str(_mujoco_mesh_file(pieces[0])))
+                at = list(link).index(element)
+                for offset, piece in enumerate(pieces[1:], start=1):
+                    copy = copy_element(element)
+                    copy.attrib.pop("name", None)
+                    copy.find("geometry/mesh").set("filename", str(_mujoco_mesh_file(piece)))
+                    link.insert(at + offset, copy)
     extension = ElementTree.Element("mujoco")
     ElementTree.SubElement(extension, "compiler", {"discardvisual": "false", "fusestatic": "false", "strippath": "false", "balanceinertia": "true"})
     root.insert(0, extension)
     return ElementTree.tostring(root, encoding="unicode")
+
+
+def _decompose_with_progress(paths: list[Path], convex: ConvexSettings) -> None:
+    """Splits the meshes not yet in the cache, with a progress bar (PR2's take about 20 s, once)."""
+    todo = sorted({path for path in paths if not cached(path, convex)})
+    if not todo:
+        return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("simulation: convex pieces of {task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), transient=True) as bar:
+        task = bar.add_task("the meshes", total=len(todo))
+        for path in todo:
+            bar.update(task, description=path.name)
+            convex_pieces(path, convex)
+            bar.advance(task)
 
 
 _ALLOWED_PAIRS: dict[str, tuple[tuple[str, str], ...]] = {}
@@ -121,11 +150,20 @@ def allowed_pairs(robot: "Robot") -> tuple[tuple[str, str], ...]:
     return _ALLOWED_PAIRS[robot.hash]
 
 
-def _add_shape(spec: "mujoco.MjSpec", parent: "mujoco.MjsBody", name: str, shape: dict, base_dir: Optional[str]) -> "mujoco.MjsGeom":
-    """A geom of a scene shape (docs/scene-format.md) on ``parent``, at the parent's origin."""
+def _add_shape(spec: "mujoco.MjSpec", parent: "mujoco.MjsBody", name: str, shape: dict, base_dir: Optional[str], convex: Optional[ConvexSettings] = None) -> list["mujoco.MjsGeom"]:
+    """The geoms of a scene shape (docs/scene-format.md) on ``parent``, at the parent's origin: one,
+    or with ``convex`` one per convex piece of a mesh."""
     import mujoco
 
     kind = shape["type"]
+    if kind == "mesh" and convex is not None:
+        path = Path(shape["path"])
+        if not path.is_absolute() and base_dir is not None:
+            path = Path(base_dir) / path
+        pieces = convex_pieces(path, convex)
+        if len(pieces) > 1:
+            parts = [{**shape, "path": str(piece)} for piece in pieces]
+            return [_add_shape(spec, parent, f"{name}{PIECE_MARK}{index}" if index else name, part, None)[0] for index, part in enumerate(parts)]
     geom = parent.add_geom(name=name)
     if kind == "box":
         geom.type, geom.size = mujoco.mjtGeom.mjGEOM_BOX, [s / 2 for s in shape["size"]]
@@ -148,7 +186,7 @@ def _add_shape(spec: "mujoco.MjSpec", parent: "mujoco.MjsBody", name: str, shape
         geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, mesh.name
     else:
         raise ValueError(f"shape.type: unknown shape type {kind!r}")
-    return geom
+    return [geom]
 
 
 def _corners(half: NDArray[np.float64], centre: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
@@ -223,13 +261,19 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
         raise ValueError(f"plan: infeasible ({plan.reason}): it has no trajectory to simulate")
     scene = Scene.from_dict(plan.scene)
     robot = _robot_for(plan, scene, robot)
-    spec = mujoco.MjSpec.from_string(mujoco_urdf(robot))
+    spec = mujoco.MjSpec.from_string(mujoco_urdf(robot, settings.convex))
     spec.option.timestep = settings.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if settings.contact.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
     spec.option.impratio = settings.contact.impratio
     spec.option.noslip_iterations = settings.contact.noslip_iterations
     _add_environment(spec, settings, floor_height(robot, scene))
+    # The URDF's mimic joints come as joint equalities, by default soft enough that an object
+    # squeezed in the jaws pushes a mimic finger a centimetre open; a gripper's coupling is rigid.
+    for equality in spec.equalities:
+        if equality.type == mujoco.mjtEq.mjEQ_JOINT:
+            equality.solref = [max(settings.actuators.mimic_time_constant, 2 * settings.timestep), 1.0]
+            equality.solimp = [0.99, 0.999, 0.001, 0.5, 2.0]
 
     gripper_links = {link for arm in robot.arms.values() for link in arm.gripper_links}
     contact = settings.contact
@@ -249,13 +293,13 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
         spec.add_exclude(bodyname1=first, bodyname2=second)
 
     for obstacle in scene.obstacles:
-        geom = _add_shape(spec, spec.worldbody, obstacle.name, obstacle.shape.model_dump(), scene.base_dir)
-        geom.pos, geom.quat, geom.rgba = list(obstacle.pose.position), quat_wxyz(obstacle.pose.orientation), list(OBSTACLE_RGBA)
+        for geom in _add_shape(spec, spec.worldbody, obstacle.name, obstacle.shape.model_dump(), scene.base_dir, settings.convex):
+            geom.pos, geom.quat, geom.rgba = list(obstacle.pose.position), quat_wxyz(obstacle.pose.orientation), list(OBSTACLE_RGBA)
 
     start = plan.task.start
     body = spec.worldbody.add_body(name=scene.object.name, pos=list(start.position), quat=quat_wxyz(start.quaternion))
     body.add_freejoint(name=f"{scene.object.name}_free")
-    geom = _add_shape(spec, body, scene.object.name, scene.object.shape.model_dump(), scene.base_dir)
+    (geom,) = _add_shape(spec, body, scene.object.name, scene.object.shape.model_dump(), scene.base_dir)
     geom.mass, geom.rgba = settings.object.mass, list(OBJECT_RGBA)
     geom.friction, geom.condim = list(settings.object.friction), contact.condim
     geom.solref, geom.solimp = list(contact.solref), list(contact.solimp)
@@ -342,7 +386,7 @@ def _geom_roles(model: "mujoco.MjModel", robot: "Robot", object_name: str) -> tu
         if body == object_name:
             kind, arm, label = OBJECT, NO_ARM, object_name
         elif model.geom_bodyid[geom] == 0:
-            kind, arm, label = (FLOOR, NO_ARM, "floor") if name == "floor" else (OBSTACLE, NO_ARM, name)
+            kind, arm, label = (FLOOR, NO_ARM, "floor") if name == "floor" else (OBSTACLE, NO_ARM, name.split(PIECE_MARK, 1)[0])
         elif body in gripper:
             kind, arm, label = GRIPPER, gripper[body], body
         elif body in arm_links:

@@ -41,6 +41,18 @@ class ContactSettings(_Settings):
     floor: bool = True
 
 
+class ConvexSettings(_Settings):
+    """How the meshes the simulation collides are split into convex pieces (V-HACD), since MuJoCo
+    collides each mesh geom as its convex hull."""
+
+    #: Most pieces per mesh; 1 keeps every mesh whole (its hull).
+    max_pieces: int = Field(16, ge=1, le=64)
+    #: V-HACD's voxel count: more is finer and slower.
+    resolution: int = Field(100_000, ge=10_000, le=10_000_000)
+    #: A closed mesh whose hull holds at most this times its volume stays whole.
+    max_hull_ratio: float = Field(1.2, ge=1.0)
+
+
 class ActuatorSettings(_Settings):
     """Position servos on every actuated joint, with the plan's velocity fed forward."""
 
@@ -53,6 +65,9 @@ class ActuatorSettings(_Settings):
     finger_kp: PositiveFloat = 3000.0
     finger_kv: PositiveFloat = 40.0
     finger_force: PositiveFloat = 40.0
+    #: Time constant [s] of the constraints that tie mimic finger joints to the one they follow
+    #: (MuJoCo's solref; at least twice the timestep).
+    mimic_time_constant: PositiveFloat = 0.004
     #: While closed on the object, each finger is commanded this far [m] past the plan's grasp value,
     #: so that it squeezes (kp × squeeze, capped at finger_force).
     squeeze: float = Field(0.01, ge=0.0)
@@ -89,5 +104,6 @@ class SimSettings(_Settings):
     monitor_every: PositiveInt = 5
     object: ObjectSettings = ObjectSettings()
     contact: ContactSettings = ContactSettings()
+    convex: ConvexSettings = ConvexSettings()
     actuators: ActuatorSettings = ActuatorSettings()
     verdict: VerdictSettings = VerdictSettings()

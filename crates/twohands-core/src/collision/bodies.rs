@@ -8,7 +8,7 @@ use std::sync::Arc;
 use parry3d_f64::shape::SharedShape;
 
 use super::robot_model::{bound_of, object_spheres, CollisionBody};
-use super::shapes::Primitive;
+use super::shapes::{inflated, Primitive};
 use super::spheres::{cluster_spheres, Sphere};
 use crate::math::Frame;
 use crate::model::ArmChain;
@@ -128,6 +128,10 @@ pub struct AttachedObject {
     pub touchable_by_both_grippers: bool,
     /// The holding hand's fingers, closed on the object, if the holder gave them.
     pub fingers: Option<Arc<ClosedFingers>>,
+    /// Grown by a clearance ([`AttachedObject::kept_clear_by`]): checked against the other arm
+    /// alone. The holding arm and the world stand still around it while the other arm moves, and
+    /// were checked against the true object as the holder brought it there.
+    pub kept_clear: bool,
 }
 
 /// The fingers of the hand that holds an object, closed at the grasp's width. The collision model
@@ -161,6 +165,7 @@ impl AttachedObject {
             object_in_tcp,
             touchable_by_both_grippers: false,
             fingers: None,
+            kept_clear: false,
         })
     }
 
@@ -179,6 +184,7 @@ impl AttachedObject {
             object_in_tcp,
             touchable_by_both_grippers: self.touchable_by_both_grippers,
             fingers: None,
+            kept_clear: self.kept_clear,
         };
         match &self.fingers {
             Some(fingers) => object.gripped_by(fingers.clone()),
@@ -195,6 +201,31 @@ impl AttachedObject {
         self
     }
 
+    /// The object and its holding fingers grown by `clearance` [m] on every side (spheres, bound
+    /// and shapes), checked against the other arm alone (`kept_clear`): what must not touch the
+    /// grown ones keeps that clearance from the true ones.
+    /// The other hand reaching for the object keeps clear of them by this much, so that the
+    /// tracking error of a real arm does not knock the object out of the holding hand.
+    pub fn kept_clear_by(&self, clearance: f64) -> AttachedObject {
+        let grow = |spheres: &[Sphere]| spheres.iter().map(|s| Sphere { centre: s.centre, radius: s.radius + clearance }).collect::<Vec<_>>();
+        let fingers = self.fingers.as_ref().map(|fingers| {
+            let parts = fingers.parts.iter().map(|(shape, local)| (inflated(shape, clearance), *local)).collect();
+            Arc::new(ClosedFingers { width: fingers.width, spheres: grow(&fingers.spheres), parts })
+        });
+        let object = AttachedObject {
+            spheres: grow(&self.spheres),
+            bound: Sphere { centre: self.bound.centre, radius: self.bound.radius + clearance },
+            parry: (inflated(&self.parry.0, clearance), self.parry.1),
+            fingers: None,
+            kept_clear: true,
+            ..self.clone()
+        };
+        match fingers {
+            Some(fingers) => object.gripped_by(fingers),
+            None => object,
+        }
+    }
+
     /// The object, touchable by both grippers (held in one hand while the other takes or
     /// releases it).
     pub fn shared_by_both_grippers(mut self) -> AttachedObject {
@@ -204,7 +235,7 @@ impl AttachedObject {
 
     /// Whether the object held by arm `holder` may touch a body of arm `arm`.
     pub fn may_touch(&self, holder: usize, arm: usize, is_gripper: bool) -> bool {
-        is_gripper && (arm == holder || self.touchable_by_both_grippers)
+        (is_gripper && (arm == holder || self.touchable_by_both_grippers)) || (self.kept_clear && arm == holder)
     }
 
     /// Whether the holding hand's closed fingers may touch a body of arm `arm`: only their own

@@ -273,7 +273,7 @@ impl CollisionChecker {
         let spheres = &data.objects[arm];
         let (bound_centre, bound_radius) = data.object_bounds[arm];
         let object_pose = || self.object_pose(data, arm);
-        for (o, obstacle) in self.world_parts() {
+        for (o, obstacle) in self.world_parts().filter(|_| !object.kept_clear) {
             if obstacle.touches_sphere(&bound_centre, bound_radius)
                 && spheres.iter().any(|s| obstacle.touches_sphere(&s.centre, s.radius))
                 && (!exact || shapes_touch(&object_pose(), &object.parry.0, &obstacle.parry_pose, &obstacle.parry))
@@ -324,7 +324,7 @@ impl CollisionChecker {
         let spheres = &data.fingers[arm];
         let (bound_centre, bound_radius) = data.object_bounds[arm];
         let finger_shapes = || self.held_shapes(data, arm).filter(|h| h.finger);
-        for (o, obstacle) in self.world_parts() {
+        for (o, obstacle) in self.world_parts().filter(|_| !object.kept_clear) {
             if obstacle.touches_sphere(&bound_centre, bound_radius)
                 && spheres.iter().any(|s| obstacle.touches_sphere(&s.centre, s.radius))
                 && (!exact || finger_shapes().any(|h| shapes_touch(&h.pose, h.shape, &obstacle.parry_pose, &obstacle.parry)))
@@ -508,7 +508,7 @@ impl CollisionChecker {
         let Some(object) = self.held().by_index(arm) else { return true };
         let other = 1 - arm;
         for held in self.held_shapes(data, arm) {
-            for (part, obstacle) in self.world_parts() {
+            for (part, obstacle) in self.world_parts().filter(|_| !object.kept_clear) {
                 if !visit(&held, part, &obstacle.parry_pose, &obstacle.parry, None) {
                     return false;
                 }

@@ -46,5 +46,5 @@ pub use queries::{check_batch, check_motion, check_motions, check_motions_in, Mo
 pub use robot_model::{collision_bodies, object_spheres, Anchor, CollisionBody, MeshLoader, SphereModelSettings};
 pub use scene::{CollisionScene, GROUPS_PER_ARM};
 pub use scoped::check_block;
-pub use shapes::{parry_pose, Primitive, TriangleMesh};
+pub use shapes::{inflated, parry_pose, Primitive, TriangleMesh};
 pub use spheres::{fit_spheres, measure_error, Sphere, SphereFit, SphereFitSettings};

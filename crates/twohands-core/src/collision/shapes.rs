@@ -335,6 +335,30 @@ fn box_sdf(p: &Vector3<f64>, half: &[f64; 3]) -> f64 {
 }
 
 /// A frame as a parry pose.
+/// `shape` grown by `margin` on every side (its Minkowski sum with a ball): primitives stay
+/// exact (round boxes and cylinders), a mesh or other shape becomes its rounded convex hull,
+/// which holds it. A clearance kept from `shape` is contact with the grown one.
+pub fn inflated(shape: &SharedShape, margin: f64) -> SharedShape {
+    use parry3d_f64::shape::TypedShape;
+    if margin <= 0.0 {
+        return shape.clone();
+    }
+    let hull = |points: &[PVector]| SharedShape::round_convex_hull(points, margin);
+    let grown = match shape.as_typed_shape() {
+        TypedShape::Ball(ball) => Some(SharedShape::ball(ball.radius + margin)),
+        TypedShape::Cuboid(cuboid) => {
+            let half = cuboid.half_extents;
+            Some(SharedShape::round_cuboid(half.x, half.y, half.z, margin))
+        }
+        TypedShape::Cylinder(cylinder) => Some(SharedShape::round_cylinder(cylinder.half_height, cylinder.radius, margin)),
+        TypedShape::Capsule(capsule) => Some(SharedShape::capsule(capsule.segment.a, capsule.segment.b, capsule.radius + margin)),
+        TypedShape::TriMesh(mesh) => hull(mesh.vertices()),
+        TypedShape::ConvexPolyhedron(polyhedron) => hull(polyhedron.points()),
+        _ => None,
+    };
+    grown.unwrap_or_else(|| SharedShape::round_convex_hull(&shape.compute_local_aabb().vertices(), margin).expect("a box's corners have a hull"))
+}
+
 pub fn parry_pose(frame: &Frame) -> PPose {
     let r: &Matrix3<f64> = &frame.rotation;
     let matrix = PMatrix::from_cols(

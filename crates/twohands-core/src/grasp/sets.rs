@@ -104,6 +104,8 @@ impl GraspSetSettings {
 /// Builds grasps one after another, numbering them.
 struct GraspSetBuilder<'a> {
     max_opening: f64,
+    /// The jaws' gap when closed: a narrower object is not squeezed.
+    closed_width: f64,
     settings: &'a GraspSetSettings,
     /// How far the object may reach behind the contact line before it would touch the palm.
     depth: f64,
@@ -112,7 +114,7 @@ struct GraspSetBuilder<'a> {
 
 impl GraspSetBuilder<'_> {
     fn fits(&self, width: f64) -> bool {
-        width > 0.0 && width + self.settings.clearance <= self.max_opening
+        width > self.closed_width && width + self.settings.clearance <= self.max_opening
     }
 
     /// A grasp with the TCP at `position`, approaching along `approach` and closing along
@@ -231,7 +233,13 @@ pub fn grasp_set(shape: &Primitive, gripper: &Gripper, settings: &GraspSetSettin
             "unknown: the palm's geometry is a mesh, so give palm_depth (TCP to palm along the approach axis, in metres) in the robot config",
         )
     })?;
-    let mut builder = GraspSetBuilder { max_opening: gripper.opening()?, settings, depth: palm_depth - settings.palm_clearance, grasps: Vec::new() };
+    let mut builder = GraspSetBuilder {
+        max_opening: gripper.opening()?,
+        closed_width: gripper.closed_width,
+        settings,
+        depth: palm_depth - settings.palm_clearance,
+        grasps: Vec::new(),
+    };
     if builder.depth <= 0.0 {
         return Err(Error::invalid(
             "grasps.palm_clearance",
@@ -283,7 +291,7 @@ mod tests {
     use super::*;
 
     fn gripper() -> Gripper {
-        Gripper { finger_joints: vec![0, 1], closed: vec![0.0; 2], open: vec![0.05; 2], max_opening: Some(0.10), palm_depth: Some(0.05) }
+        Gripper { finger_joints: vec![0, 1], closed: vec![0.0; 2], open: vec![0.05; 2], max_opening: Some(0.10), closed_width: 0.0, palm_depth: Some(0.05) }
     }
 
     /// The two contact points of a grasp: along the closing axis, half the width from the TCP.
@@ -326,6 +334,16 @@ mod tests {
             }
         }
         assert!(grasp_set(&Primitive::Box { half: [0.3; 3] }, &gripper(), &GraspSetSettings::default()).unwrap().is_empty());
+    }
+
+    #[test]
+    fn faces_narrower_than_the_closed_jaws_get_no_grasps() {
+        // A 3 x 6 x 8 cm box in jaws that stop 4 cm apart: only the 6 and 8 cm faces are taken.
+        let jaws = Gripper { closed_width: 0.04, ..gripper() };
+        let grasps = grasp_set(&Primitive::Box { half: [0.015, 0.03, 0.04] }, &jaws, &GraspSetSettings::default()).unwrap();
+        assert!(!grasps.is_empty());
+        assert!(grasps.iter().all(|g| g.width > 0.04), "{:?}", grasps.iter().map(|g| g.width).collect::<Vec<_>>());
+        assert!(grasp_set(&Primitive::Sphere { radius: 0.015 }, &jaws, &GraspSetSettings::default()).unwrap().is_empty());
     }
 
     #[test]

@@ -96,6 +96,10 @@ pub struct GripperConfig {
     /// The widest opening between the jaws [m]; derived from prismatic finger limits when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_opening: Option<f64>,
+    /// The gap between the finger pads with the jaws closed [m]; measured from the fingers'
+    /// primitive geometry when absent (0 where the fingers are meshes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closed_width: Option<f64>,
     /// How far behind the TCP the palm sits along the approach axis [m]; derived from the palm's
     /// primitive geometry when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -6,6 +6,7 @@ use super::geometry::Shape;
 use super::tree::{JointKind, Model};
 use crate::math::Frame;
 use crate::{Error, Result};
+use nalgebra::Vector3;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Gripper {
@@ -14,9 +15,13 @@ pub struct Gripper {
     /// Finger joint values with the jaws closed and fully open.
     pub closed: Vec<f64>,
     pub open: Vec<f64>,
-    /// The widest object the jaws take [m] (clearance is the grasp planner's setting). `None`
-    /// for revolute fingers the config gives no value for; grasp planning then asks for it.
+    /// The widest object the jaws take [m] (clearance is the grasp planner's setting): the gap
+    /// between the finger pads at the `open` values. `None` for revolute fingers the config
+    /// gives no value for; grasp planning then asks for it.
     pub max_opening: Option<f64>,
+    /// The gap between the finger pads at the `closed` values [m]: Baxter's jaws stop 16 mm
+    /// apart. An object must be wider to be squeezed.
+    pub closed_width: f64,
     /// Distance from the TCP back to the palm along the approach axis (−z of the TCP) [m]:
     /// an object may fill the jaws this deep behind the TCP. `None` when the palm is a mesh and
     /// the config gives no value; grasp planning then asks for it.
@@ -34,11 +39,11 @@ impl Gripper {
         })
     }
 
-    /// Finger joint values that open the jaws to `width` (clamped to the stroke), by linear
-    /// interpolation between `closed` and `open`.
+    /// Finger joint values that put the pads `width` apart (clamped to the stroke), by linear
+    /// interpolation between `closed` (`closed_width` apart) and `open` (`max_opening` apart).
     pub fn finger_values(&self, width: f64) -> Vec<f64> {
         let t = match self.max_opening {
-            Some(max) if max > 0.0 => (width / max).clamp(0.0, 1.0),
+            Some(max) if max > self.closed_width => ((width - self.closed_width) / (max - self.closed_width)).clamp(0.0, 1.0),
             _ => 0.0,
         };
         self.closed.iter().zip(&self.open).map(|(c, o)| c + t * (o - c)).collect()
@@ -55,26 +60,22 @@ fn default_closed_open(model: &Model, joint: usize) -> (f64, f64) {
     }
 }
 
-/// The palm's face behind the TCP: over the gripper links that no finger joint moves, the nearest
-/// primitive whose bounds lie wholly behind the TCP. Meshes are skipped (their vertices are not
-/// loaded here).
-fn palm_depth_from_geometry(model: &Model, arm: &GripperOfArm) -> Option<f64> {
-    let (gripper_links, finger_joints) = (arm.links, arm.finger_joints);
+/// A primitive collision geometry of a gripper link, placed in the TCP frame.
+struct PlacedPrimitive {
+    link: usize,
+    centre: Vector3<f64>,
+    /// Half its extent along each TCP axis.
+    reach: Vector3<f64>,
+}
+
+/// The primitive collision geometry of `links` with the model at `q`, in the TCP frame. Meshes
+/// are skipped (their vertices are not loaded here).
+fn primitives_in_tcp(model: &Model, arm: &GripperOfArm, links: &[usize], q: &[f64]) -> Option<Vec<PlacedPrimitive>> {
     let mut poses = Vec::new();
-    model.link_poses(arm.reference, &mut poses).ok()?;
+    model.link_poses(q, &mut poses).ok()?;
     let tcp_inverse = poses[arm.tip_link].compose(&arm.tcp_offset).inverse();
-    let moved_by_finger = |link: usize| {
-        let mut current = link;
-        while let Some(joint) = model.links[current].parent_joint {
-            if finger_joints.contains(&joint) || model.joints[joint].mimic.is_some_and(|m| finger_joints.contains(&m.joint)) {
-                return true;
-            }
-            current = model.joints[joint].parent_link;
-        }
-        false
-    };
-    let mut depth: Option<f64> = None;
-    for &link in gripper_links.iter().filter(|&&l| !moved_by_finger(l)) {
+    let mut placed = Vec::new();
+    for &link in links {
         for geometry in &model.links[link].collision {
             let half = match geometry.shape {
                 Shape::Box { size } => [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0],
@@ -84,14 +85,66 @@ fn palm_depth_from_geometry(model: &Model, arm: &GripperOfArm) -> Option<f64> {
                 Shape::Mesh { .. } => continue,
             };
             let in_tcp: Frame = tcp_inverse.compose(&poses[link]).compose(&geometry.origin);
-            let reach_z: f64 = (0..3).map(|k| in_tcp.rotation[(2, k)].abs() * half[k]).sum();
-            let front = in_tcp.translation.z + reach_z;
-            if front < 0.0 {
-                depth = Some(depth.map_or(-front, |d: f64| d.min(-front)));
-            }
+            let reach = Vector3::from_fn(|axis, _| (0..3).map(|k| in_tcp.rotation[(axis, k)].abs() * half[k]).sum());
+            placed.push(PlacedPrimitive { link, centre: in_tcp.translation, reach });
         }
     }
-    depth
+    Some(placed)
+}
+
+/// Whether a finger joint (or a joint that mimics one) moves `link`.
+fn moved_by_finger(model: &Model, finger_joints: &[usize], link: usize) -> bool {
+    let mut current = link;
+    while let Some(joint) = model.links[current].parent_joint {
+        if finger_joints.contains(&joint) || model.joints[joint].mimic.is_some_and(|m| finger_joints.contains(&m.joint)) {
+            return true;
+        }
+        current = model.joints[joint].parent_link;
+    }
+    false
+}
+
+/// The palm's face behind the TCP: over the gripper links that no finger joint moves, the nearest
+/// primitive whose bounds lie wholly behind the TCP.
+fn palm_depth_from_geometry(model: &Model, arm: &GripperOfArm) -> Option<f64> {
+    let fixed: Vec<usize> = arm.links.iter().copied().filter(|&l| !moved_by_finger(model, arm.finger_joints, l)).collect();
+    let fronts = primitives_in_tcp(model, arm, &fixed, arm.reference)?.into_iter().map(|p| p.centre.z + p.reach.z);
+    fronts.filter(|&front| front < 0.0).map(|front| -front).reduce(f64::min)
+}
+
+/// The gap between the finger pads along the closing axis (y of the TCP) with the finger joints at
+/// `closed`, over the primitives of the finger links in front of the palm: each primitive belongs
+/// to the jaw it moves with on opening (to `open`), and the gap is from the +y jaw's innermost face
+/// to the −y jaw's. A primitive that still spans the middle with the jaws open is no pad (Baxter's
+/// finger bases cross under each other). `None` when a jaw has no pad primitive (mesh fingers).
+fn closed_width_from_geometry(model: &Model, arm: &GripperOfArm, closed: &[f64], open: &[f64], palm_depth: Option<f64>) -> Option<f64> {
+    let fingers: Vec<usize> = arm.links.iter().copied().filter(|&l| moved_by_finger(model, arm.finger_joints, l)).collect();
+    let with_fingers = |values: &[f64]| {
+        let mut q = arm.reference.to_vec();
+        for (&joint, &value) in arm.finger_joints.iter().zip(values) {
+            q[model.joints[joint].q_index?] = value;
+        }
+        primitives_in_tcp(model, arm, &fingers, &q)
+    };
+    let (at_closed, at_open) = (with_fingers(closed)?, with_fingers(open)?);
+    let behind_palm = palm_depth.map_or(f64::NEG_INFINITY, |depth| -depth);
+    let (mut plus_inner, mut minus_inner) = (None::<f64>, None::<f64>);
+    for (shut, opened) in at_closed.iter().zip(&at_open) {
+        let opens_by = opened.centre.y - shut.centre.y;
+        let spans_the_middle = opened.centre.y.abs() < opened.reach.y;
+        if shut.centre.z + shut.reach.z <= behind_palm || opens_by.abs() < 1e-6 || spans_the_middle {
+            continue;
+        }
+        debug_assert_eq!(shut.link, opened.link);
+        if opens_by > 0.0 {
+            let face = shut.centre.y - shut.reach.y;
+            plus_inner = Some(plus_inner.map_or(face, |f| f.min(face)));
+        } else {
+            let face = shut.centre.y + shut.reach.y;
+            minus_inner = Some(minus_inner.map_or(face, |f| f.max(face)));
+        }
+    }
+    Some((plus_inner? - minus_inner?).max(0.0))
 }
 
 /// What of an arm its gripper is built from.
@@ -140,22 +193,6 @@ pub(super) fn build_gripper(
     };
     let closed = values("closed", &config.closed, &|i| default_closed_open(model, finger_joints[i]).0)?;
     let open = values("open", &config.open, &|i| default_closed_open(model, finger_joints[i]).1)?;
-    let max_opening = match config.max_opening {
-        Some(width) if !(width.is_finite() && width > 0.0) => {
-            return Err(config_error(format!("{field}.max_opening"), format!("must be positive and finite, got {width}")))
-        }
-        Some(width) => Some(width),
-        // Prismatic fingers open by their strokes (a prismatic joint that mimics one adds its
-        // stroke times its multiplier); revolute ones need the config's value.
-        None if finger_joints.iter().all(|&j| model.joints[j].kind == JointKind::Prismatic) => {
-            let followers = |leader: usize| -> f64 {
-                let mimics = model.joints.iter().filter_map(|j| j.mimic.filter(|m| m.joint == leader && j.kind == JointKind::Prismatic));
-                mimics.map(|m| m.multiplier.abs()).sum()
-            };
-            Some(closed.iter().zip(&open).zip(finger_joints).map(|((c, o), &j)| (o - c).abs() * (1.0 + followers(j))).sum())
-        }
-        None => None,
-    };
     let palm_depth = match config.palm_depth {
         Some(depth) if !(depth.is_finite() && depth >= 0.0) => {
             return Err(config_error(format!("{field}.palm_depth"), format!("must be non-negative and finite, got {depth}")))
@@ -163,5 +200,35 @@ pub(super) fn build_gripper(
         Some(depth) => Some(depth),
         None => palm_depth_from_geometry(model, arm),
     };
-    Ok(Some(Gripper { finger_joints: finger_joints.to_vec(), closed, open, max_opening, palm_depth }))
+    let closed_width = match config.closed_width {
+        Some(width) if !(width.is_finite() && width >= 0.0) => {
+            return Err(config_error(format!("{field}.closed_width"), format!("must be non-negative and finite, got {width}")))
+        }
+        Some(width) => width,
+        None => closed_width_from_geometry(model, arm, &closed, &open, palm_depth).unwrap_or(0.0),
+    };
+    let max_opening = match config.max_opening {
+        Some(width) if !(width.is_finite() && width > 0.0) => {
+            return Err(config_error(format!("{field}.max_opening"), format!("must be positive and finite, got {width}")))
+        }
+        Some(width) => Some(width),
+        // Prismatic fingers open by their strokes (a prismatic joint that mimics one adds its
+        // stroke times its multiplier) from the closed gap; revolute ones need the config's value.
+        None if finger_joints.iter().all(|&j| model.joints[j].kind == JointKind::Prismatic) => {
+            let followers = |leader: usize| -> f64 {
+                let mimics = model.joints.iter().filter_map(|j| j.mimic.filter(|m| m.joint == leader && j.kind == JointKind::Prismatic));
+                mimics.map(|m| m.multiplier.abs()).sum()
+            };
+            let strokes: f64 = closed.iter().zip(&open).zip(finger_joints).map(|((c, o), &j)| (o - c).abs() * (1.0 + followers(j))).sum();
+            Some(closed_width + strokes)
+        }
+        None => None,
+    };
+    if let Some(max) = max_opening.filter(|&max| max <= closed_width) {
+        return Err(config_error(
+            format!("{field}.closed_width"),
+            format!("the jaws' gap when closed ({closed_width} m) must be less than max_opening ({max} m)"),
+        ));
+    }
+    Ok(Some(Gripper { finger_joints: finger_joints.to_vec(), closed, open, max_opening, closed_width, palm_depth }))
 }

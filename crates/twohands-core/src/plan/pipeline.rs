@@ -56,6 +56,11 @@ pub struct PipelineSettings {
     /// frame) come first, each half in that order: a hand coming from the same side as the other
     /// nearly always meets it.
     pub opposite_grasps_first: bool,
+    /// How far [m] an arm moving to or from the handover keeps from the object and the fingers
+    /// of the hand that holds it (its path to the pregrasp, and the released hand's path home;
+    /// not the straight approach and retreat, which must come close). A planned path may graze
+    /// them; a real arm's tracking error then knocks the object out of the hand.
+    pub handover_clearance: f64,
     /// Wall-clock limit of the whole plan [s]: each path search gets what is left.
     pub time_limit: f64,
 }
@@ -74,6 +79,7 @@ impl Default for PipelineSettings {
             handover_turns: [0.0, -90.0, 90.0, 180.0, -45.0, 45.0, -135.0, 135.0].iter().map(|d: &f64| d.to_radians()).collect(),
             max_grasp_attempts: 6,
             opposite_grasps_first: true,
+            handover_clearance: 0.005,
             time_limit: 10.0,
         }
     }
@@ -670,8 +676,17 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         else {
             return Ok(None);
         };
-        let Some(second_transit) =
-            self.connect(&format!("{second} path to the handover"), second, &second_home, vec![take.path[0].clone()], &first_at_handover, &first_holds)?
+        // The arm moving beside the held object keeps clear of it and of the fingers holding it.
+        let clearance = self.settings.handover_clearance;
+        let (first_holds_kept_clear, second_holds_kept_clear) = (first_holds.clone().kept_clear_by(clearance), second_holds.clone().kept_clear_by(clearance));
+        let Some(second_transit) = self.connect(
+            &format!("{second} path to the handover"),
+            second,
+            &second_home,
+            vec![take.path[0].clone()],
+            &first_at_handover,
+            &first_holds_kept_clear,
+        )?
         else {
             return Ok(None);
         };
@@ -681,7 +696,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             release.last().expect("a line has states"),
             vec![first_home.clone()],
             &second_at_handover,
-            &second_holds,
+            &second_holds_kept_clear,
         )?
         else {
             return Ok(None);
@@ -719,12 +734,12 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let first_closed = push(first, "close", Motion::Fingers { arm: first, from: first_open, to: first_grasp.width }, None);
         push(first, "lift", Motion::Arm { arm: first, path: lift }, around(&second_home, &first_holds, Some(Support::Leaving(task.start))));
         push(first, "carry to the handover", Motion::Arm { arm: first, path: carry }, around(&second_home, &first_holds, None));
-        push(second, "to the handover pregrasp", Motion::Arm { arm: second, path: second_transit }, around(&first_at_handover, &first_holds, None));
+        push(second, "to the handover pregrasp", Motion::Arm { arm: second, path: second_transit }, around(&first_at_handover, &first_holds_kept_clear, None));
         push(second, "approach", Motion::Arm { arm: second, path: take.path }, around(&first_at_handover, &shared_by_first, None));
         let second_closed = push(second, "close", Motion::Fingers { arm: second, from: second_open, to: second_grasp.width }, None);
         let first_opened = push(first, "open", Motion::Fingers { arm: first, from: first_grasp.width, to: first_open }, None);
         push(first, "retreat", Motion::Arm { arm: first, path: release }, around(&second_at_handover, &shared_by_second, None));
-        push(first, "home", Motion::Arm { arm: first, path: first_back }, around(&second_at_handover, &second_holds, None));
+        push(first, "home", Motion::Arm { arm: first, path: first_back }, around(&second_at_handover, &second_holds_kept_clear, None));
         push(second, "carry to the goal", Motion::Arm { arm: second, path: second_carry }, around(&first_home, &second_holds, None));
         push(second, "place", Motion::Arm { arm: second, path: lower }, around(&first_home, &second_holds, Some(Support::Reaching(task.goal))));
         let second_opened = push(second, "open", Motion::Fingers { arm: second, from: second_grasp.width, to: second_open }, None);
@@ -756,6 +771,9 @@ pub fn plan_motion<W: PlanningWorld>(
     }
     if !(settings.time_limit.is_finite() && settings.time_limit > 0.0) {
         return Err(Error::invalid("planner.time_limit", format!("must be positive and finite (seconds), got {}", settings.time_limit)));
+    }
+    if !(settings.handover_clearance.is_finite() && (0.0..=0.1).contains(&settings.handover_clearance)) {
+        return Err(Error::invalid("planner.handover_clearance", format!("must be in [0, 0.1] m, got {}", settings.handover_clearance)));
     }
     if !(settings.lift_distance.is_finite() && settings.lift_distance >= 0.0) {
         return Err(Error::invalid("planner.lift_distance", format!("must be non-negative and finite, got {}", settings.lift_distance)));

@@ -120,11 +120,14 @@ impl SceneWorld {
     pub fn checker_for(&self, state: &ObjectState) -> Result<CollisionChecker> {
         match state {
             ObjectState::Resting { pose, touchable_by } => self.resting_checker(pose, *touchable_by),
-            ObjectState::Held { by, object_in_tcp, width, also_by } => {
+            ObjectState::Held { by, object_in_tcp, width, also_by, clearance } => {
                 let fingers = self.checker.scene().closed_fingers(*by, *width)?;
                 let mut object = self.held_object(object_in_tcp)?.gripped_by(Arc::new(fingers));
                 if also_by.is_some() {
                     object = object.shared_by_both_grippers();
+                }
+                if *clearance > 0.0 {
+                    object = object.kept_clear_by(*clearance);
                 }
                 Ok(self.checker.holding(*by, Arc::new(object)))
             }

@@ -14,14 +14,23 @@ pub enum ObjectState {
     /// or letting it go: the jaws are around it).
     Resting { pose: Frame, touchable_by: Option<ArmId> },
     /// Held rigidly by `by` at `object_in_tcp`, its jaws closed to `width` [m]; during the
-    /// exchange the other gripper, `also_by`, may touch it too.
-    Held { by: ArmId, object_in_tcp: Frame, width: f64, also_by: Option<ArmId> },
+    /// exchange the other gripper, `also_by`, may touch it too. The other arm keeps `clearance`
+    /// [m] from the object and the holding fingers.
+    Held { by: ArmId, object_in_tcp: Frame, width: f64, also_by: Option<ArmId>, clearance: f64 },
 }
 
 impl ObjectState {
     /// Held by `by` with `grasp`.
     pub fn held(by: ArmId, grasp: &Grasp, also_by: Option<ArmId>) -> ObjectState {
-        ObjectState::Held { by, object_in_tcp: grasp.object_in_tcp(), width: grasp.width, also_by }
+        ObjectState::Held { by, object_in_tcp: grasp.object_in_tcp(), width: grasp.width, also_by, clearance: 0.0 }
+    }
+
+    /// This state, a held object and its holding fingers kept `clearance` [m] clear of.
+    pub fn kept_clear_by(self, clearance: f64) -> ObjectState {
+        match self {
+            ObjectState::Held { by, object_in_tcp, width, also_by, .. } => ObjectState::Held { by, object_in_tcp, width, also_by, clearance },
+            resting => resting,
+        }
     }
 }
 
