@@ -147,3 +147,54 @@ def test_the_simulation_model_drives_the_mimic_fingers(robot_plans: dict, shippe
         np.testing.assert_allclose(tied[joint][1], [offset, multiplier], atol=1e-12)
     servoed = {model.actuator(i).name.removesuffix("_servo") for i in range(model.nu)}
     assert fingers <= servoed and not servoed & set(following)
+
+
+@pytest.mark.parametrize("name", REAL_ROBOTS)
+def test_the_simulation_model_places_every_link_where_the_planner_does(robot_plans: dict, shipped_robots: dict[str, twohands.Robot], name: str) -> None:
+    """At the plan's first state, every link of the MuJoCo model stands where the planner's
+    kinematics put it: joints outside the plan (PR2's torso lift and head) are fixed at the robot
+    config's values, not left at zero, and mimic joints follow their rule."""
+    pytest.importorskip("mujoco")
+    import mujoco
+
+    from twohands.sim import build_sim_model
+
+    robot = shipped_robots[name]
+    plan = _first_handover(robot_plans, name).plan
+    sim = build_sim_model(plan, robot=robot)
+    data = mujoco.MjData(sim.model)
+    data.qpos[sim.qpos_index] = plan.trajectory.at(plan.trajectory.time[0])
+    mujoco.mj_kinematics(sim.model, data)
+    mujoco.mj_forward(sim.model, data)
+    q = robot.full_configuration()
+    names = list(robot.joint_names)
+    q[[names.index(joint) for joint in plan.trajectory.joint_names]] = plan.trajectory.at(plan.trajectory.time[0])
+    checked = 0
+    for link, pose in robot.link_poses(q).items():
+        body = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, link)
+        if body < 0:
+            continue
+        np.testing.assert_allclose(data.xpos[body], pose[:3, 3], atol=1e-5, err_msg=f"{name}: link {link}")
+        np.testing.assert_allclose(data.xmat[body].reshape(3, 3), pose[:3, :3], atol=1e-5, err_msg=f"{name}: link {link}")
+        checked += 1
+    assert checked > 20, f"{name}: {checked} links compared"
+
+
+#: Handovers of each robot's tasks executed in MuJoCo per test run (each takes a few seconds).
+SIMULATED_HANDOVERS = 2
+
+
+@pytest.mark.parametrize("name", REAL_ROBOTS)
+def test_handovers_deliver_the_object_in_the_simulation(robot_plans: dict, shipped_robots: dict[str, twohands.Robot], name: str) -> None:
+    """A real robot's handover plans, executed in MuJoCo (servos, the fingers squeezing, the box a
+    free body), bring the box to the goal: Baxter's pads closed to the box's width and the hand
+    reaching for the box keeping clear of the holding fingers, PR2's torso at its config height and
+    its revolute jaws opening."""
+    pytest.importorskip("mujoco")
+    from twohands.sim import simulate
+
+    handovers = [p for p in robot_plans[name].values() if p.plan.strategy.startswith("handover")][:SIMULATED_HANDOVERS]
+    assert len(handovers) == SIMULATED_HANDOVERS
+    for planned in handovers:
+        result = simulate(planned.plan, robot=shipped_robots[name])
+        assert result.arrived, f"{name}: {result.reason}; contacts {result.unexpected_contacts[:3]}"

@@ -908,3 +908,74 @@ fn closed_fingers_cover_the_finger_links_at_the_grasp_width() {
         }
     }
 }
+
+/// A held object kept clear by a clearance collides with the other arm exactly where the other
+/// arm comes closer than the clearance (measured on the true object), and no longer with the
+/// world or its holder's arm, which stand still around it.
+#[test]
+fn a_held_object_kept_clear_keeps_the_other_arm_that_far_off() {
+    use twohands_core::kinematics::{forward_kinematics, ChainData};
+    let table = checker();
+    let mut plain = table.clone();
+    plain.set_obstacles(vec![]);
+    let robot = plain.robot().clone();
+    let mut q = robot.arms[0].home.clone();
+    q.extend_from_slice(&robot.arms[1].home);
+    let tcp = |arm: usize| {
+        let chain = &robot.arms[arm].chain;
+        let mut data = ChainData::new(chain);
+        forward_kinematics(chain, &mut data, &q[arm * 7..arm * 7 + 7]);
+        data.tcp
+    };
+    let (left_tcp, right_tcp) = (tcp(0), tcp(1));
+    let mut measured = 0;
+    // A ball in the left hand, placed in front of the right hand's fingers at several distances.
+    for reach in [0.03, 0.05, 0.08] {
+        let at_world = right_tcp.transform_point(&nalgebra::Vector3::new(0.0, 0.0, reach));
+        let object = AttachedObject::new(
+            "ball",
+            Primitive::Sphere { radius: 0.01 },
+            Frame::from_translation(left_tcp.inverse().transform_point(&at_world).into()),
+            0.002,
+        )
+        .unwrap();
+        // The ball's distance to the right arm, measured with parry on each placed part.
+        let right = &robot.arms[1].chain;
+        let mut chain_data = ChainData::new(right);
+        forward_kinematics(right, &mut chain_data, &q[7..]);
+        let ball = parry3d_f64::shape::Ball::new(0.01);
+        let ball_pose = collision::parry_pose(&Frame::from_translation(at_world.into()));
+        let distance = plain
+            .scene()
+            .moving()
+            .iter()
+            .filter(|m| m.arm == 1)
+            .flat_map(|m| m.parry_parts.iter().map(move |(shape, local)| (m.joint, shape, local)))
+            .map(|(joint, shape, local)| {
+                let pose = collision::parry_pose(&chain_data.joint_frames[joint].compose(local));
+                parry3d_f64::query::distance(&ball_pose, &ball, &pose, shape.as_ref()).unwrap().distance
+            })
+            .fold(f64::INFINITY, f64::min);
+        if distance < 0.002 {
+            continue;
+        }
+        measured += 1;
+        for (clearance, collides) in [(distance - 0.001, false), (distance + 0.001, true)] {
+            let kept_clear = plain.holding(ArmId::Left, Arc::new(object.kept_clear_by(clearance)));
+            let mut data = kept_clear.data();
+            for mode in [CheckMode::Exact, CheckMode::Fast] {
+                if mode == CheckMode::Fast && !collides {
+                    continue; // the sphere models may refuse what is just clear
+                }
+                assert_eq!(kept_clear.in_collision(&mut data, &q, mode), collides, "{reach} m: {distance} m off, clearance {clearance} m, {mode:?}");
+            }
+        }
+    }
+    assert!(measured >= 2, "the ball came nearest the right arm {measured} times");
+    // Sunk in the table (the world), the kept-clear ball is not checked against it.
+    let below = left_tcp.inverse().transform_point(&nalgebra::Vector3::new(0.75, 0.45, 0.5));
+    let sunk = AttachedObject::new("ball", Primitive::Sphere { radius: 0.01 }, Frame::from_translation(below.into()), 0.002).unwrap();
+    let (mut plain_data, kept) = (table.data(), table.holding(ArmId::Left, Arc::new(sunk.kept_clear_by(0.005))));
+    assert!(table.holding(ArmId::Left, Arc::new(sunk)).in_collision(&mut plain_data, &q, CheckMode::Exact));
+    assert!(!kept.in_collision(&mut kept.data(), &q, CheckMode::Exact));
+}

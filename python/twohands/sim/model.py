@@ -56,6 +56,9 @@ class SimModel:
     #: Trajectory columns of each arm's joints and of its fingers.
     arm_columns: dict[str, NDArray[np.int64]]
     finger_columns: dict[str, NDArray[np.int64]]
+    #: Per arm and finger joint: how far [m] a finger pad moves per unit of the joint
+    #: (:func:`pad_rates`); the finger servos' gains and squeeze are set at the pads.
+    finger_pad_rates: dict[str, NDArray[np.float64]]
     #: The object's body id and the qpos address of its free joint (position, then quaternion w, x, y, z).
     object_body: int
     object_qpos: int
@@ -97,12 +100,54 @@ def _mujoco_mesh_file(path: Path) -> Path:
     return converted
 
 
-def mujoco_urdf(robot: "Robot", convex: ConvexSettings = ConvexSettings()) -> str:
+def _rpy_matrix(rpy: NDArray[np.float64]) -> NDArray[np.float64]:
+    """URDF's roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], [-sp, cp * sr, cp * cr]])
+
+
+def _matrix_rpy(rotation: NDArray[np.float64]) -> NDArray[np.float64]:
+    pitch = np.arcsin(np.clip(-rotation[2, 0], -1.0, 1.0))
+    return np.array([np.arctan2(rotation[2, 1], rotation[2, 2]), pitch, np.arctan2(rotation[1, 0], rotation[0, 0])])
+
+
+def _fix_joint(joint: ElementTree.Element, value: float) -> None:
+    """Turns a movable URDF joint into a fixed one at ``value``, its motion folded into its origin."""
+    origin = joint.find("origin")
+    if origin is None:
+        origin = ElementTree.SubElement(joint, "origin")
+    xyz = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()])
+    rotation = _rpy_matrix(np.array([float(v) for v in origin.get("rpy", "0 0 0").split()]))
+    axis_element = joint.find("axis")
+    axis = np.array([float(v) for v in (axis_element.get("xyz", "1 0 0") if axis_element is not None else "1 0 0").split()])
+    axis /= np.linalg.norm(axis)
+    if joint.get("type") == "prismatic":
+        xyz = xyz + rotation @ axis * value
+    else:  # revolute, continuous: Rodrigues' turn about the axis
+        skew = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        rotation = rotation @ (np.eye(3) + np.sin(value) * skew + (1 - np.cos(value)) * skew @ skew)
+    origin.set("xyz", " ".join(f"{v:.12g}" for v in xyz))
+    origin.set("rpy", " ".join(f"{v:.12g}" for v in _matrix_rpy(rotation)))
+    joint.set("type", "fixed")
+    for child in [c for c in joint if c.tag in ("axis", "limit", "mimic", "dynamics", "safety_controller", "calibration")]:
+        joint.remove(child)
+
+
+def mujoco_urdf(robot: "Robot", convex: ConvexSettings = ConvexSettings(), held: Optional[dict[str, float]] = None) -> str:
     """The robot's URDF as MuJoCo imports it: visuals kept, every link its own body, mesh paths
     resolved (as the core resolves them: relative to the URDF, package://) and converted where
-    needed, and each concave collision mesh split into convex pieces, one collision element each."""
+    needed, and each concave collision mesh split into convex pieces, one collision element each.
+    The joints of ``held`` (PR2's torso lift and head) become fixed at their values, and so do the
+    joints that mimic them: the planner held them there."""
     tree = ElementTree.parse(robot.urdf_path)
     root = tree.getroot()
+    held = held or {}
+    for joint in root.findall("joint"):
+        mimic = joint.find("mimic")
+        if joint.get("name") in held:
+            _fix_joint(joint, held[joint.get("name")])
+        elif mimic is not None and mimic.get("joint") in held:
+            _fix_joint(joint, float(mimic.get("multiplier", 1.0)) * held[mimic.get("joint")] + float(mimic.get("offset", 0.0)))
     links = root.findall("link")
     meshes = {link.get("name"): {kind: [g.path for g in robot.link_geometry(link.get("name"), kind) if g.type == "mesh"] for kind in ("visual", "collision")} for link in links}
     _decompose_with_progress([Path(path) for paths in meshes.values() for path in paths["collision"]], convex)
@@ -261,7 +306,9 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
         raise ValueError(f"plan: infeasible ({plan.reason}): it has no trajectory to simulate")
     scene = Scene.from_dict(plan.scene)
     robot = _robot_for(plan, scene, robot)
-    spec = mujoco.MjSpec.from_string(mujoco_urdf(robot, settings.convex))
+    planned = set(plan.trajectory.joint_names)
+    held = {name: float(value) for name, value in zip(robot.joint_names, robot.fixed_configuration) if name not in planned}
+    spec = mujoco.MjSpec.from_string(mujoco_urdf(robot, settings.convex, held))
     spec.option.timestep = settings.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if settings.contact.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
@@ -270,10 +317,14 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
     _add_environment(spec, settings, floor_height(robot, scene))
     # The URDF's mimic joints come as joint equalities, by default soft enough that an object
     # squeezed in the jaws pushes a mimic finger a centimetre open; a gripper's coupling is rigid.
+    # A mimic joint's own limits mean nothing beside its rule (PR2's r_parallel_root_joint, at
+    # minus the finger's angle, has limits [0, 0.548]: enforced, they hold the jaws shut), and the
+    # planner does not read them either.
     for equality in spec.equalities:
         if equality.type == mujoco.mjtEq.mjEQ_JOINT:
             equality.solref = [max(settings.actuators.mimic_time_constant, 2 * settings.timestep), 1.0]
             equality.solimp = [0.99, 0.999, 0.001, 0.5, 2.0]
+            spec.joint(equality.name1).limited = mujoco.mjtLimited.mjLIMITED_FALSE
 
     gripper_links = {link for arm in robot.arms.values() for link in arm.gripper_links}
     contact = settings.contact
@@ -305,16 +356,20 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
     geom.solref, geom.solimp = list(contact.solref), list(contact.solimp)
 
     joint_names = tuple(plan.trajectory.joint_names)
-    finger_joints = {name for arm in robot.arms.values() for name in arm.finger_joints}
+    rates = {side: pad_rates(arm) for side, arm in robot.arms.items()}
+    finger_rate = {name: rate for side, arm in robot.arms.items() for name, rate in zip(arm.finger_joints, rates[side])}
     actuators = settings.actuators
     for name in joint_names:
         joint = spec.joint(name)
         if joint is None:
             raise ValueError(f"trajectory.joint_names: joint {name!r} is not in the robot's URDF ({robot.urdf_path})")
         servo = spec.add_actuator(name=f"{name}_servo", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        if name in finger_joints:
-            servo.set_to_position(kp=actuators.finger_kp, kv=actuators.finger_kv)
-            servo.forcelimited, servo.forcerange = True, [-actuators.finger_force, actuators.finger_force]
+        if name in finger_rate:
+            # Gains at the pad, in the joint's units: a revolute finger (PR2's) turns a pad
+            # 8 cm out, so N/m become N m/rad by the rate squared, and force a torque.
+            rate = finger_rate[name]
+            servo.set_to_position(kp=actuators.finger_kp * rate**2, kv=actuators.finger_kv * rate**2)
+            servo.forcelimited, servo.forcerange = True, [-actuators.finger_force * rate, actuators.finger_force * rate]
         else:
             servo.set_to_position(kp=actuators.arm_kp, kv=actuators.arm_kv)
             joint.armature = actuators.arm_armature
@@ -340,6 +395,7 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
         actuator_index=np.array([model.actuator(f"{name}_servo").id for name in joint_names], dtype=np.int64),
         arm_columns={side: columns_of(arm.joint_names, f"{side} arm's") for side, arm in robot.arms.items()},
         finger_columns={side: columns_of(arm.finger_joints, f"{side} finger") for side, arm in robot.arms.items()},
+        finger_pad_rates=rates,
         object_body=object_body,
         object_qpos=int(model.jnt_qposadr[model.body_jntadr[object_body]]),
         tcp_body={side: model.body(arm.tcp_link).id for side, arm in robot.arms.items()},
@@ -348,6 +404,18 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
         geom_label=labels,
         object_shape=scene.object.shape.model_dump(),
     )
+
+
+def pad_rates(arm) -> NDArray[np.float64]:
+    """How far [m] a finger pad moves per unit of each finger joint: the jaws' opening beyond their
+    closed gap over the joints' strokes, where one finger joint moves both pads (a mimic pair) or
+    each its own. 1 for prismatic fingers; PR2's revolute ones move a pad 8 cm per radian."""
+    gripper = arm.gripper
+    strokes = np.abs(np.asarray(gripper.open) - np.asarray(gripper.closed))
+    if gripper.max_opening is None or strokes.sum() <= 0:
+        return np.ones(len(strokes))
+    pads_per_joint = 2.0 / len(strokes)
+    return np.full(len(strokes), (gripper.max_opening - gripper.closed_width) / (pads_per_joint * strokes.sum()))
 
 
 #: Contact bit of the robot's static links and the object (every other geom keeps bit 1).

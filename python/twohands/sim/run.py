@@ -46,11 +46,11 @@ def references(plan: "Plan", sim: SimModel, times: NDArray[np.float64], settings
     trajectory = plan.trajectory
     positions = trajectory.at(np.clip(times, trajectory.time[0], trajectory.time[-1])).reshape(len(times), -1)
     velocities = np.gradient(positions, times, axis=0) if len(times) > 1 else np.zeros_like(positions)
-    squeeze = settings.actuators.squeeze
     for hold in plan.holds:
         columns = sim.finger_columns[hold.arm]
+        squeeze = settings.actuators.squeeze / sim.finger_pad_rates[hold.arm]  # in the joints' units
         inside = (times >= hold.t_start) & (times <= hold.t_end)
-        if not inside.any() or squeeze == 0:
+        if not inside.any() or settings.actuators.squeeze == 0:
             continue
         fingers = positions[np.ix_(inside, columns)]
         # A hold begins as the jaws start to close: its first value is the open one, the farthest

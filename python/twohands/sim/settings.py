@@ -61,7 +61,8 @@ class ActuatorSettings(_Settings):
     arm_kv: PositiveFloat = 200.0
     #: Reflected rotor inertia added to each arm joint [kg m²]: keeps stiff servos stable at the timestep.
     arm_armature: float = Field(0.1, ge=0.0)
-    #: Fingers: stiffness [N/m], damping [N s/m] and the largest force [N] each finger pushes with.
+    #: Fingers: stiffness [N/m], damping [N s/m] and the largest force [N] each finger pushes with,
+    #: at the pad (a revolute finger's servo takes them through its pad's lever).
     finger_kp: PositiveFloat = 3000.0
     finger_kv: PositiveFloat = 40.0
     finger_force: PositiveFloat = 40.0
