@@ -12,8 +12,9 @@ from twohands.scene import Scene
 
 #: (start offset, goal offset) on the tables [m], and the object's turn about the vertical [deg].
 HANDOVER_OFFSETS = [((0.0, 0.0), (0.0, 0.0), 0), ((-0.06, 0.04), (0.04, 0.05), 30), ((0.05, -0.04), (-0.05, -0.03), 60), ((-0.04, -0.06), (0.05, -0.05), 90)]
-#: Single-arm moves: from the scene's pose on one table to another spot of the same table.
-SINGLE_OFFSETS = [((0.0, 0.0), (-0.10, 0.08), 0), ((0.04, -0.04), (-0.08, -0.10), 45)]
+#: Single-arm moves: from the scene's pose on one table to another spot of the same table (further
+#: out: PR2's start is 7 cm from its table's near edge).
+SINGLE_OFFSETS = [((0.0, 0.0), (0.10, 0.08), 0), ((0.04, -0.04), (0.08, -0.10), 45)]
 
 
 def _pose(position: list[float], offset: tuple[float, float], yaw_degrees: float) -> dict:

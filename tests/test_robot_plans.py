@@ -60,6 +60,21 @@ def test_every_robot_has_twelve_varied_tasks() -> None:
         assert len(tasks) == 12
         poses = {(tuple(scene["start"]["position"]), tuple(scene["goal"]["position"]), tuple(scene["start"]["orientation"])) for _, scene in tasks}
         assert len(poses) == 12, f"{name}: two tasks are the same"
+        for task, scene in tasks:
+            for end in ("start", "goal"):
+                assert _support_under(scene, scene[end]["position"]), f"{name} {task}: the box's {end} {scene[end]['position']} stands on no table"
+
+
+def _support_under(scene: dict, position: list[float]) -> bool:
+    """Whether a box obstacle's top face lies under ``position`` (the box's centre), at the box's
+    bottom: the object stands on it, not over its edge or in the air."""
+    height = scene["object"]["shape"]["size"][2]
+    for obstacle in scene["obstacles"]:
+        size, centre = obstacle["shape"]["size"], obstacle["pose"]["position"]
+        inside = all(abs(position[k] - centre[k]) <= size[k] / 2 for k in (0, 1))
+        if inside and abs(position[2] - height / 2 - (centre[2] + size[2] / 2)) < 1e-6:
+            return True
+    return False
 
 
 @pytest.mark.parametrize("name", REAL_ROBOTS)
@@ -158,12 +173,13 @@ def test_the_simulation_model_places_every_link_where_the_planner_does(robot_pla
     import mujoco
 
     from twohands.sim import build_sim_model
+    from twohands.sim.model import set_joints
 
     robot = shipped_robots[name]
     plan = _first_handover(robot_plans, name).plan
     sim = build_sim_model(plan, robot=robot)
     data = mujoco.MjData(sim.model)
-    data.qpos[sim.qpos_index] = plan.trajectory.at(plan.trajectory.time[0])
+    set_joints(sim, data, plan.trajectory.at(plan.trajectory.time[0]))
     mujoco.mj_kinematics(sim.model, data)
     mujoco.mj_forward(sim.model, data)
     q = robot.full_configuration()
@@ -180,21 +196,22 @@ def test_the_simulation_model_places_every_link_where_the_planner_does(robot_pla
     assert checked > 20, f"{name}: {checked} links compared"
 
 
-#: Handovers of each robot's tasks executed in MuJoCo per test run (each takes a few seconds).
-SIMULATED_HANDOVERS = 2
+#: The tasks of each robot executed in MuJoCo per test run (a few seconds each): a handover each
+#: way and a one-arm move on each table. All 12 of each robot arrive (docs/benchmarks.md).
+SIMULATED_TASKS = ("handover_0", "handover_back_0", "table_0", "side_table_0")
 
 
 @pytest.mark.parametrize("name", REAL_ROBOTS)
-def test_handovers_deliver_the_object_in_the_simulation(robot_plans: dict, shipped_robots: dict[str, twohands.Robot], name: str) -> None:
-    """A real robot's handover plans, executed in MuJoCo (servos, the fingers squeezing, the box a
-    free body), bring the box to the goal: Baxter's pads closed to the box's width and the hand
-    reaching for the box keeping clear of the holding fingers, PR2's torso at its config height and
-    its revolute jaws opening."""
+def test_plans_deliver_the_object_in_the_simulation(robot_plans: dict, shipped_robots: dict[str, twohands.Robot], name: str) -> None:
+    """A real robot's plans, executed in MuJoCo (servos, the fingers squeezing, the box a free
+    body), bring the box to the goal: Baxter's pads closed to the box's width and the arms keeping
+    clear of the box and the holding fingers, PR2's torso at its config height and its revolute
+    jaws opening."""
     pytest.importorskip("mujoco")
     from twohands.sim import simulate
 
-    handovers = [p for p in robot_plans[name].values() if p.plan.strategy.startswith("handover")][:SIMULATED_HANDOVERS]
-    assert len(handovers) == SIMULATED_HANDOVERS
-    for planned in handovers:
-        result = simulate(planned.plan, robot=shipped_robots[name])
-        assert result.arrived, f"{name}: {result.reason}; contacts {result.unexpected_contacts[:3]}"
+    for task in SIMULATED_TASKS:
+        plan = robot_plans[name][task].plan
+        assert plan.feasible, f"{name} {task}: {plan.reason}"
+        result = simulate(plan, robot=shipped_robots[name])
+        assert result.arrived, f"{name} {task}: {result.reason}; contacts {result.unexpected_contacts[:3]}"

@@ -270,7 +270,7 @@ class PlannerSettings:
         motion_step: Optional[float] = None,
         max_deviation: Optional[float] = None,
         sample_step: Optional[float] = None,
-        handover_clearance: Optional[float] = None,
+        object_clearance: Optional[float] = None,
         grasps: Optional[GraspSetSettings] = None,
     ) -> None: ...
     seed: int

@@ -63,7 +63,7 @@ def plan_task(
     """
     seed = scene.planner.seed if seed is None else seed
     if settings is None:
-        settings = PlannerSettings(seed=seed, time_limit=scene.planner.time_limit)
+        settings = PlannerSettings(seed=seed, time_limit=scene.planner.time_limit, object_clearance=scene.planner.object_clearance)
     robot = robot or scene.load_robot()
     checker = checker or CollisionChecker(robot, scene)
     reach_map = reach_map or ReachabilityMap.for_robot(robot, ReachSettings(seed=seed), progress=progress)

@@ -120,6 +120,8 @@ class RobotSource(_Strict):
 class PlannerSettings(_Strict):
     seed: int = Field(0, ge=0)
     time_limit: PositiveFloat = 10.0
+    #: How far [m] the arms' paths keep from the object (docs/planning.md).
+    object_clearance: float = Field(0.005, ge=0.0, le=0.1)
 
 
 class Scene(_Strict):

@@ -47,7 +47,7 @@ impl PyPlannerSettings {
     #[new]
     #[pyo3(signature = (*, seed = 0, time_limit = None, criterion = None, vicinity_voxels = None, max_handover_candidates = None,
                         max_grasp_attempts = None, lift_distance = None, birrt_range = None, shortcut_attempts = None,
-                        motion_step = None, max_deviation = None, sample_step = None, handover_clearance = None, grasps = None))]
+                        motion_step = None, max_deviation = None, sample_step = None, object_clearance = None, grasps = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         seed: i128,
@@ -62,7 +62,7 @@ impl PyPlannerSettings {
         motion_step: Option<f64>,
         max_deviation: Option<f64>,
         sample_step: Option<f64>,
-        handover_clearance: Option<f64>,
+        object_clearance: Option<f64>,
         grasps: Option<&PyGraspSetSettings>,
     ) -> PyResult<Self> {
         let seed = u64::try_from(seed).map_err(|_| to_py(Error::invalid("planner.seed", format!("must be an integer in 0..2^64, got {seed}"))))?;
@@ -100,11 +100,11 @@ impl PyPlannerSettings {
         if let Some(v) = sample_step {
             s.timing.sample_step = positive("planner.sample_step", v)?;
         }
-        if let Some(v) = handover_clearance {
+        if let Some(v) = object_clearance {
             if !(v.is_finite() && (0.0..=0.1).contains(&v)) {
-                return Err(to_py(Error::invalid("planner.handover_clearance", format!("must be in [0, 0.1] m, got {v}"))));
+                return Err(to_py(Error::invalid("planner.object_clearance", format!("must be in [0, 0.1] m, got {v}"))));
             }
-            s.pipeline.handover_clearance = v;
+            s.pipeline.object_clearance = v;
         }
         if let Some(grasps) = grasps {
             // Keep the plan's seed for mesh sampling.
@@ -130,7 +130,7 @@ impl PyPlannerSettings {
     fn __repr__(&self) -> String {
         let s = &self.inner;
         format!(
-            "PlannerSettings(seed={}, time_limit={}, criterion='{}', vicinity_voxels={}, max_handover_candidates={}, max_grasp_attempts={}, lift_distance={}, birrt_range={}, shortcut_attempts={}, motion_step={}, max_deviation={}, sample_step={}, handover_clearance={})",
+            "PlannerSettings(seed={}, time_limit={}, criterion='{}', vicinity_voxels={}, max_handover_candidates={}, max_grasp_attempts={}, lift_distance={}, birrt_range={}, shortcut_attempts={}, motion_step={}, max_deviation={}, sample_step={}, object_clearance={})",
             self.seed,
             s.pipeline.time_limit,
             s.handover.criterion.name(),
@@ -143,7 +143,7 @@ impl PyPlannerSettings {
             s.world.motion.max_step,
             s.timing.path.max_deviation,
             s.timing.sample_step,
-            s.pipeline.handover_clearance
+            s.pipeline.object_clearance
         )
     }
 }

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..poses import matrix_to_quaternion
-from ..sim.model import SimModel, quat_wxyz
+from ..sim.model import SimModel, quat_wxyz, set_joints
 from ..sim.run import body_pose
 
 if TYPE_CHECKING:
@@ -29,7 +29,7 @@ def plan_states(plan: "Plan", sim: SimModel, times: NDArray[np.float64]) -> NDAr
     states = np.empty((len(joints), model.nq))
     for index, (t, row) in enumerate(zip(np.atleast_1d(times), joints)):
         data.qpos[:] = model.qpos0
-        data.qpos[sim.qpos_index] = row
+        set_joints(sim, data, row)
         mujoco.mj_kinematics(model, data)
         # The last hold to start is the hand that has the object (the taker, during the exchange).
         ended = [hold for hold in plan.holds if hold.t_end < t]
@@ -52,6 +52,6 @@ def plan_states(plan: "Plan", sim: SimModel, times: NDArray[np.float64]) -> NDAr
 def _tcp_pose_at(sim: SimModel, data, joints: NDArray[np.float64], arm: str) -> NDArray[np.float64]:
     import mujoco
 
-    data.qpos[sim.qpos_index] = joints
+    set_joints(sim, data, joints)
     mujoco.mj_kinematics(sim.model, data)
     return body_pose(data, sim.tcp_body[arm])

@@ -71,6 +71,8 @@ class SimModel:
     geom_label: tuple[str, ...]
     #: The object's shape, as in the scene (for the verdict's symmetries).
     object_shape: dict
+    #: Ids of the joint equalities that tie mimic joints to their leaders (:func:`set_joints`).
+    mimic_equalities: tuple[int, ...] = ()
 
 
 def quat_wxyz(quaternion_xyzw) -> list[float]:
@@ -403,7 +405,19 @@ def build_sim_model(plan: "Plan", settings: SimSettings = SimSettings(), robot: 
         geom_arm=arms,
         geom_label=labels,
         object_shape=scene.object.shape.model_dump(),
+        mimic_equalities=tuple(i for i in range(model.neq) if model.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT),
     )
+
+
+def set_joints(sim: SimModel, data, values: NDArray[np.float64]) -> None:
+    """Puts the plan's joints (one value per trajectory column) into ``data.qpos``, and each mimic
+    joint where its equality puts it (the URDF's rule): the plan carries the actuated finger only."""
+    model = sim.model
+    data.qpos[sim.qpos_index] = values
+    for index in sim.mimic_equalities:
+        follower, leader = model.eq_obj1id[index], model.eq_obj2id[index]
+        offset, multiplier = model.eq_data[index][:2]
+        data.qpos[model.jnt_qposadr[follower]] = offset + multiplier * data.qpos[model.jnt_qposadr[leader]]
 
 
 def pad_rates(arm) -> NDArray[np.float64]:

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Optional
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import GRIPPER, LEFT, OBJECT, OBSTACLE, SimModel, build_sim_model
+from .model import GRIPPER, LEFT, OBJECT, OBSTACLE, SimModel, build_sim_model, set_joints
 from .outcome import ContactEvent, Event, Recording, SimResult, pose_errors, verdict
 from .settings import SimSettings
 
@@ -205,7 +205,7 @@ def run(plan: "Plan", sim: SimModel, settings: SimSettings = SimSettings(), fram
     kv = -model.actuator_biasprm[sim.actuator_index, 2]
     controls = np.zeros((steps, model.nu))
     controls[:, sim.actuator_index] = q_ref + qd_ref * (kv / ratio)
-    data.qpos[sim.qpos_index] = trajectory.at(t0)
+    set_joints(sim, data, trajectory.at(t0))
     mujoco.mj_forward(model, data)
 
     # When each hand may touch the object: its holds, widened by the jaws' slack.

@@ -263,6 +263,18 @@ impl Primitive {
     }
 
     /// The exact shape for parry, with the transform from this primitive's frame to parry's convention.
+    /// The shape grown by `margin` [m] on every side, holding its Minkowski sum with a ball (a
+    /// box keeps its corners square); `None` for a mesh.
+    pub fn grown_by(&self, margin: f64) -> Option<Primitive> {
+        Some(match self {
+            Primitive::Sphere { radius } => Primitive::Sphere { radius: radius + margin },
+            Primitive::Box { half } => Primitive::Box { half: half.map(|h| h + margin) },
+            Primitive::Cylinder { radius, half_length } => Primitive::Cylinder { radius: radius + margin, half_length: half_length + margin },
+            Primitive::Capsule { radius, half_length } => Primitive::Capsule { radius: radius + margin, half_length: *half_length },
+            Primitive::Mesh(_) => return None,
+        })
+    }
+
     pub fn to_parry(&self) -> Result<(SharedShape, Frame)> {
         Ok(match self {
             Primitive::Sphere { radius } => (SharedShape::ball(*radius), Frame::IDENTITY),

@@ -12,6 +12,7 @@
 //!         if G_g ≠ ∅: plan both arms' paths with x and G_g.front(); done
 //! ```
 
+use crate::planning::PathFailure;
 use std::time::Instant;
 
 use super::motion_plan::{HoldSpan, Motion, MotionPlan, Segment, Support, Surroundings, UsedGrasp};
@@ -56,11 +57,11 @@ pub struct PipelineSettings {
     /// frame) come first, each half in that order: a hand coming from the same side as the other
     /// nearly always meets it.
     pub opposite_grasps_first: bool,
-    /// How far [m] an arm moving to or from the handover keeps from the object and the fingers
-    /// of the hand that holds it (its path to the pregrasp, and the released hand's path home;
-    /// not the straight approach and retreat, which must come close). A planned path may graze
-    /// them; a real arm's tracking error then knocks the object out of the hand.
-    pub handover_clearance: f64,
+    /// How far [m] an arm's paths keep from the object, resting or held, and from the fingers
+    /// that hold it: to a pregrasp, home, and beside the other hand holding it; not the straight
+    /// approach, lift, place and retreat, which must come close. A planned path may graze them;
+    /// a real arm's tracking error then knocks the object over or out of the hand.
+    pub object_clearance: f64,
     /// Wall-clock limit of the whole plan [s]: each path search gets what is left.
     pub time_limit: f64,
 }
@@ -79,7 +80,7 @@ impl Default for PipelineSettings {
             handover_turns: [0.0, -90.0, 90.0, 180.0, -45.0, 45.0, -135.0, 135.0].iter().map(|d: &f64| d.to_radians()).collect(),
             max_grasp_attempts: 6,
             opposite_grasps_first: true,
-            handover_clearance: 0.005,
+            object_clearance: 0.005,
             time_limit: 10.0,
         }
     }
@@ -324,10 +325,55 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
 
     /// A shortcut IK-BiRRT path of `arm` from `from` to one of `goals`.
     fn connect(&mut self, stage: &str, arm: ArmId, from: &[f64], goals: Vec<Vec<f64>>, other_q: &[f64], object: &ObjectState) -> Result<Option<Vec<Vec<f64>>>> {
+        match self.search(arm, from, goals, other_q, object)? {
+            Ok(path) => Ok(Some(path)),
+            Err(failure) => {
+                self.report.count(stage, failure.describe(), 1);
+                Ok(None)
+            }
+        }
+    }
+
+    /// [`Self::connect`] keeping `object_clearance` from the object (`object` kept clear), and
+    /// the state it kept: the plain one where an end of the path stands closer to the object
+    /// than that (a home beside the goal), which the report counts.
+    fn connect_kept_clear(
+        &mut self,
+        stage: &str,
+        arm: ArmId,
+        from: &[f64],
+        goals: Vec<Vec<f64>>,
+        other_q: &[f64],
+        object: &ObjectState,
+    ) -> Result<Option<(Vec<Vec<f64>>, ObjectState)>> {
+        let kept_clear = object.clone().kept_clear_by(self.settings.object_clearance);
+        if self.settings.object_clearance > 0.0 {
+            match self.search(arm, from, goals.clone(), other_q, &kept_clear)? {
+                Ok(path) => return Ok(Some((path, kept_clear))),
+                Err(PathFailure::StartInvalid | PathFailure::NoValidGoal) => {
+                    self.report.count(stage, "an end within object_clearance of the object: planned without it", 1);
+                }
+                Err(failure) => {
+                    self.report.count(stage, failure.describe(), 1);
+                    return Ok(None);
+                }
+            }
+        }
+        Ok(self.connect(stage, arm, from, goals, other_q, object)?.map(|path| (path, object.clone())))
+    }
+
+    /// One IK-BiRRT search and its shortcutting, or why it found no path.
+    fn search(
+        &mut self,
+        arm: ArmId,
+        from: &[f64],
+        goals: Vec<Vec<f64>>,
+        other_q: &[f64],
+        object: &ObjectState,
+    ) -> Result<std::result::Result<Vec<Vec<f64>>, PathFailure>> {
         let left = self.seconds_left();
         if left <= 0.0 {
-            self.report.count(stage, "time limit reached", 1);
-            return Ok(None);
+            return Ok(Err(PathFailure::Timeout));
         }
         let validity = self.world.validity(arm, other_q, object)?;
         let space = self.space(arm);
@@ -338,18 +384,12 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             ..self.settings.birrt.clone()
         };
         let mut stats = PlannerStats::default();
-        match ik_birrt(&space, &validity, from, &mut GoalConfigurations::new(goals), &birrt, &mut stats)? {
-            Ok(mut path) => {
-                let mut workspace = validity.workspace();
-                let settings = ShortcutSettings { seed: birrt.seed, deadline: Some(self.deadline), ..self.settings.shortcut.clone() };
-                shortcut(&validity, &mut workspace, &mut path, &settings);
-                Ok(Some(path))
-            }
-            Err(failure) => {
-                self.report.count(stage, failure.describe(), 1);
-                Ok(None)
-            }
-        }
+        Ok(ik_birrt(&space, &validity, from, &mut GoalConfigurations::new(goals), &birrt, &mut stats)?.map(|mut path| {
+            let mut workspace = validity.workspace();
+            let settings = ShortcutSettings { seed: birrt.seed, deadline: Some(self.deadline), ..self.settings.shortcut.clone() };
+            shortcut(&validity, &mut workspace, &mut path, &settings);
+            path
+        }))
     }
 
     /// A straight TCP line of `arm` from `from` to `to`, checked in `object`'s state.
@@ -383,7 +423,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
     /// The vertical line from the grasp configuration at `pose` up by the lift distance: the first
     /// step is checked with the object still resting (it leaves its support), the rest with it held.
     fn lift(&mut self, stage: &str, arm: ArmId, at: GraspAt, other_q: &[f64]) -> Result<Option<Vec<Vec<f64>>>> {
-        let resting = ObjectState::Resting { pose: *at.pose, touchable_by: Some(arm) };
+        let resting = ObjectState::resting(*at.pose, Some(arm));
         let up = lifted(&at.grasp.tcp_pose(at.pose), self.settings.lift_distance);
         let Some(path) = self.line(stage, arm, at.q, &up, other_q, &resting)? else { return Ok(None) };
         let held = self.world.validity(arm, other_q, &ObjectState::held(arm, at.grasp, None))?;
@@ -403,8 +443,8 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let other = arm.other();
         let other_home = home(self.robot, other);
         let (start, goal) = (task.start, task.goal);
-        let at_start = move |_: &Grasp| ObjectState::Resting { pose: start, touchable_by: Some(arm) };
-        let at_goal = move |_: &Grasp| ObjectState::Resting { pose: goal, touchable_by: Some(arm) };
+        let at_start = move |_: &Grasp| ObjectState::resting(start, Some(arm));
+        let at_goal = move |_: &Grasp| ObjectState::resting(goal, Some(arm));
         let pairs = self.timed(&format!("{arm} grasps, one arm"), |p| {
             p.generate(
                 arm,
@@ -428,14 +468,13 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
     fn single_arm_paths(&mut self, arm: ArmId, grasp: &Grasp, pair: &GraspPair, task: &TaskInput, gripper: &Gripper) -> Result<Option<MotionPlan>> {
         let other_q = home(self.robot, arm.other());
         let home_q = home(self.robot, arm);
-
         let held = ObjectState::held(arm, grasp, None);
         let Some(pick) = self.approach(
             &format!("{arm} approach at the start"),
             arm,
             GraspAt { grasp, q: &pair.at_start.q, pose: &task.start },
             &other_q,
-            &ObjectState::Resting { pose: task.start, touchable_by: Some(arm) },
+            &ObjectState::resting(task.start, Some(arm)),
         )?
         else {
             return Ok(None);
@@ -448,24 +487,18 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         };
         lower.reverse();
         let retreat_pose = grasp.retreat_pose(&task.goal);
-        let Some(retreat) = self.line(
-            &format!("{arm} retreat at the goal"),
-            arm,
-            &pair.at_goal.q,
-            &retreat_pose,
-            &other_q,
-            &ObjectState::Resting { pose: task.goal, touchable_by: Some(arm) },
-        )?
+        let Some(retreat) =
+            self.line(&format!("{arm} retreat at the goal"), arm, &pair.at_goal.q, &retreat_pose, &other_q, &ObjectState::resting(task.goal, Some(arm)))?
         else {
             return Ok(None);
         };
-        let Some(transit) = self.connect(
+        let Some((transit, resting_start)) = self.connect_kept_clear(
             &format!("{arm} path to the pregrasp"),
             arm,
             &home_q,
             vec![pick.path[0].clone()],
             &other_q,
-            &ObjectState::Resting { pose: task.start, touchable_by: None },
+            &ObjectState::resting(task.start, None),
         )?
         else {
             return Ok(None);
@@ -475,22 +508,20 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         else {
             return Ok(None);
         };
-        let Some(back) = self.connect(
+        let Some((back, resting_goal)) = self.connect_kept_clear(
             &format!("{arm} path home"),
             arm,
             retreat.last().expect("a line has states"),
             vec![home_q],
             &other_q,
-            &ObjectState::Resting { pose: task.goal, touchable_by: None },
+            &ObjectState::resting(task.goal, None),
         )?
         else {
             return Ok(None);
         };
         let open = gripper.opening()?;
-        let resting_start = ObjectState::Resting { pose: task.start, touchable_by: None };
-        let touching_start = ObjectState::Resting { pose: task.start, touchable_by: Some(arm) };
-        let resting_goal = ObjectState::Resting { pose: task.goal, touchable_by: None };
-        let touching_goal = ObjectState::Resting { pose: task.goal, touchable_by: Some(arm) };
+        let touching_start = ObjectState::resting(task.start, Some(arm));
+        let touching_goal = ObjectState::resting(task.goal, Some(arm));
         let around = |object: &ObjectState, support: Option<Support>| Some(Surroundings { other_q: other_q.clone(), object: object.clone(), support });
         let mut plan = MotionPlan::default();
         let mut push = |name: &str, motion: Motion, surroundings: Option<Surroundings>| {
@@ -515,7 +546,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let (first_grasps, second_grasps) = (self.grasps_of(first, &task.object)?, self.grasps_of(second, &task.object)?);
         let (start, goal, handover) = (task.start, task.goal, *handover);
         let (first_home, second_home) = (home(self.robot, first), home(self.robot, second));
-        let at_start = move |_: &Grasp| ObjectState::Resting { pose: start, touchable_by: Some(first) };
+        let at_start = move |_: &Grasp| ObjectState::resting(start, Some(first));
         let held_by_first = move |g: &Grasp| ObjectState::held(first, g, None);
         let first_pairs = self.timed(&format!("{first} grasps, start to handover"), |p| {
             p.generate(
@@ -536,7 +567,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             let shared = move |_: &Grasp| shared_by_first.clone();
             // Algorithm 1's second arm, lazily: its grasps valid at the goal, best manipulability
             // there first, each tried at the handover until one works.
-            let at_goal = move |_: &Grasp| ObjectState::Resting { pose: goal, touchable_by: Some(second) };
+            let at_goal = move |_: &Grasp| ObjectState::resting(goal, Some(second));
             let mut by_goal = self.timed(&format!("{second} grasps, handover to goal"), |p| {
                 p.sampled_at_end(second, FixedEnd::Goal, &second_grasps, PoseOfTask { pose: &goal, other_q: &first_home, object: &at_goal })
             })?;
@@ -589,7 +620,6 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         task: &TaskInput,
     ) -> Result<Option<MotionPlan>> {
         let (first_home, second_home) = (home(self.robot, first), home(self.robot, second));
-
         let first_holds = ObjectState::held(first, first_grasp, None);
         let second_holds = ObjectState::held(second, second_grasp, None);
         // Straight lines first (cheap, and where a grasp pair most often fails), then the paths.
@@ -599,7 +629,7 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             first,
             GraspAt { grasp: first_grasp, q: &x.at_start.q, pose: &task.start },
             &second_home,
-            &ObjectState::Resting { pose: task.start, touchable_by: Some(first) },
+            &ObjectState::resting(task.start, Some(first)),
         )?
         else {
             return Ok(None);
@@ -649,18 +679,18 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             &y.at_goal.q,
             &second_grasp.retreat_pose(&task.goal),
             &first_home,
-            &ObjectState::Resting { pose: task.goal, touchable_by: Some(second) },
+            &ObjectState::resting(task.goal, Some(second)),
         )?
         else {
             return Ok(None);
         };
-        let Some(transit) = self.connect(
+        let Some((transit, resting_start)) = self.connect_kept_clear(
             &format!("{first} path to the pregrasp"),
             first,
             &first_home,
             vec![pick.path[0].clone()],
             &second_home,
-            &ObjectState::Resting { pose: task.start, touchable_by: None },
+            &ObjectState::resting(task.start, None),
         )?
         else {
             return Ok(None);
@@ -677,26 +707,24 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
             return Ok(None);
         };
         // The arm moving beside the held object keeps clear of it and of the fingers holding it.
-        let clearance = self.settings.handover_clearance;
-        let (first_holds_kept_clear, second_holds_kept_clear) = (first_holds.clone().kept_clear_by(clearance), second_holds.clone().kept_clear_by(clearance));
-        let Some(second_transit) = self.connect(
+        let Some((second_transit, first_holds_kept_clear)) = self.connect_kept_clear(
             &format!("{second} path to the handover"),
             second,
             &second_home,
             vec![take.path[0].clone()],
             &first_at_handover,
-            &first_holds_kept_clear,
+            &first_holds,
         )?
         else {
             return Ok(None);
         };
-        let Some(first_back) = self.connect(
+        let Some((first_back, second_holds_kept_clear)) = self.connect_kept_clear(
             &format!("{first} path home"),
             first,
             release.last().expect("a line has states"),
             vec![first_home.clone()],
             &second_at_handover,
-            &second_holds_kept_clear,
+            &second_holds,
         )?
         else {
             return Ok(None);
@@ -706,13 +734,13 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         else {
             return Ok(None);
         };
-        let Some(second_back) = self.connect(
+        let Some((second_back, resting_goal)) = self.connect_kept_clear(
             &format!("{second} path home"),
             second,
             retreat.last().expect("a line has states"),
             vec![second_home.clone()],
             &first_home,
-            &ObjectState::Resting { pose: task.goal, touchable_by: None },
+            &ObjectState::resting(task.goal, None),
         )?
         else {
             return Ok(None);
@@ -720,10 +748,8 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         let (first_open, second_open) = (self.gripper(first)?.opening()?, self.gripper(second)?.opening()?);
         let around =
             |other_q: &[f64], object: &ObjectState, support: Option<Support>| Some(Surroundings { other_q: other_q.to_vec(), object: object.clone(), support });
-        let resting_start = ObjectState::Resting { pose: task.start, touchable_by: None };
-        let touching_start = ObjectState::Resting { pose: task.start, touchable_by: Some(first) };
-        let resting_goal = ObjectState::Resting { pose: task.goal, touchable_by: None };
-        let touching_goal = ObjectState::Resting { pose: task.goal, touchable_by: Some(second) };
+        let touching_start = ObjectState::resting(task.start, Some(first));
+        let touching_goal = ObjectState::resting(task.goal, Some(second));
         let mut plan = MotionPlan::default();
         let mut push = |arm: ArmId, name: &str, motion: Motion, surroundings: Option<Surroundings>| {
             plan.segments.push(Segment { name: format!("{arm}: {name}"), motion, surroundings });
@@ -772,8 +798,8 @@ pub fn plan_motion<W: PlanningWorld>(
     if !(settings.time_limit.is_finite() && settings.time_limit > 0.0) {
         return Err(Error::invalid("planner.time_limit", format!("must be positive and finite (seconds), got {}", settings.time_limit)));
     }
-    if !(settings.handover_clearance.is_finite() && (0.0..=0.1).contains(&settings.handover_clearance)) {
-        return Err(Error::invalid("planner.handover_clearance", format!("must be in [0, 0.1] m, got {}", settings.handover_clearance)));
+    if !(settings.object_clearance.is_finite() && (0.0..=0.1).contains(&settings.object_clearance)) {
+        return Err(Error::invalid("planner.object_clearance", format!("must be in [0, 0.1] m, got {}", settings.object_clearance)));
     }
     if !(settings.lift_distance.is_finite() && settings.lift_distance >= 0.0) {
         return Err(Error::invalid("planner.lift_distance", format!("must be non-negative and finite, got {}", settings.lift_distance)));

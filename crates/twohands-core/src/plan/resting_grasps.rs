@@ -40,7 +40,7 @@ pub fn resting_grasps(
     let grasps = grasp_set(object.1, gripper, &settings.pipeline.grasps)?;
     let world = SceneWorld::new(checker, object.0, object.1.clone(), settings.world.clone())?;
     let other_home = robot.arm_by_id(arm.other()).home.clone();
-    let validity = world.configuration_validity(arm, &other_home, &ObjectState::Resting { pose: *pose, touchable_by: Some(arm) })?;
+    let validity = world.configuration_validity(arm, &other_home, &ObjectState::resting(*pose, Some(arm)))?;
     let mut workspace = validity.workspace();
     let mut is_free = |_: &Grasp, q: &[f64]| validity.is_valid(&mut workspace, q);
     let mut rejections = GraspRejections::default();

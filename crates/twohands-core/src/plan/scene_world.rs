@@ -52,9 +52,9 @@ impl SceneWorldSettings {
 
 /// Checkers of the scene with the object resting at a pose, touchable or not by a gripper: a
 /// plan rests the object at two poses (and at the handover, never), each checked many times.
-type RestingCheckersCache = Mutex<Vec<((Frame, Option<ArmId>), CollisionChecker)>>;
+type RestingCheckersCache = Mutex<Vec<((Frame, Option<ArmId>, f64), CollisionChecker)>>;
 
-/// Resting poses kept: a plan uses four (start and goal, touchable or not).
+/// Resting poses kept: a plan uses six (start and goal; touchable, not, and kept clear).
 const RESTING_CACHE_SIZE: usize = 16;
 
 pub struct SceneWorld {
@@ -96,12 +96,13 @@ impl SceneWorld {
         Ok(self.held_object.held_at(*object_in_tcp))
     }
 
-    fn resting_checker(&self, pose: &Frame, touchable_by: Option<ArmId>) -> Result<CollisionChecker> {
-        let key = (*pose, touchable_by);
+    fn resting_checker(&self, pose: &Frame, touchable_by: Option<ArmId>, clearance: f64) -> Result<CollisionChecker> {
+        let key = (*pose, touchable_by, clearance);
         if let Some((_, checker)) = self.resting_checkers_cache.lock().expect("not poisoned").iter().find(|(k, _)| *k == key) {
             return Ok(checker.clone());
         }
-        let mut object = self.object_obstacle(pose)?;
+        let shape = self.object.grown_by(clearance).unwrap_or_else(|| self.object.clone());
+        let mut object = Obstacle::new(&self.object_name, shape, *pose)?;
         if let Some(arm) = touchable_by {
             object = object.touchable_by_gripper(arm);
         }
@@ -119,7 +120,7 @@ impl SceneWorld {
     /// The checker of both arms with the object in `state`.
     pub fn checker_for(&self, state: &ObjectState) -> Result<CollisionChecker> {
         match state {
-            ObjectState::Resting { pose, touchable_by } => self.resting_checker(pose, *touchable_by),
+            ObjectState::Resting { pose, touchable_by, clearance } => self.resting_checker(pose, *touchable_by, *clearance),
             ObjectState::Held { by, object_in_tcp, width, also_by, clearance } => {
                 let fingers = self.checker.scene().closed_fingers(*by, *width)?;
                 let mut object = self.held_object(object_in_tcp)?.gripped_by(Arc::new(fingers));

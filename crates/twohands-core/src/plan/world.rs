@@ -11,8 +11,9 @@ use crate::Result;
 #[derive(Clone, Debug, PartialEq)]
 pub enum ObjectState {
     /// Resting at `pose`; the gripper of `touchable_by`, if any, may touch it (it is grasping it
-    /// or letting it go: the jaws are around it).
-    Resting { pose: Frame, touchable_by: Option<ArmId> },
+    /// or letting it go: the jaws are around it). The robot keeps `clearance` [m] from it (a
+    /// mesh object: none).
+    Resting { pose: Frame, touchable_by: Option<ArmId>, clearance: f64 },
     /// Held rigidly by `by` at `object_in_tcp`, its jaws closed to `width` [m]; during the
     /// exchange the other gripper, `also_by`, may touch it too. The other arm keeps `clearance`
     /// [m] from the object and the holding fingers.
@@ -20,16 +21,21 @@ pub enum ObjectState {
 }
 
 impl ObjectState {
+    /// Resting at `pose`, touchable by the gripper of `touchable_by`.
+    pub fn resting(pose: Frame, touchable_by: Option<ArmId>) -> ObjectState {
+        ObjectState::Resting { pose, touchable_by, clearance: 0.0 }
+    }
+
     /// Held by `by` with `grasp`.
     pub fn held(by: ArmId, grasp: &Grasp, also_by: Option<ArmId>) -> ObjectState {
         ObjectState::Held { by, object_in_tcp: grasp.object_in_tcp(), width: grasp.width, also_by, clearance: 0.0 }
     }
 
-    /// This state, a held object and its holding fingers kept `clearance` [m] clear of.
+    /// This state, the object (and the fingers holding it) kept `clearance` [m] clear of.
     pub fn kept_clear_by(self, clearance: f64) -> ObjectState {
         match self {
+            ObjectState::Resting { pose, touchable_by, .. } => ObjectState::Resting { pose, touchable_by, clearance },
             ObjectState::Held { by, object_in_tcp, width, also_by, .. } => ObjectState::Held { by, object_in_tcp, width, also_by, clearance },
-            resting => resting,
         }
     }
 }
