@@ -66,7 +66,7 @@ def arguments(instances: dict) -> tuple[dict, dict]:
         "q": f64_1, "q_arm": f64_1, "other_q": f64_1, "start": f64_1, "end": f64_1, "seed": f64_1,
         "configurations": f64_2, "starts": f64_2, "ends": f64_2, "seeds": f64_2, "targets": f64_2,
         "target": np.eye(4), "points": np.zeros((1, 3)), "goal": np.eye(4),
-        "arm": 0, "chunks": 0, "chunk": 0, "threads": 1, "angle": 0.1, "axis": [1.0, 0.0, 0.0],
+        "arm": 0, "chunks": 0, "chunk": 0, "threads": 1, "angle": 0.1, "axis": [1.0, 0.0, 0.0], "width": 0.03,
         "obstacles": [], "name": "x", "kind": "sphere", "params": [1.0], "object_in_tcp": [0.0] * 16,
         "mode_name": "fast", "link": "x", "text": "", "site": None,
         "arm_ik": instances["ArmIk"], "robot": instances["Robot"], "map": instances["ReachMap"], "other": instances["ReachMap"],

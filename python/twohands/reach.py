@@ -150,7 +150,8 @@ class ReachabilityMap:
 
     @staticmethod
     def cache_path(robot: Robot, settings: ReachSettings) -> Path:
-        filtered = "c" if settings.self_collision else "a"
+        # A filtered map depends on the collision model too: a new model format rebuilds it.
+        filtered = f"c{_core.COLLISION_CACHE_VERSION}" if settings.self_collision else "a"
         name = f"reach-v{FORMAT_VERSION}-{robot.hash[:16]}-r{settings.resolution:g}-n{settings.samples}-s{settings.seed}-{filtered}.npz"
         return cache_dir() / "reach" / name
 
