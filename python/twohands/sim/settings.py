@@ -26,8 +26,10 @@ class ContactSettings(_Settings):
     condim: int = Field(4, ge=1, le=6)
     #: The fingers' friction (sliding, torsional, rolling); the finger pads are rubbery.
     finger_friction: tuple[PositiveFloat, float, float] = (1.2, 0.02, 0.0001)
-    #: MuJoCo's contact stiffness and damping (time constant [s], damping ratio) of the object's and the fingers' geoms.
-    solref: tuple[PositiveFloat, PositiveFloat] = (0.005, 1.0)
+    #: MuJoCo's contact stiffness and damping (time constant [s], damping ratio) of the object's and the
+    #: fingers' geoms: twice the timestep, the stiffest MuJoCo allows. At 5 ms a box held 6 cm off its
+    #: centre crept 13 mm out of Baxter's fingers over a 2 s carry; slips are about 30% smaller.
+    solref: tuple[PositiveFloat, PositiveFloat] = (0.004, 1.0)
     #: MuJoCo's impedance (dmin, dmax, width [m], midpoint, power) of the same geoms.
     solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
     #: Elliptic friction cones with a high impedance ratio: grasps slip far less than with pyramids.
