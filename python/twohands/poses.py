@@ -60,6 +60,19 @@ def matrix_to_quaternion(rotation: ArrayLike) -> tuple[float, float, float, floa
     return tuple(float(v) for v in q)  # type: ignore[return-value]
 
 
+def rpy_matrix(rpy: Sequence[float]) -> NDArray[np.float64]:
+    """URDF's roll-pitch-yaw as a rotation matrix: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], [-sp, cp * sr, cp * cr]])
+
+
+def matrix_rpy(rotation: ArrayLike) -> NDArray[np.float64]:
+    """The roll-pitch-yaw of a rotation matrix (the inverse of :func:`rpy_matrix`)."""
+    rotation = np.asarray(rotation, dtype=float)
+    pitch = np.arcsin(np.clip(-rotation[2, 0], -1.0, 1.0))
+    return np.array([np.arctan2(rotation[2, 1], rotation[2, 2]), pitch, np.arctan2(rotation[1, 0], rotation[0, 0])])
+
+
 def pose_matrix(position: Sequence[float], quaternion: Sequence[float] = (0.0, 0.0, 0.0, 1.0), field: str = "pose") -> NDArray[np.float64]:
     position = [float(v) for v in position]
     if len(position) != 3 or not all(math.isfinite(v) for v in position):

@@ -20,6 +20,7 @@ from typing import Optional
 import numpy as np
 
 from ._core import TwohandsError
+from .poses import rpy_matrix
 from .robot import srdf_group_states
 
 ACTUATED_TYPES = ("revolute", "continuous", "prismatic")
@@ -76,9 +77,8 @@ class UrdfTree:
 def _origin(element: Optional[ElementTree.Element]) -> np.ndarray:
     xyz = [float(v) for v in (element.get("xyz", "0 0 0") if element is not None else "0 0 0").split()]
     rpy = [float(v) for v in (element.get("rpy", "0 0 0") if element is not None else "0 0 0").split()]
-    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
     pose = np.eye(4)
-    pose[:3, :3] = [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], [-sp, cp * sr, cp * cr]]
+    pose[:3, :3] = rpy_matrix(rpy)
     pose[:3, 3] = xyz
     return pose
 

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from ..cache import cache_dir
 from ..collision import CollisionChecker, load_mesh
+from ..poses import matrix_rpy, rpy_matrix
 from ..scene import Scene
 from .convex import cached, convex_pieces
 from .settings import ConvexSettings, SimSettings
@@ -23,7 +24,7 @@ if TYPE_CHECKING:
     import mujoco
 
     from ..plan import Plan
-    from ..robot import Robot
+    from ..robot import Arm, Robot
 
 #: What a geom is, for the contact report (``SimModel.geom_kind``).
 OBJECT, OBSTACLE, FLOOR, GRIPPER, ARM_LINK, ROBOT_BODY = range(6)
@@ -102,24 +103,13 @@ def _mujoco_mesh_file(path: Path) -> Path:
     return converted
 
 
-def _rpy_matrix(rpy: NDArray[np.float64]) -> NDArray[np.float64]:
-    """URDF's roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], [-sp, cp * sr, cp * cr]])
-
-
-def _matrix_rpy(rotation: NDArray[np.float64]) -> NDArray[np.float64]:
-    pitch = np.arcsin(np.clip(-rotation[2, 0], -1.0, 1.0))
-    return np.array([np.arctan2(rotation[2, 1], rotation[2, 2]), pitch, np.arctan2(rotation[1, 0], rotation[0, 0])])
-
-
 def _fix_joint(joint: ElementTree.Element, value: float) -> None:
     """Turns a movable URDF joint into a fixed one at ``value``, its motion folded into its origin."""
     origin = joint.find("origin")
     if origin is None:
         origin = ElementTree.SubElement(joint, "origin")
     xyz = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()])
-    rotation = _rpy_matrix(np.array([float(v) for v in origin.get("rpy", "0 0 0").split()]))
+    rotation = rpy_matrix(np.array([float(v) for v in origin.get("rpy", "0 0 0").split()]))
     axis_element = joint.find("axis")
     axis = np.array([float(v) for v in (axis_element.get("xyz", "1 0 0") if axis_element is not None else "1 0 0").split()])
     axis /= np.linalg.norm(axis)
@@ -129,7 +119,7 @@ def _fix_joint(joint: ElementTree.Element, value: float) -> None:
         skew = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
         rotation = rotation @ (np.eye(3) + np.sin(value) * skew + (1 - np.cos(value)) * skew @ skew)
     origin.set("xyz", " ".join(f"{v:.12g}" for v in xyz))
-    origin.set("rpy", " ".join(f"{v:.12g}" for v in _matrix_rpy(rotation)))
+    origin.set("rpy", " ".join(f"{v:.12g}" for v in matrix_rpy(rotation)))
     joint.set("type", "fixed")
     for child in [c for c in joint if c.tag in ("axis", "limit", "mimic", "dynamics", "safety_controller", "calibration")]:
         joint.remove(child)
@@ -172,7 +162,7 @@ def mujoco_urdf(robot: "Robot", convex: ConvexSettings = ConvexSettings(), held:
 
 
 def _decompose_with_progress(paths: list[Path], convex: ConvexSettings) -> None:
-    """Splits the meshes not yet in the cache, with a progress bar (PR2's take about 20 s, once)."""
+    """Splits the meshes not yet in the cache, with a progress bar (PR2's take about 40 s, once)."""
     todo = sorted({path for path in paths if not cached(path, convex)})
     if not todo:
         return
@@ -420,7 +410,7 @@ def set_joints(sim: SimModel, data, values: NDArray[np.float64]) -> None:
         data.qpos[model.jnt_qposadr[follower]] = offset + multiplier * data.qpos[model.jnt_qposadr[leader]]
 
 
-def pad_rates(arm) -> NDArray[np.float64]:
+def pad_rates(arm: "Arm") -> NDArray[np.float64]:
     """How far [m] a finger pad moves per unit of each finger joint: the jaws' opening beyond their
     closed gap over the joints' strokes, where one finger joint moves both pads (a mimic pair) or
     each its own. 1 for prismatic fingers; PR2's revolute ones move a pad 8 cm per radian."""
@@ -437,10 +427,11 @@ STATIC_LINK_BIT = 2
 
 
 def _static_links_touch_only_the_object(model: "mujoco.MjModel", robot: "Robot", object_body: int) -> None:
-    """MuJoCo collides meshes as their convex hulls, which swell a static link (Baxter's pedestal
-    with its spread legs, a torso) over the space the arms move in. The planner and the oracle
-    check the arms against the true meshes, so in the simulation the robot's static links touch
-    only the object (which may fall on them); links that an arm joint moves keep every contact."""
+    """MuJoCo collides a mesh as its convex hull, and even split into convex pieces a mesh is
+    over-filled (V-HACD's pieces of Baxter's pedestal hold 1.5 times its volume): a static link
+    would swell over the space the arms move in. The planner and the oracle check the arms against
+    the true meshes, so in the simulation the robot's static links touch only the object (which may
+    fall on them); links that an arm joint moves keep every contact."""
     arm_joints = {name for arm in robot.arms.values() for name in arm.joint_names}
     moved = np.zeros(model.nbody, dtype=bool)
     for body in range(1, model.nbody):

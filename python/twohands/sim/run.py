@@ -48,10 +48,10 @@ def references(plan: "Plan", sim: SimModel, times: NDArray[np.float64], settings
     velocities = np.gradient(positions, times, axis=0) if len(times) > 1 else np.zeros_like(positions)
     for hold in plan.holds:
         columns = sim.finger_columns[hold.arm]
-        squeeze = settings.actuators.squeeze / sim.finger_pad_rates[hold.arm]  # in the joints' units
         inside = (times >= hold.t_start) & (times <= hold.t_end)
         if not inside.any() or settings.actuators.squeeze == 0:
             continue
+        squeeze = settings.actuators.squeeze / sim.finger_pad_rates[hold.arm]  # in the joints' units
         fingers = positions[np.ix_(inside, columns)]
         # A hold begins as the jaws start to close: its first value is the open one, the farthest
         # from it the closed one, on whichever side the joint closes (a config may give a finger

@@ -262,7 +262,6 @@ impl Primitive {
         }
     }
 
-    /// The exact shape for parry, with the transform from this primitive's frame to parry's convention.
     /// The shape grown by `margin` [m] on every side, holding its Minkowski sum with a ball (a
     /// box keeps its corners square); `None` for a mesh.
     pub fn grown_by(&self, margin: f64) -> Option<Primitive> {
@@ -275,6 +274,7 @@ impl Primitive {
         })
     }
 
+    /// The exact shape for parry, with the transform from this primitive's frame to parry's convention.
     pub fn to_parry(&self) -> Result<(SharedShape, Frame)> {
         Ok(match self {
             Primitive::Sphere { radius } => (SharedShape::ball(*radius), Frame::IDENTITY),
@@ -346,7 +346,6 @@ fn box_sdf(p: &Vector3<f64>, half: &[f64; 3]) -> f64 {
     q.sup(&Vector3::zeros()).norm() + q.max().min(0.0)
 }
 
-/// A frame as a parry pose.
 /// `shape` grown by `margin` on every side (its Minkowski sum with a ball): primitives stay
 /// exact (round boxes and cylinders), a mesh or other shape becomes its rounded convex hull,
 /// which holds it. A clearance kept from `shape` is contact with the grown one.
@@ -371,6 +370,7 @@ pub fn inflated(shape: &SharedShape, margin: f64) -> SharedShape {
     grown.unwrap_or_else(|| SharedShape::round_convex_hull(&shape.compute_local_aabb().vertices(), margin).expect("a box's corners have a hull"))
 }
 
+/// A frame as a parry pose.
 pub fn parry_pose(frame: &Frame) -> PPose {
     let r: &Matrix3<f64> = &frame.rotation;
     let matrix = PMatrix::from_cols(

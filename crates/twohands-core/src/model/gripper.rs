@@ -62,7 +62,6 @@ fn default_closed_open(model: &Model, joint: usize) -> (f64, f64) {
 
 /// A primitive collision geometry of a gripper link, placed in the TCP frame.
 struct PlacedPrimitive {
-    link: usize,
     centre: Vector3<f64>,
     /// Half its extent along each TCP axis.
     reach: Vector3<f64>,
@@ -86,7 +85,7 @@ fn primitives_in_tcp(model: &Model, arm: &GripperOfArm, links: &[usize], q: &[f6
             };
             let in_tcp: Frame = tcp_inverse.compose(&poses[link]).compose(&geometry.origin);
             let reach = Vector3::from_fn(|axis, _| (0..3).map(|k| in_tcp.rotation[(axis, k)].abs() * half[k]).sum());
-            placed.push(PlacedPrimitive { link, centre: in_tcp.translation, reach });
+            placed.push(PlacedPrimitive { centre: in_tcp.translation, reach });
         }
     }
     Some(placed)
@@ -135,7 +134,6 @@ fn closed_width_from_geometry(model: &Model, arm: &GripperOfArm, closed: &[f64],
         if shut.centre.z + shut.reach.z <= behind_palm || opens_by.abs() < 1e-6 || spans_the_middle {
             continue;
         }
-        debug_assert_eq!(shut.link, opened.link);
         if opens_by > 0.0 {
             let face = shut.centre.y - shut.reach.y;
             plus_inner = Some(plus_inner.map_or(face, |f| f.min(face)));

@@ -12,7 +12,6 @@
 //!         if G_g ≠ ∅: plan both arms' paths with x and G_g.front(); done
 //! ```
 
-use crate::planning::PathFailure;
 use std::time::Instant;
 
 use super::motion_plan::{HoldSpan, Motion, MotionPlan, Segment, Support, Surroundings, UsedGrasp};
@@ -26,7 +25,8 @@ use crate::ik::IkSolver;
 use crate::math::Frame;
 use crate::model::{ArmId, Gripper, Robot};
 use crate::planning::{
-    cartesian_line, ik_birrt, shortcut, CartesianSettings, GoalConfigurations, IkBiRrtSettings, JointSpace, MotionValidity, PlannerStats, ShortcutSettings,
+    cartesian_line, ik_birrt, shortcut, CartesianSettings, GoalConfigurations, IkBiRrtSettings, JointSpace, MotionValidity, PathFailure, PlannerStats,
+    ShortcutSettings,
 };
 use crate::{Error, Result};
 
@@ -346,8 +346,8 @@ impl<'a, W: PlanningWorld> Pipeline<'a, W> {
         other_q: &[f64],
         object: &ObjectState,
     ) -> Result<Option<(Vec<Vec<f64>>, ObjectState)>> {
-        let kept_clear = object.clone().kept_clear_by(self.settings.object_clearance);
         if self.settings.object_clearance > 0.0 {
+            let kept_clear = object.clone().kept_clear_by(self.settings.object_clearance);
             match self.search(arm, from, goals.clone(), other_q, &kept_clear)? {
                 Ok(path) => return Ok(Some((path, kept_clear))),
                 Err(PathFailure::StartInvalid | PathFailure::NoValidGoal) => {
